@@ -1,0 +1,182 @@
+//! Terrain characterization (paper Sec. III-B, eq. 6, Fig. 4).
+//!
+//! A triangle whose incline exceeds atan(mu) cannot hold a foot by friction alone and is
+//! excluded from the search, except near the base ground: the paper keeps "a certain portion
+//! of the steep surface" near the base because the robot can stand with a foot there while the
+//! others are on level ground (Fig. 4b). We define that band as follows, and make both sizes
+//! parameters of `terrain-slope`:
+//!
+//! - The *base ground* of a steep triangle is the lowest usable (not steep) triangle centroid
+//!   within horizontal distance `keep_radius_fraction * h` of its centroid, with
+//!   h = sqrt(3)/2 L_nom the height of a nominal support triangle (default fraction 1.0: one
+//!   rolling step away).
+//! - The steep triangle is kept (`KeptNearBase`) when its highest vertex is at most
+//!   `keep_band_fraction * h` above that base ground (default 0.25, i.e. 0.43 m for
+//!   L_nom = 2 m: the lowest quarter of a step's height, where a foot rests against the bottom
+//!   of a wall or hill flank and the reactions of the other feet can take the tangential load).
+//! - With no usable ground within reach, a steep triangle is excluded.
+
+use vtt_schemas::TriangleClass;
+
+use crate::TerrainMesh;
+
+/// Parameters of the characterization.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlopeRule {
+    /// Friction coefficient mu (dimensionless).
+    pub mu: f64,
+    /// Height of a nominal support triangle, h = sqrt(3)/2 L_nom, metres.
+    pub h: f64,
+    /// Band kept above base ground, as a fraction of h.
+    pub keep_band_fraction: f64,
+    /// Horizontal search radius for base ground, as a fraction of h.
+    pub keep_radius_fraction: f64,
+}
+
+impl SlopeRule {
+    /// The steepest usable incline, atan(mu), radians.
+    pub fn max_incline(&self) -> f64 {
+        self.mu.atan()
+    }
+}
+
+/// Marks every triangle of `mesh` usable, excluded-steep or kept-near-base.
+pub fn characterize(mesh: &mut TerrainMesh, rule: &SlopeRule) {
+    // A hair of tolerance so a surface exactly at atan(mu) counts as usable.
+    let limit = rule.max_incline() + 1e-9;
+    let n = mesh.triangles.len();
+    let steep: Vec<bool> = (0..n).map(|t| mesh.incline(t) > limit).collect();
+    let radius = (rule.keep_radius_fraction * rule.h).max(1e-6);
+    let band = rule.keep_band_fraction * rule.h;
+    let centroid = |t: usize| {
+        let c = mesh.corners(t);
+        [
+            (c[0][0] + c[1][0] + c[2][0]) / 3.0,
+            (c[0][1] + c[1][1] + c[2][1]) / 3.0,
+            (c[0][2] + c[1][2] + c[2][2]) / 3.0,
+        ]
+    };
+    let usable: Vec<[f64; 3]> = (0..n).filter(|&t| !steep[t]).map(centroid).collect();
+    let grid = Buckets::new(&usable, radius);
+    let mut classes = Vec::with_capacity(n);
+    for t in 0..n {
+        if !steep[t] {
+            classes.push(TriangleClass::Usable);
+            continue;
+        }
+        let c = centroid(t);
+        let top = mesh.corners(t).iter().map(|v| v[2]).fold(f64::MIN, f64::max);
+        let kept = grid
+            .lowest_within(&usable, c[0], c[1], radius)
+            .is_some_and(|base| top - base <= band);
+        classes.push(if kept {
+            TriangleClass::KeptNearBase
+        } else {
+            TriangleClass::ExcludedSteep
+        });
+    }
+    mesh.classes = classes;
+}
+
+/// Points bucketed on a square grid of cell `cell` for radius queries.
+struct Buckets {
+    cell: f64,
+    map: std::collections::HashMap<(i64, i64), Vec<usize>>,
+}
+
+impl Buckets {
+    fn new(points: &[[f64; 3]], cell: f64) -> Self {
+        let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
+        for (i, p) in points.iter().enumerate() {
+            map.entry(Self::key(p[0], p[1], cell)).or_default().push(i);
+        }
+        Self { cell, map }
+    }
+
+    fn key(x: f64, y: f64, cell: f64) -> (i64, i64) {
+        ((x / cell).floor() as i64, (y / cell).floor() as i64)
+    }
+
+    /// Lowest z of the points within horizontal distance `r` of (x, y).
+    fn lowest_within(&self, points: &[[f64; 3]], x: f64, y: f64, r: f64) -> Option<f64> {
+        let (kx, ky) = Self::key(x, y, self.cell);
+        let mut best: Option<f64> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &i in self.map.get(&(kx + dx, ky + dy)).into_iter().flatten() {
+                    let p = points[i];
+                    if (p[0] - x).powi(2) + (p[1] - y).powi(2) <= r * r {
+                        best = Some(best.map_or(p[2], |b| b.min(p[2])));
+                    }
+                }
+            }
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generate::generate;
+    use crate::TerrainConfig;
+
+    const RULE: SlopeRule = SlopeRule {
+        mu: 0.5,
+        h: 1.7320508075688772,
+        keep_band_fraction: 0.25,
+        keep_radius_fraction: 1.0,
+    };
+
+    fn ramp(angle: f64) -> TerrainMesh {
+        generate(
+            &TerrainConfig {
+                generator: Some("ramp".into()),
+                ramp_angle_deg: angle,
+                ramp_start_x: 10.0,
+                size_x: 20.0,
+                size_y: 6.0,
+                ..TerrainConfig::default()
+            },
+            &[],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn twenty_degree_ramp_is_usable_with_mu_half() {
+        let mut m = ramp(20.0);
+        characterize(&mut m, &RULE);
+        assert_eq!(m.class_counts(), (m.triangles.len(), 0, 0));
+    }
+
+    #[test]
+    fn thirty_degree_ramp_is_excluded_except_the_band_near_its_base() {
+        let mut m = ramp(30.0);
+        characterize(&mut m, &RULE);
+        let (usable, excluded, kept) = m.class_counts();
+        assert!(usable > 0 && excluded > 0 && kept > 0);
+        let band = RULE.keep_band_fraction * RULE.h;
+        for t in 0..m.triangles.len() {
+            let top = m.corners(t).iter().map(|v| v[2]).fold(f64::MIN, f64::max);
+            let steep = m.incline(t) > 0.5f64.atan();
+            match m.classes[t] {
+                TriangleClass::Usable => assert!(!steep),
+                // The base ground is the flat part at z = 0.
+                TriangleClass::KeptNearBase => assert!(steep && top <= band + 1e-12),
+                TriangleClass::ExcludedSteep => assert!(steep && top > band - 1e-12),
+            }
+        }
+    }
+
+    #[test]
+    fn steep_ground_far_from_any_base_is_excluded() {
+        let mut m = ramp(30.0);
+        let rule = SlopeRule {
+            keep_radius_fraction: 0.01,
+            ..RULE
+        };
+        characterize(&mut m, &rule);
+        assert_eq!(m.class_counts().2, 0);
+    }
+}

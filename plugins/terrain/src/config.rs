@@ -1,0 +1,118 @@
+//! The graph's `[terrain]` section.
+
+use serde::{Deserialize, Serialize};
+
+/// Where the terrain comes from: a seeded generator or a file. Sizes in metres.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TerrainConfig {
+    /// `holes`, `spikes`, `hills`, `flat` or `ramp`; exclusive with `file`.
+    pub generator: Option<String>,
+    /// Path of an `.obj`, `.stl`, `.asc` or `.png` terrain (relative to the graph file);
+    /// exclusive with `generator`.
+    pub file: Option<String>,
+    /// Seed of the generator.
+    pub seed: u64,
+    /// Extent along x, metres (generators).
+    pub size_x: f64,
+    /// Extent along y, metres (generators).
+    pub size_y: f64,
+    /// Grid spacing, metres (generators and PNG heightmaps).
+    pub resolution: f64,
+    /// Amplitude of the rough ground that fills every environment, metres.
+    pub roughness: f64,
+    /// Radius kept free of features around the plan's start and goal, metres.
+    pub clear_radius: f64,
+    /// `holes`: number of large holes.
+    pub large_holes: u32,
+    /// `holes`: number of small holes; `spikes`: number of holes between the spikes.
+    pub small_holes: u32,
+    /// `spikes`: number of spikes.
+    pub spikes: u32,
+    /// `hills`: number of hills.
+    pub hills: u32,
+    /// `hills`: largest incline of a hill flank, degrees (each hill draws its own up to this).
+    pub hill_max_incline_deg: f64,
+    /// `ramp`: incline, degrees.
+    pub ramp_angle_deg: f64,
+    /// `ramp`: x where the incline starts, metres (flat before it).
+    pub ramp_start_x: f64,
+    /// `png`: height of the brightest pixel (65535), metres.
+    pub z_scale: f64,
+}
+
+impl Default for TerrainConfig {
+    fn default() -> Self {
+        Self {
+            generator: None,
+            file: None,
+            seed: 1,
+            size_x: 30.0,
+            size_y: 20.0,
+            resolution: 0.25,
+            roughness: 0.04,
+            clear_radius: 2.5,
+            large_holes: 3,
+            small_holes: 8,
+            spikes: 12,
+            hills: 5,
+            hill_max_incline_deg: 40.0,
+            ramp_angle_deg: 20.0,
+            ramp_start_x: 10.0,
+            z_scale: 1.0,
+        }
+    }
+}
+
+impl TerrainConfig {
+    /// Checks the section for contradictions; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        match (&self.generator, &self.file) {
+            (Some(_), Some(_)) => return Err("give either `generator` or `file`, not both".into()),
+            (None, None) => return Err("give `generator` or `file`".into()),
+            (Some(g), None) if !crate::generate::GENERATORS.contains(&g.as_str()) => {
+                return Err(format!(
+                    "`generator` must be one of {:?}, got {g:?}",
+                    crate::generate::GENERATORS
+                ))
+            }
+            _ => {}
+        }
+        let positive = [
+            ("size_x", self.size_x),
+            ("size_y", self.size_y),
+            ("resolution", self.resolution),
+            ("z_scale", self.z_scale),
+        ];
+        for (name, v) in positive {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("`{name}` must be a positive number, got {v}"));
+            }
+        }
+        if self.resolution > self.size_x.min(self.size_y) {
+            return Err("`resolution` must be smaller than the terrain".into());
+        }
+        let cells = (self.size_x / self.resolution) * (self.size_y / self.resolution);
+        if cells > crate::mesh::MAX_TRIANGLES as f64 / 2.0 {
+            return Err(format!(
+                "{cells:.0} grid cells exceed the cap of {}; use a coarser `resolution`",
+                crate::mesh::MAX_TRIANGLES / 2
+            ));
+        }
+        for (name, v) in [
+            ("roughness", self.roughness),
+            ("clear_radius", self.clear_radius),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("`{name}` must be >= 0, got {v}"));
+            }
+        }
+        if !(0.0..=80.0).contains(&self.ramp_angle_deg) {
+            return Err("`ramp_angle_deg` must be in [0, 80]".into());
+        }
+        if !(0.0..=80.0).contains(&self.hill_max_incline_deg) {
+            return Err("`hill_max_incline_deg` must be in [0, 80]".into());
+        }
+        Ok(())
+    }
+}

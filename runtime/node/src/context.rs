@@ -1,0 +1,317 @@
+//! The per-process node context: spec, parameters, ports, logging and stop handling.
+
+use std::fmt::Debug;
+use std::path::PathBuf;
+use std::rc::Rc;
+use std::time::Duration;
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use serde::de::DeserializeOwned;
+use vtt_schemas::{LogLevel, NodeEvent, NodeEventKind};
+
+use crate::ports::{Counters, Qos, Wakeable};
+use crate::transport::{self, Svc};
+use crate::{Input, NodeSpec, Output, PluginDescriptor, SdkError, SliceInput, SliceOutput};
+
+/// Why [`NodeContext::wait`] returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wake {
+    /// At least one of the inputs announced data.
+    Data,
+    /// The timeout passed without data.
+    Timeout,
+}
+
+/// A running node: its spec, its iceoryx2 node and its link to the launcher.
+pub struct NodeContext {
+    spec: NodeSpec,
+    node: Node<Svc>,
+    status: Publisher<Svc, NodeEvent, ()>,
+    status_notifier: Notifier<Svc>,
+    control: Listener<Svc>,
+    counters: Rc<Counters>,
+}
+
+impl NodeContext {
+    /// Builds the context from the spec file named by [`crate::NODE_SPEC_ENV`].
+    pub fn from_env(descriptor: &PluginDescriptor) -> Result<Self, SdkError> {
+        let path = std::env::var(crate::NODE_SPEC_ENV).map_err(|_| SdkError::NoSpec)?;
+        let text = std::fs::read_to_string(&path).map_err(|e| SdkError::BadSpec {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        let spec: NodeSpec = serde_json::from_str(&text).map_err(|e| SdkError::BadSpec {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
+        if spec.plugin != descriptor.name {
+            return Err(SdkError::BadSpec {
+                path,
+                reason: format!(
+                    "spec is for plugin {:?}, this is {:?}",
+                    spec.plugin, descriptor.name
+                ),
+            });
+        }
+        Self::new(spec)
+    }
+
+    /// Builds the context from a spec (used by [`Self::from_env`] and by in-process tests).
+    pub fn new(spec: NodeSpec) -> Result<Self, SdkError> {
+        set_log_level(LogLevel::Warn.into_iox());
+        let node = transport::create_node(&spec.iox_prefix, &spec.iox_root, &spec.id)?;
+        let status = transport::open_status(&node)?
+            .publisher_builder()
+            .create()
+            .map_err(|e| SdkError::transport("create status publisher", e))?;
+        let status_notifier = transport::open_event(&node, transport::STATUS_SERVICE)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| SdkError::transport("create status notifier", e))?;
+        let control = transport::open_event(&node, transport::CONTROL_SERVICE)?
+            .listener_builder()
+            .create()
+            .map_err(|e| SdkError::transport("create control listener", e))?;
+        Ok(Self {
+            spec,
+            node,
+            status,
+            status_notifier,
+            control,
+            counters: Rc::new(Counters::default()),
+        })
+    }
+
+    /// The node's spec.
+    pub fn spec(&self) -> &NodeSpec {
+        &self.spec
+    }
+
+    /// The node's id in the graph.
+    pub fn id(&self) -> &str {
+        &self.spec.id
+    }
+
+    /// The launch's output directory.
+    pub fn out_dir(&self) -> PathBuf {
+        PathBuf::from(&self.spec.out_dir)
+    }
+
+    /// Parameter `name`, deserialised (the launcher has filled in declared defaults).
+    pub fn param<T: DeserializeOwned>(&self, name: &str) -> Result<T, SdkError> {
+        let v = self.spec.params.get(name).ok_or_else(|| SdkError::Param {
+            name: name.into(),
+            reason: "missing".into(),
+        })?;
+        serde_json::from_value(v.clone()).map_err(|e| SdkError::Param {
+            name: name.into(),
+            reason: e.to_string(),
+        })
+    }
+
+    /// Shared graph section `name` (`robot`, `constraints`, `terrain`, `plan`), deserialised.
+    pub fn section<T: DeserializeOwned>(&self, name: &str) -> Result<T, SdkError> {
+        let v = self
+            .spec
+            .graph
+            .get(name)
+            .cloned()
+            .unwrap_or(serde_json::Value::Object(Default::default()));
+        serde_json::from_value(v).map_err(|e| SdkError::Param {
+            name: format!("[{name}]"),
+            reason: e.to_string(),
+        })
+    }
+
+    fn service_of(&self, port: &str, output: bool) -> Result<String, SdkError> {
+        let map = if output {
+            &self.spec.outputs
+        } else {
+            &self.spec.inputs
+        };
+        map.get(port)
+            .cloned()
+            .ok_or_else(|| SdkError::UnknownPort(port.into()))
+    }
+
+    /// Opens output port `port` for single messages.
+    pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        port: &str,
+        qos: Qos,
+    ) -> Result<Output<T>, SdkError> {
+        let svc = self.service_of(port, true)?;
+        Output::open(&self.node, port, &svc, qos, self.counters.clone())
+    }
+
+    /// Opens input port `port` for single messages.
+    pub fn input<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        port: &str,
+        qos: Qos,
+    ) -> Result<Input<T>, SdkError> {
+        let svc = self.service_of(port, false)?;
+        Input::open(&self.node, port, &svc, qos, self.counters.clone())
+    }
+
+    /// Opens output port `port` for slices with a header.
+    pub fn slice_output<
+        T: Debug + ZeroCopySend + Copy + 'static,
+        H: Debug + ZeroCopySend + Copy + Default + 'static,
+    >(
+        &self,
+        port: &str,
+        qos: Qos,
+    ) -> Result<SliceOutput<T, H>, SdkError> {
+        let svc = self.service_of(port, true)?;
+        SliceOutput::open(&self.node, port, &svc, qos, self.counters.clone())
+    }
+
+    /// Opens input port `port` for slices with a header.
+    pub fn slice_input<
+        T: Debug + ZeroCopySend + Copy + 'static,
+        H: Debug + ZeroCopySend + Copy + Default + 'static,
+    >(
+        &self,
+        port: &str,
+        qos: Qos,
+    ) -> Result<SliceInput<T, H>, SdkError> {
+        let svc = self.service_of(port, false)?;
+        SliceInput::open(&self.node, port, &svc, qos, self.counters.clone())
+    }
+
+    /// Sleeps until one of `inputs` announces data, the timeout passes, or a stop is requested
+    /// (launcher control event, SIGINT or SIGTERM: then `Err(StopRequested)`).
+    pub fn wait(
+        &self,
+        inputs: &[&dyn Wakeable],
+        timeout: Option<Duration>,
+    ) -> Result<Wake, SdkError> {
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<Svc>()
+            .map_err(|e| SdkError::transport("create waitset", e))?;
+        let control_guard = waitset
+            .attach_notification(&self.control)
+            .map_err(|e| SdkError::transport("attach control", e))?;
+        let mut guards = Vec::with_capacity(inputs.len());
+        for i in inputs {
+            guards.push(
+                waitset
+                    .attach_notification(i.listener())
+                    .map_err(|e| SdkError::transport(&format!("attach {}", i.port()), e))?,
+            );
+        }
+        let mut stop = false;
+        let mut data = false;
+        let on_event = |id: WaitSetAttachmentId<Svc>| {
+            if id.has_event_from(&control_guard) {
+                stop |= drain(&self.control);
+            }
+            for (g, i) in guards.iter().zip(inputs) {
+                if id.has_event_from(g) {
+                    drain(i.listener());
+                    data = true;
+                }
+            }
+            CallbackProgression::Continue
+        };
+        let result = match timeout {
+            Some(t) => waitset.wait_and_process_once_with_timeout(on_event, t),
+            None => waitset.wait_and_process_once(on_event),
+        }
+        .map_err(|e| SdkError::transport("wait", e))?;
+        match result {
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
+                Err(SdkError::StopRequested)
+            }
+            _ if stop => Err(SdkError::StopRequested),
+            _ if data => Ok(Wake::Data),
+            _ => Ok(Wake::Timeout),
+        }
+    }
+
+    /// True when a stop has been requested (non-blocking; for long computations to poll
+    /// between iterations).
+    pub fn stop_requested(&self) -> bool {
+        drain(&self.control) || self.node.wait(Duration::ZERO).is_err()
+    }
+
+    /// Serves until the launcher asks the node to stop (for service nodes whose work is done).
+    pub fn wait_for_stop(&self) -> Result<(), SdkError> {
+        loop {
+            match self.wait(&[], None) {
+                Err(SdkError::StopRequested) => return Ok(()),
+                Err(e) => return Err(e),
+                Ok(_) => continue,
+            }
+        }
+    }
+
+    fn event(&self, kind: NodeEventKind, level: LogLevel, text: &str) {
+        let mut e = NodeEvent::new(kind, level, text).with_node_id(&self.spec.id);
+        e.msgs_in = self.counters.msgs_in.get();
+        e.msgs_out = self.counters.msgs_out.get();
+        // Reporting must never take a node down: a launcher that has gone away is noticed
+        // through the parent-death signal, not here.
+        if self.status.send_copy(e).is_ok() {
+            let _ = self.status_notifier.notify();
+        }
+    }
+
+    /// Logs `text` at `level` to stderr (the node's log file) and to the launcher.
+    pub fn log(&self, level: LogLevel, text: &str) {
+        eprintln!("[{}] {}", level.name(), text);
+        self.event(NodeEventKind::Log, level, text);
+    }
+
+    /// Logs at info level.
+    pub fn info(&self, text: &str) {
+        self.log(LogLevel::Info, text);
+    }
+
+    /// Logs at warn level.
+    pub fn warn(&self, text: &str) {
+        self.log(LogLevel::Warn, text);
+    }
+
+    /// Tells the launcher this node's products are published (service nodes).
+    pub fn ready(&self) {
+        self.event(NodeEventKind::Ready, LogLevel::Info, "ready");
+    }
+
+    pub(crate) fn done(&self) {
+        self.event(NodeEventKind::Done, LogLevel::Info, "done");
+    }
+
+    pub(crate) fn failed(&self, why: &str) {
+        eprintln!("[ERROR] {why}");
+        self.event(NodeEventKind::Failed, LogLevel::Error, why);
+    }
+}
+
+/// Empties a listener's pending events; true when a stop event was among them.
+fn drain(listener: &Listener<Svc>) -> bool {
+    let mut stop = false;
+    let _ = listener.try_wait(|a| stop |= a.id.as_value() == transport::STOP_EVENT);
+    stop
+}
+
+trait IntoIox {
+    fn into_iox(self) -> iceoryx2::prelude::LogLevel;
+}
+
+impl IntoIox for LogLevel {
+    fn into_iox(self) -> iceoryx2::prelude::LogLevel {
+        match self {
+            LogLevel::Debug => iceoryx2::prelude::LogLevel::Debug,
+            LogLevel::Info => iceoryx2::prelude::LogLevel::Info,
+            LogLevel::Warn => iceoryx2::prelude::LogLevel::Warn,
+            LogLevel::Error => iceoryx2::prelude::LogLevel::Error,
+        }
+    }
+}

@@ -1,0 +1,69 @@
+//! The vtt node SDK: everything a plugin process needs to take part in a graph.
+//!
+//! A plugin binary is a thin `main` that calls [`run`] with its [`PluginDescriptor`] and a body.
+//! [`run`] answers `--describe` (the launcher and `vtt plugins` read the descriptor as JSON),
+//! reads the [`NodeSpec`] the launcher wrote (path in the `VTT_NODE_SPEC` environment
+//! variable), connects to the launch's private iceoryx2 namespace and hands the body a
+//! [`NodeContext`] with typed ports, parameters, logging and stop handling. A failing body is
+//! reported to the launcher before the process exits non-zero.
+
+mod context;
+mod descriptor;
+mod error;
+mod ports;
+mod spec;
+pub mod transport;
+
+pub use context::{NodeContext, Wake};
+pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl};
+pub use error::SdkError;
+pub use ports::{Input, Output, Qos, SliceInput, SliceOutput, Wakeable};
+pub use spec::{NodeSpec, NODE_SPEC_ENV};
+pub use vtt_schemas as schemas;
+
+use std::process::ExitCode;
+
+/// Runs a plugin: `--describe` prints the descriptor as JSON; otherwise the node is built from
+/// its spec and `body` runs. Errors are logged, reported as a `Failed` event and turn into exit
+/// code 1; a stop request from the launcher is a clean exit (0).
+pub fn run<F>(descriptor: PluginDescriptor, body: F) -> ExitCode
+where
+    F: FnOnce(&mut NodeContext) -> Result<(), Box<dyn std::error::Error>>,
+{
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "--describe") {
+        match serde_json::to_string_pretty(&descriptor) {
+            Ok(s) => {
+                println!("{s}");
+                return ExitCode::SUCCESS;
+            }
+            Err(e) => {
+                eprintln!("{}: cannot serialise descriptor: {e}", descriptor.name);
+                return ExitCode::FAILURE;
+            }
+        }
+    }
+    let mut ctx = match NodeContext::from_env(&descriptor) {
+        Ok(c) => c,
+        Err(e) => {
+            eprintln!("[ERROR] {}: {e}", descriptor.name);
+            return ExitCode::FAILURE;
+        }
+    };
+    match body(&mut ctx) {
+        Ok(()) => {
+            ctx.done();
+            ExitCode::SUCCESS
+        }
+        Err(e) => match e.downcast_ref::<SdkError>() {
+            Some(SdkError::StopRequested) => {
+                ctx.done();
+                ExitCode::SUCCESS
+            }
+            _ => {
+                ctx.failed(&e.to_string());
+                ExitCode::FAILURE
+            }
+        },
+    }
+}

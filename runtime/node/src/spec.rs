@@ -1,0 +1,34 @@
+//! The node spec: what the launcher tells one node process (written as JSON, path in
+//! [`NODE_SPEC_ENV`]).
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Serialize};
+
+/// Environment variable holding the path of the node's spec file.
+pub const NODE_SPEC_ENV: &str = "VTT_NODE_SPEC";
+
+/// Everything one node needs to run in a launch.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct NodeSpec {
+    /// Node id in the graph (`terrain`, `statics`, ...).
+    pub id: String,
+    /// Plugin name.
+    pub plugin: String,
+    /// iceoryx2 file prefix of this launch (isolates concurrent launches).
+    pub iox_prefix: String,
+    /// iceoryx2 root directory of this launch.
+    pub iox_root: String,
+    /// Output directory of the launch; a node writes its products here.
+    pub out_dir: String,
+    /// The node's parameters, declaration defaults filled in.
+    pub params: BTreeMap<String, serde_json::Value>,
+    /// The graph's shared sections (`robot`, `constraints`, `terrain`, `plan`) as JSON.
+    pub graph: BTreeMap<String, serde_json::Value>,
+    /// Input port name -> service name.
+    pub inputs: BTreeMap<String, String>,
+    /// Output port name -> service name.
+    pub outputs: BTreeMap<String, String>,
+    /// Directory that relative file paths in the graph are resolved against.
+    pub graph_dir: String,
+}

@@ -1,0 +1,100 @@
+//! The launch's private iceoryx2 namespace and the services every graph has.
+//!
+//! Each launch gets its own file prefix (`vtt<pid>_<nonce>_`, shared memory in /dev/shm) and its
+//! own root directory (`/tmp/vtt-iox2/<pid>_<nonce>`), so two launches on one machine never see
+//! each other's services, and the launcher can remove everything of a launch, including what a
+//! SIGKILLed node left, by prefix.
+
+use iceoryx2::prelude::*;
+use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
+use vtt_schemas::{SCHEMA_ATTRIBUTE, SCHEMA_VERSION};
+
+use crate::SdkError;
+
+/// The iceoryx2 service flavour used everywhere: inter-process, shared memory.
+pub type Svc = ipc::Service;
+
+/// Service on which every node publishes its [`vtt_schemas::NodeEvent`]s to the launcher.
+pub const STATUS_SERVICE: &str = "vtt/status";
+/// Event service on which the launcher asks every node to stop.
+pub const CONTROL_SERVICE: &str = "vtt/control";
+/// Event id of a stop request on [`CONTROL_SERVICE`].
+pub const STOP_EVENT: usize = 1;
+/// Upper bound of nodes (processes, the launcher included) in one launch.
+pub const MAX_GRAPH_NODES: usize = 64;
+
+/// The iceoryx2 configuration of one launch.
+pub fn config(prefix: &str, root: &str) -> Result<Config, SdkError> {
+    let mut cfg = Config::default();
+    cfg.global.prefix = FileName::new(prefix.as_bytes())
+        .map_err(|e| SdkError::transport(&format!("bad iceoryx2 prefix {prefix:?}"), e))?;
+    let root_path = Path::new(root.as_bytes())
+        .map_err(|e| SdkError::transport(&format!("bad iceoryx2 root {root:?}"), e))?;
+    cfg.global.set_root_path(&root_path);
+    Ok(cfg)
+}
+
+/// Creates an iceoryx2 node of the launch named `name`.
+pub fn create_node(prefix: &str, root: &str, name: &str) -> Result<Node<Svc>, SdkError> {
+    let cfg = config(prefix, root)?;
+    let node_name =
+        NodeName::new(name).map_err(|e| SdkError::transport(&format!("node name {name:?}"), e))?;
+    NodeBuilder::new()
+        .name(&node_name)
+        .config(&cfg)
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<Svc>()
+        .map_err(|e| SdkError::transport("create iceoryx2 node", e))
+}
+
+/// The schema-version attribute every vtt service is created with and opened against.
+pub fn schema_verifier() -> Result<AttributeVerifier, SdkError> {
+    let key = AttributeKey::new(SCHEMA_ATTRIBUTE.as_bytes())
+        .map_err(|e| SdkError::transport("schema attribute key", e))?;
+    let value = AttributeValue::new(SCHEMA_VERSION.to_string().as_bytes())
+        .map_err(|e| SdkError::transport("schema attribute value", e))?;
+    AttributeVerifier::new()
+        .require(&key, &value)
+        .map_err(|e| SdkError::transport("schema attribute", e))
+}
+
+/// Parses a service name.
+pub fn service_name(name: &str) -> Result<ServiceName, SdkError> {
+    ServiceName::new(name).map_err(|e| SdkError::transport(&format!("service name {name:?}"), e))
+}
+
+/// Opens (or creates) the event service that wakes readers of `name`.
+pub fn open_event(
+    node: &Node<Svc>,
+    name: &str,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, SdkError> {
+    node.service_builder(&service_name(name)?)
+        .event()
+        .max_notifiers(MAX_GRAPH_NODES)
+        .max_listeners(MAX_GRAPH_NODES)
+        .max_nodes(MAX_GRAPH_NODES)
+        .open_or_create_with_attributes(&schema_verifier()?)
+        .map_err(|e| SdkError::transport(&format!("open event service {name:?}"), e))
+}
+
+/// Opens (or creates) the launch-wide status service.
+pub fn open_status(
+    node: &Node<Svc>,
+) -> Result<
+    iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+        Svc,
+        vtt_schemas::NodeEvent,
+        (),
+    >,
+    SdkError,
+> {
+    node.service_builder(&service_name(STATUS_SERVICE)?)
+        .publish_subscribe::<vtt_schemas::NodeEvent>()
+        .max_publishers(MAX_GRAPH_NODES)
+        .max_subscribers(4)
+        .max_nodes(MAX_GRAPH_NODES)
+        .subscriber_max_buffer_size(1024)
+        .history_size(0)
+        .open_or_create_with_attributes(&schema_verifier()?)
+        .map_err(|e| SdkError::transport("open status service", e))
+}

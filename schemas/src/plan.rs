@@ -1,0 +1,123 @@
+//! Planning messages: requests, support polygons, poses and trajectory frames.
+
+use iceoryx2_bb_derive_macros::ZeroCopySend;
+use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
+
+use crate::{MAX_MEMBERS, MAX_NODES};
+
+/// A planning problem: roll from `start` to `goal` (ground-plane points, world frame, metres).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("vtt::PlanRequest")]
+pub struct PlanRequest {
+    /// [`crate::SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// Start point [x, y] in metres; the robot starts in its nominal pose around it.
+    pub start: [f64; 2],
+    /// Goal point [x, y] in metres; planning ends when a support polygon contains it.
+    pub goal: [f64; 2],
+    /// Seed of every random choice of the planner (same seed, same plan).
+    pub seed: u64,
+}
+
+/// Positions of the robot's nodes, world frame, metres, z up. Node `i` is `nodes[i]`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("vtt::Pose")]
+pub struct Pose {
+    /// Node positions [x, y, z] in metres.
+    pub nodes: [[f64; 3]; MAX_NODES],
+}
+
+/// One support polygon of the PRT tree (paper eq. 7) with its nominal pose.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("vtt::SupportPolygon")]
+pub struct SupportPolygon {
+    /// [`crate::SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Id of this polygon in its tree (0 for the start polygon).
+    pub id: u32,
+    /// Id of the parent polygon, [`crate::NO_ID`] for the start polygon.
+    pub parent_id: u32,
+    /// 1 when this polygon belongs to the final sequence S, 0 for a tree polygon.
+    pub in_sequence: u32,
+    /// Position of this polygon in S (0-based) when `in_sequence` is 1, else 0.
+    pub sequence_index: u32,
+    /// Number of polygons in S when `in_sequence` is 1, else 0.
+    pub sequence_len: u32,
+    /// The three feet [x, y, z] in metres, on the terrain.
+    pub feet: [[f64; 3]; 3],
+    /// Robot node standing on each foot (indices into the pose).
+    pub node_ids: [u32; 3],
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// Nominal pose standing on this polygon (paper FindPose).
+    pub pose: Pose,
+}
+
+/// Phase of the one-step rolling motion primitive (paper Sec. III-A).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Phase {
+    /// Centre of mass moves toward the shared edge.
+    Moving = 0,
+    /// The front node is brought down to its landing point.
+    Landing = 1,
+    /// Four ground nodes; the centre of mass moves into the next polygon.
+    Transient = 2,
+    /// Back to the nominal pose on the new polygon.
+    Returning = 3,
+}
+
+impl Phase {
+    /// Decodes the wire value; `None` for an unknown code.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        match v {
+            0 => Some(Self::Moving),
+            1 => Some(Self::Landing),
+            2 => Some(Self::Transient),
+            3 => Some(Self::Returning),
+            _ => None,
+        }
+    }
+
+    /// Lower-case name used in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Moving => "moving",
+            Self::Landing => "landing",
+            Self::Transient => "transient",
+            Self::Returning => "returning",
+        }
+    }
+}
+
+/// One frame of the node trajectory.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("vtt::TrajectoryFrame")]
+pub struct TrajectoryFrame {
+    /// [`crate::SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Index of the rolling step (pair S_i, S_i+1) this frame belongs to.
+    pub step: u32,
+    /// [`Phase`] code.
+    pub phase: u32,
+    /// Bit i set when node i is a ground node in this frame.
+    pub ground_mask: u32,
+    /// Time since the start of the trajectory, seconds.
+    pub t: f64,
+    /// Node positions.
+    pub pose: Pose,
+    /// Member lengths in metres, in the robot's member order.
+    pub lengths: [f64; MAX_MEMBERS],
+    /// Member axial forces in newtons, tension positive.
+    pub member_forces: [f64; MAX_MEMBERS],
+    /// 1 on the last frame of the trajectory, else 0.
+    pub last: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+}
