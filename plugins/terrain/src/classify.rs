@@ -65,7 +65,11 @@ pub fn characterize(mesh: &mut TerrainMesh, rule: &SlopeRule) {
             continue;
         }
         let c = centroid(t);
-        let top = mesh.corners(t).iter().map(|v| v[2]).fold(f64::MIN, f64::max);
+        let top = mesh
+            .corners(t)
+            .iter()
+            .map(|v| v[2])
+            .fold(f64::MIN, f64::max);
         let kept = grid
             .lowest_within(&usable, c[0], c[1], radius)
             .is_some_and(|base| top - base <= band);

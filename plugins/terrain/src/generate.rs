@@ -29,9 +29,21 @@ const PLACEMENT_ATTEMPTS: usize = 64;
 
 #[derive(Debug, Clone, Copy)]
 enum Feature {
-    Hole { c: [f64; 2], r: f64, depth: f64 },
-    Spike { c: [f64; 2], r: f64, height: f64 },
-    Hill { c: [f64; 2], sigma: f64, height: f64 },
+    Hole {
+        c: [f64; 2],
+        r: f64,
+        depth: f64,
+    },
+    Spike {
+        c: [f64; 2],
+        r: f64,
+        height: f64,
+    },
+    Hill {
+        c: [f64; 2],
+        sigma: f64,
+        height: f64,
+    },
 }
 
 impl Feature {

@@ -67,10 +67,9 @@ fn load_obj(path: &Path) -> Loaded {
         single_index: true,
         ..Default::default()
     };
-    let (models, _) = tobj::load_obj_buf(&mut reader, &opts, |_| {
-        Err(tobj::LoadError::GenericFailure)
-    })
-    .map_err(|e| format!("not a valid OBJ file: {e}"))?;
+    let (models, _) =
+        tobj::load_obj_buf(&mut reader, &opts, |_| Err(tobj::LoadError::GenericFailure))
+            .map_err(|e| format!("not a valid OBJ file: {e}"))?;
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
     for m in &models {
@@ -79,7 +78,10 @@ fn load_obj(path: &Path) -> Loaded {
         if vertices.len() + p.len() / 3 > MAX_VERTICES {
             return Err(format!("more than {MAX_VERTICES} vertices"));
         }
-        vertices.extend(p.chunks_exact(3).map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]));
+        vertices.extend(
+            p.chunks_exact(3)
+                .map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]),
+        );
         for t in m.mesh.indices.chunks_exact(3) {
             triangles.push([base + t[0], base + t[1], base + t[2]]);
         }
@@ -98,7 +100,9 @@ fn load_stl(path: &Path) -> Loaded {
         let binary_len = 84 + 50 * count;
         if binary_len == len {
             if count as usize > MAX_TRIANGLES {
-                return Err(format!("{count} triangles exceed the cap of {MAX_TRIANGLES}"));
+                return Err(format!(
+                    "{count} triangles exceed the cap of {MAX_TRIANGLES}"
+                ));
             }
         } else if !is_ascii {
             return Err(format!(
@@ -153,7 +157,12 @@ fn load_asc(path: &Path) -> Loaded {
         let Some(first) = words.peek().copied() else {
             continue;
         };
-        if expected.is_none() && first.chars().next().is_some_and(|c| c.is_ascii_alphabetic()) {
+        if expected.is_none()
+            && first
+                .chars()
+                .next()
+                .is_some_and(|c| c.is_ascii_alphabetic())
+        {
             let key = first.to_ascii_lowercase();
             words.next();
             let v: f64 = words
@@ -202,7 +211,10 @@ fn load_asc(path: &Path) -> Loaded {
             nr
         ));
     }
-    let cell = header.get("cellsize").copied().ok_or("header lacks `cellsize`")?;
+    let cell = header
+        .get("cellsize")
+        .copied()
+        .ok_or("header lacks `cellsize`")?;
     if !(cell.is_finite() && cell > 0.0) {
         return Err(format!("cellsize must be positive, got {cell}"));
     }
@@ -230,7 +242,13 @@ fn load_asc(path: &Path) -> Loaded {
     for r in (0..nr).rev() {
         heights.extend_from_slice(&values[r * nc..(r + 1) * nc]);
     }
-    Ok(TerrainMesh::from_heightmap(nc, nr, cell, [x0, y0], &heights))
+    Ok(TerrainMesh::from_heightmap(
+        nc,
+        nr,
+        cell,
+        [x0, y0],
+        &heights,
+    ))
 }
 
 /// Grayscale PNG heightmap: z = value / max * `z_scale`, `resolution` metres per pixel, image
@@ -267,16 +285,33 @@ fn load_png(path: &Path, resolution: f64, z_scale: f64) -> Loaded {
         ),
         png::BitDepth::Eight => (
             255.0,
-            buf[..frame.buffer_size()].iter().map(|&b| b as f64).collect(),
+            buf[..frame.buffer_size()]
+                .iter()
+                .map(|&b| b as f64)
+                .collect(),
         ),
         d => return Err(format!("unsupported bit depth {d:?} (use 16 or 8)")),
     };
     if samples.len() != w * h {
-        return Err(format!("expected {} samples, decoded {}", w * h, samples.len()));
+        return Err(format!(
+            "expected {} samples, decoded {}",
+            w * h,
+            samples.len()
+        ));
     }
     let mut heights = Vec::with_capacity(w * h);
     for r in (0..h).rev() {
-        heights.extend(samples[r * w..(r + 1) * w].iter().map(|v| v / max * z_scale));
+        heights.extend(
+            samples[r * w..(r + 1) * w]
+                .iter()
+                .map(|v| v / max * z_scale),
+        );
     }
-    Ok(TerrainMesh::from_heightmap(w, h, resolution, [0.0, 0.0], &heights))
+    Ok(TerrainMesh::from_heightmap(
+        w,
+        h,
+        resolution,
+        [0.0, 0.0],
+        &heights,
+    ))
 }

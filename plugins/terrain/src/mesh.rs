@@ -3,7 +3,9 @@
 use std::io::Write;
 use std::path::Path;
 
-use vtt_schemas::{TerrainMeshHeader, TerrainTriangle, TerrainVertex, TriangleClass, SCHEMA_VERSION};
+use vtt_schemas::{
+    TerrainMeshHeader, TerrainTriangle, TerrainVertex, TriangleClass, SCHEMA_VERSION,
+};
 
 use crate::TerrainError;
 
@@ -53,7 +55,10 @@ impl TerrainMesh {
         if triangles.is_empty() {
             return Err(TerrainError::Mesh("no triangles".into()));
         }
-        if let Some(i) = vertices.iter().position(|v| v.iter().any(|c| !c.is_finite())) {
+        if let Some(i) = vertices
+            .iter()
+            .position(|v| v.iter().any(|c| !c.is_finite()))
+        {
             return Err(TerrainError::Mesh(format!(
                 "vertex {i} is not finite: {:?}",
                 vertices[i]

@@ -176,16 +176,20 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Wakeable for Input<T> {
 }
 
 /// Writer of slices of `T` with a user header `H` (e.g. the terrain mesh).
-pub struct SliceOutput<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + 'static>
-{
+pub struct SliceOutput<
+    T: Debug + ZeroCopySend + Copy + 'static,
+    H: Debug + ZeroCopySend + Copy + 'static,
+> {
     port: String,
     publisher: Publisher<Svc, [T], H>,
     notifier: Notifier<Svc>,
     counters: Rc<Counters>,
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + Default + 'static>
-    SliceOutput<T, H>
+impl<
+        T: Debug + ZeroCopySend + Copy + 'static,
+        H: Debug + ZeroCopySend + Copy + Default + 'static,
+    > SliceOutput<T, H>
 {
     pub(crate) fn open(
         node: &Node<Svc>,
@@ -236,16 +240,20 @@ impl<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + 
 }
 
 /// Reader of slices of `T` with a user header `H`.
-pub struct SliceInput<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + 'static>
-{
+pub struct SliceInput<
+    T: Debug + ZeroCopySend + Copy + 'static,
+    H: Debug + ZeroCopySend + Copy + 'static,
+> {
     port: String,
     subscriber: Subscriber<Svc, [T], H>,
     listener: Listener<Svc>,
     counters: Rc<Counters>,
 }
 
-impl<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + Default + 'static>
-    SliceInput<T, H>
+impl<
+        T: Debug + ZeroCopySend + Copy + 'static,
+        H: Debug + ZeroCopySend + Copy + Default + 'static,
+    > SliceInput<T, H>
 {
     pub(crate) fn open(
         node: &Node<Svc>,

@@ -1,1 +1,158 @@
-fn main() {}
+//! `vtt`: the command-line front of the runtime. Everything it does lives in the `vtt` library.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use vtt::check::check;
+use vtt::graph::Graph;
+use vtt::launch::{launch, LaunchOptions};
+use vtt::registry;
+
+#[derive(Parser)]
+#[command(
+    name = "vtt",
+    version,
+    about = "Locomotion planning runtime for truss robots"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// List every built-in plugin: name, ports (name, message type), params.
+    Plugins {
+        /// Print the descriptors as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Validate a graph without running it.
+    Check {
+        /// The graph file (TOML).
+        graph: PathBuf,
+        /// Override a field: `key=value` (value as TOML), nodes by id: `node.<id>.<field>`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+    },
+    /// Check a graph, run it, and write its products and summary.json into --out.
+    Launch {
+        /// The graph file (TOML).
+        graph: PathBuf,
+        /// Output directory (default: out/<graph name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a field: `key=value` (value as TOML), nodes by id: `node.<id>.<field>`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Do not echo node log lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+}
+
+fn load_checked(graph: &PathBuf, set: &[String]) -> Result<vtt::check::CheckedGraph, ExitCode> {
+    let g = Graph::load(graph, set).map_err(|e| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    })?;
+    check(g).map_err(|errors| {
+        for e in &errors {
+            eprintln!("error: {e}");
+        }
+        eprintln!("{}: {} error(s)", graph.display(), errors.len());
+        ExitCode::from(2)
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Cmd::Plugins { json } => {
+            let mut ok = true;
+            let mut all = Vec::new();
+            for (name, d) in registry::builtins() {
+                match d {
+                    Ok(d) if json => all.push(d),
+                    Ok(d) => print!("{}\n", registry::render(&d)),
+                    Err(e) => {
+                        ok = false;
+                        eprintln!("{name}: {e}");
+                    }
+                }
+            }
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&all).expect("descriptors serialise")
+                );
+            }
+            if ok {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
+        Cmd::Check { graph, set } => match load_checked(&graph, &set) {
+            Ok(cg) => {
+                println!(
+                    "{}: ok ({} nodes: {})",
+                    graph.display(),
+                    cg.nodes.len(),
+                    cg.nodes
+                        .iter()
+                        .map(|n| format!("{}={}", n.entry.id, n.descriptor.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+                ExitCode::SUCCESS
+            }
+            Err(code) => code,
+        },
+        Cmd::Launch {
+            graph,
+            out,
+            set,
+            quiet,
+        } => {
+            let cg = match load_checked(&graph, &set) {
+                Ok(cg) => cg,
+                Err(code) => return code,
+            };
+            let out_dir = out.unwrap_or_else(|| {
+                PathBuf::from("out").join(graph.file_stem().unwrap_or_default())
+            });
+            let opts = LaunchOptions {
+                out_dir: out_dir.clone(),
+                echo: !quiet,
+            };
+            match launch(&cg, &opts) {
+                Ok(r) if r.success => {
+                    println!(
+                        "vtt: {} finished in {:.2} s; outputs in {}",
+                        graph.display(),
+                        r.wall_s,
+                        out_dir.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Ok(r) => {
+                    eprintln!("vtt: {}", r.error.as_deref().unwrap_or("launch failed"));
+                    if let Some(n) = r.failed_node.as_ref().and_then(|id| r.nodes.get(id)) {
+                        eprintln!("vtt: last log lines of that node ({}):", n.log_file);
+                        for l in &n.last_log {
+                            eprintln!("  | {l}");
+                        }
+                    }
+                    eprintln!("vtt: summary in {}", out_dir.join("summary.json").display());
+                    ExitCode::FAILURE
+                }
+                Err(e) => {
+                    eprintln!("vtt: cannot launch: {e}");
+                    ExitCode::FAILURE
+                }
+            }
+        }
+    }
+}
