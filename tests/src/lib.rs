@@ -1,1 +1,148 @@
-//! Integration tests live in `tests/`.
+//! Shared helpers of the end-to-end tests: where the built binaries are, running `vtt`, and
+//! reading what a launch left.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+/// The workspace root.
+pub fn workspace() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ sits in the workspace")
+        .to_path_buf()
+}
+
+/// The directory holding `vtt` and every plugin, built once per test process with the same
+/// profile as the tests (so `cargo test --release` tests release binaries).
+pub fn bin_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let exe = std::env::current_exe().expect("test exe");
+        // target/<profile>/deps/<test>
+        let dir = exe
+            .parent()
+            .and_then(Path::parent)
+            .expect("target/<profile>")
+            .to_path_buf();
+        let release = dir.file_name().is_some_and(|n| n == "release");
+        let mut cmd = Command::new(env!("CARGO"));
+        cmd.current_dir(workspace())
+            .args(["build", "--workspace", "--bins"]);
+        if release {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().expect("run cargo build");
+        assert!(
+            status.success(),
+            "cargo build of the workspace binaries failed"
+        );
+        dir
+    })
+}
+
+/// A `vtt` command.
+pub fn vtt() -> Command {
+    Command::new(bin_dir().join("vtt"))
+}
+
+/// Runs `vtt args...` in the workspace and returns its output.
+pub fn run_vtt(args: &[&str]) -> Output {
+    vtt()
+        .current_dir(workspace())
+        .args(args)
+        .output()
+        .expect("run vtt")
+}
+
+/// A fresh empty directory under the target dir for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = workspace().join("target").join("test-scratch").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+/// Parses a JSON file.
+pub fn read_json(path: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Entries of /dev/shm and of the iceoryx2 root parent that belong to vtt launches.
+pub fn vtt_files() -> Vec<String> {
+    let mut out = Vec::new();
+    for dir in ["/dev/shm", "/tmp/vtt-iox2"] {
+        if let Ok(rd) = std::fs::read_dir(dir) {
+            for e in rd.flatten() {
+                let n = e.file_name().to_string_lossy().to_string();
+                if dir != "/dev/shm" || n.starts_with("vtt") {
+                    out.push(format!("{dir}/{n}"));
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Files of the launch with iceoryx2 `prefix` (read from its summary.json).
+pub fn files_of_prefix(prefix: &str) -> Vec<String> {
+    let pid_nonce = prefix.trim_start_matches("vtt").trim_end_matches('_');
+    vtt_files()
+        .into_iter()
+        .filter(|f| f.contains(prefix) || f.ends_with(pid_nonce))
+        .collect()
+}
+
+/// Live (not zombie) pids whose environment contains `needle`.
+fn pids_with_env(needle: &str) -> Vec<u32> {
+    let mut out = Vec::new();
+    let me = std::process::id();
+    let Ok(rd) = std::fs::read_dir("/proc") else {
+        return out;
+    };
+    for e in rd.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else {
+            continue;
+        };
+        if pid == me {
+            continue;
+        }
+        let Ok(env) = std::fs::read(e.path().join("environ")) else {
+            continue;
+        };
+        if String::from_utf8_lossy(&env).contains(needle) && is_alive(pid) {
+            out.push(pid);
+        }
+    }
+    out
+}
+
+/// Node processes of the launch whose iceoryx2 prefix is `prefix` (their spec files live in
+/// that launch's root directory).
+pub fn processes_of_prefix(prefix: &str) -> Vec<u32> {
+    let pid_nonce = prefix.trim_start_matches("vtt").trim_end_matches('_');
+    pids_with_env(&format!("/tmp/vtt-iox2/{pid_nonce}/"))
+}
+
+/// The pid of node `id` of the launch run by launcher `launcher`, if it is alive.
+pub fn node_pid(launcher: u32, id: &str) -> Option<u32> {
+    pids_with_env(&format!("/tmp/vtt-iox2/{launcher}_"))
+        .into_iter()
+        .find(|&p| {
+            std::fs::read(format!("/proc/{p}/environ"))
+                .map(|e| String::from_utf8_lossy(&e).contains(&format!("/specs/{id}.json")))
+                .unwrap_or(false)
+        })
+}
+
+/// True while `pid` exists and is not a zombie.
+pub fn is_alive(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .map(|s| {
+            !s.rsplit(')')
+                .next()
+                .is_some_and(|r| r.trim_start().starts_with('Z'))
+        })
+        .unwrap_or(false)
+}

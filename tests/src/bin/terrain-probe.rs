@@ -1,0 +1,69 @@
+//! `terrain-probe`: a test plugin (run through `exec`) that receives the terrain over
+//! iceoryx2 like any planner would, writes what it got to `<out>/probe.json`, optionally holds
+//! for a while (so tests can kill or interrupt a running graph) and fails on request.
+
+use std::time::Duration;
+
+use vtt_node::{Lifetime, ParamDecl, PluginDescriptor, PortDecl};
+use vtt_schemas::{wire_type_name, TerrainTriangle, TerrainVertex};
+
+fn descriptor() -> PluginDescriptor {
+    PluginDescriptor {
+        name: "terrain-probe".into(),
+        kind: "test".into(),
+        summary: "test plugin: receives the terrain and reports it".into(),
+        lifetime: Lifetime::Task,
+        inputs: vec![
+            PortDecl::topic(
+                "vertices",
+                wire_type_name::<TerrainVertex>(),
+                "terrain vertices",
+            ),
+            PortDecl::topic(
+                "triangles",
+                wire_type_name::<TerrainTriangle>(),
+                "terrain triangles",
+            ),
+        ],
+        outputs: vec![],
+        params: vec![
+            ParamDecl::float(
+                "hold_seconds",
+                0.0,
+                0.0,
+                3600.0,
+                "time to stay alive after receiving, s",
+            ),
+            ParamDecl::bool("fail", false, "fail (exit non-zero) after holding"),
+        ],
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    vtt_node::run(descriptor(), |ctx| {
+        let mesh = vtt_terrain::plugin::receive(ctx, Duration::from_secs(20))?;
+        let (usable, excluded, kept) = mesh.class_counts();
+        let report = serde_json::json!({
+            "vertices": mesh.vertices.len(),
+            "triangles": mesh.triangles.len(),
+            "usable": usable,
+            "excluded": excluded,
+            "kept": kept,
+            "bounds": mesh.bounds(),
+        });
+        std::fs::write(ctx.out_dir().join("probe.json"), report.to_string())?;
+        ctx.info(&format!(
+            "probe: received {} triangles",
+            mesh.triangles.len()
+        ));
+        let hold: f64 = ctx.param("hold_seconds")?;
+        if hold > 0.0 {
+            // Sleeps on the stop signal, not in a poll loop.
+            ctx.wait(&[], Some(Duration::from_secs_f64(hold)))?;
+        }
+        if ctx.param::<bool>("fail")? {
+            return Err("probe asked to fail".into());
+        }
+        Ok(())
+    })
+}
