@@ -19,6 +19,11 @@ pub struct RobotConfig {
     pub member_diameter: f64,
     /// Gravity, m/s^2.
     pub gravity: f64,
+    /// Number of nodes of the truss.
+    pub node_count: usize,
+    /// Members as node index pairs; empty means the octahedron (every pair of the six nodes
+    /// except the opposite pairs (0,3), (1,4), (2,5)).
+    pub members: Vec<[usize; 2]>,
 }
 
 impl Default for RobotConfig {
@@ -30,6 +35,8 @@ impl Default for RobotConfig {
             member_com_fraction: 0.5,
             member_diameter: 0.1,
             gravity: 9.81,
+            node_count: 6,
+            members: Vec::new(),
         }
     }
 }
@@ -50,7 +57,7 @@ impl RobotConfig {
         if !(0.0..=1.0).contains(&self.member_com_fraction) {
             return Err("`member_com_fraction` must be in [0, 1]".into());
         }
-        Ok(())
+        crate::Topology::from_config(self).map(|_| ())
     }
 }
 

@@ -1,0 +1,279 @@
+//! Kinematics of the truss (paper Sec. II-A).
+//!
+//! Node positions are `&[DVec3]` (world frame, metres, z up). The node vector x of eq. (1)
+//! stacks all x coordinates, then all y, then all z: coordinate k of node i is `x[k * n + i]`
+//! ([`xi`]). Both Jacobians use that column order.
+
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
+
+use crate::{RobotConfig, Topology};
+
+/// Index of coordinate `k` (0 = x, 1 = y, 2 = z) of node `node` in the node vector x (eq. 1).
+pub fn xi(n: usize, node: usize, k: usize) -> usize {
+    k * n + node
+}
+
+/// Stacks node positions into the node vector x of eq. (1).
+pub fn to_x(p: &[DVec3]) -> DVector<f64> {
+    let n = p.len();
+    DVector::from_fn(3 * n, |r, _| p[r % n][r / n])
+}
+
+/// Node positions from the node vector x of eq. (1).
+pub fn from_x(x: &DVector<f64>) -> Vec<DVec3> {
+    let n = x.len() / 3;
+    (0..n)
+        .map(|i| DVec3::new(x[i], x[n + i], x[2 * n + i]))
+        .collect()
+}
+
+/// The robot: topology plus masses, with the lumped mass each node carries for the centre of
+/// mass (its own mass plus its share of every member at it).
+#[derive(Debug, Clone)]
+pub struct Robot {
+    /// Nodes and members.
+    pub topology: Topology,
+    /// The `[robot]` section.
+    pub config: RobotConfig,
+    /// Mass attributed to each node for the centre of mass, kg.
+    lumped_mass: Vec<f64>,
+    /// Total mass, kg.
+    total_mass: f64,
+}
+
+impl Robot {
+    /// The robot of `[robot]`.
+    pub fn new(config: &RobotConfig) -> Result<Self, String> {
+        config.validate()?;
+        let topology = Topology::from_config(config)?;
+        let mut lumped_mass = vec![config.node_mass; topology.node_count];
+        for &[a, b] in &topology.members {
+            lumped_mass[a] += config.member_mass * (1.0 - config.member_com_fraction);
+            lumped_mass[b] += config.member_mass * config.member_com_fraction;
+        }
+        let total_mass = lumped_mass.iter().sum();
+        Ok(Self {
+            topology,
+            config: config.clone(),
+            lumped_mass,
+            total_mass,
+        })
+    }
+
+    /// Number of nodes.
+    pub fn n(&self) -> usize {
+        self.topology.node_count
+    }
+
+    /// Total weight, newtons.
+    pub fn weight(&self) -> f64 {
+        self.total_mass * self.config.gravity
+    }
+
+    /// Mass attributed to node `i` for the centre of mass, kg.
+    pub fn lumped_mass(&self, i: usize) -> f64 {
+        self.lumped_mass[i]
+    }
+
+    /// The nominal regular octahedron resting on face (0, 1, 2), centred on the origin, with
+    /// top node i+3 opposite bottom node i (see shared/REFERENCE.md). Only for the
+    /// octahedral topology.
+    pub fn nominal_octahedron(&self) -> Result<Vec<DVec3>, String> {
+        if self.topology.members != crate::topology::octahedron_members() {
+            return Err("the nominal pose is defined for the octahedron only".into());
+        }
+        let l = self.config.l_nom;
+        let r = l / 3f64.sqrt();
+        let h = l * (2.0f64 / 3.0).sqrt();
+        let at = |deg: f64, z: f64| {
+            let a = deg.to_radians();
+            DVec3::new(r * a.cos(), r * a.sin(), z)
+        };
+        Ok(vec![
+            at(90.0, 0.0),
+            at(210.0, 0.0),
+            at(330.0, 0.0),
+            at(270.0, h),
+            at(30.0, h),
+            at(150.0, h),
+        ])
+    }
+
+    /// Member lengths L, metres, in member order.
+    pub fn lengths(&self, p: &[DVec3]) -> Vec<f64> {
+        self.topology
+            .members
+            .iter()
+            .map(|&[a, b]| p[a].distance(p[b]))
+            .collect()
+    }
+
+    /// Centre of mass, metres.
+    pub fn com(&self, p: &[DVec3]) -> DVec3 {
+        p.iter()
+            .zip(&self.lumped_mass)
+            .fold(DVec3::ZERO, |acc, (q, m)| acc + *q * *m)
+            / self.total_mass
+    }
+
+    /// The centre-of-mass Jacobian M of eq. (2): 2 x 3n, d(x_C, y_C)/dx. Constant in x.
+    pub fn com_jacobian(&self) -> DMatrix<f64> {
+        let n = self.n();
+        let mut m = DMatrix::zeros(2, 3 * n);
+        for i in 0..n {
+            let w = self.lumped_mass[i] / self.total_mass;
+            m[(0, xi(n, i, 0))] = w;
+            m[(1, xi(n, i, 1))] = w;
+        }
+        m
+    }
+
+    /// The inverse-kinematics Jacobian R of eq. (3): members x 3n, dL/dx. Row m holds the unit
+    /// vector u of member (a, b) from a to b: -u at node a's columns, +u at node b's.
+    pub fn ik_jacobian(&self, p: &[DVec3]) -> DMatrix<f64> {
+        let n = self.n();
+        let mut r = DMatrix::zeros(self.topology.members.len(), 3 * n);
+        for (row, &[a, b]) in self.topology.members.iter().enumerate() {
+            let u = (p[b] - p[a]).normalize_or_zero();
+            for k in 0..3 {
+                r[(row, xi(n, a, k))] = -u[k];
+                r[(row, xi(n, b, k))] = u[k];
+            }
+        }
+        r
+    }
+
+    /// R restricted to the columns of the nodes not in `ground` (the controlled nodes).
+    pub fn ik_jacobian_free(&self, p: &[DVec3], ground: &[usize]) -> DMatrix<f64> {
+        let n = self.n();
+        let r = self.ik_jacobian(p);
+        let cols: Vec<usize> = (0..3)
+            .flat_map(|k| {
+                (0..n)
+                    .filter(|i| !ground.contains(i))
+                    .map(move |i| xi(n, i, k))
+            })
+            .collect();
+        r.select_columns(&cols)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn robot() -> Robot {
+        Robot::new(&RobotConfig::default()).unwrap()
+    }
+
+    fn perturbed() -> Vec<DVec3> {
+        let mut p = robot().nominal_octahedron().unwrap();
+        for (i, q) in p.iter_mut().enumerate() {
+            *q += DVec3::new(
+                0.07 * i as f64,
+                -0.05 * (i % 3) as f64,
+                0.03 * (i % 2) as f64,
+            );
+        }
+        p
+    }
+
+    #[test]
+    fn nominal_pose_matches_the_reference() {
+        let r = robot();
+        let p = r.nominal_octahedron().unwrap();
+        let expect = [
+            [0.0, 1.1547, 0.0],
+            [-1.0, -0.5774, 0.0],
+            [1.0, -0.5774, 0.0],
+            [0.0, -1.1547, 1.6330],
+            [1.0, 0.5774, 1.6330],
+            [-1.0, 0.5774, 1.6330],
+        ];
+        for (q, e) in p.iter().zip(expect) {
+            for k in 0..3 {
+                assert!((q[k] - e[k]).abs() < 1e-4, "{q:?} vs {e:?}");
+            }
+        }
+        for l in r.lengths(&p) {
+            assert!((l - 2.0).abs() < 1e-12);
+        }
+        let c = r.com(&p);
+        assert!(c.truncate().length() < 1e-12 && (c.z - 0.8165).abs() < 1e-4);
+        assert!((r.weight() - 294.3).abs() < 1e-9);
+    }
+
+    #[test]
+    fn singular_values_match_the_reference() {
+        let r = robot();
+        let p = r.nominal_octahedron().unwrap();
+        let mut full: Vec<f64> = r
+            .ik_jacobian(&p)
+            .singular_values()
+            .iter()
+            .copied()
+            .collect();
+        full.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        let expect = [
+            2.0, 1.732, 1.732, 1.732, 1.414, 1.414, 1.414, 1.0, 1.0, 1.0, 1.0, 1.0,
+        ];
+        for (s, e) in full.iter().zip(expect) {
+            assert!((s - e).abs() < 1e-3, "{full:?}");
+        }
+        let mut free: Vec<f64> = r
+            .ik_jacobian_free(&p, &[0, 1, 2])
+            .singular_values()
+            .iter()
+            .copied()
+            .collect();
+        free.sort_by(|a, b| b.partial_cmp(a).unwrap());
+        let expect = [
+            1.811, 1.414, 1.414, 1.144, 1.144, 1.104, 0.707, 0.437, 0.437,
+        ];
+        for (s, e) in free.iter().zip(expect) {
+            assert!((s - e).abs() < 1e-3, "{free:?}");
+        }
+        assert!((free[8] / free[0] - 0.241).abs() < 1e-3);
+    }
+
+    /// Central finite difference of `f` at `p` in the node-vector order of eq. (1).
+    fn fd(p: &[DVec3], f: impl Fn(&[DVec3]) -> Vec<f64>) -> DMatrix<f64> {
+        let x = to_x(p);
+        let rows = f(p).len();
+        let h = 1e-6;
+        let mut j = DMatrix::zeros(rows, x.len());
+        for c in 0..x.len() {
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[c] += h;
+            xm[c] -= h;
+            let (fp, fm) = (f(&from_x(&xp)), f(&from_x(&xm)));
+            for r in 0..rows {
+                j[(r, c)] = (fp[r] - fm[r]) / (2.0 * h);
+            }
+        }
+        j
+    }
+
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let r = robot();
+        let p = perturbed();
+        let num_r = fd(&p, |q| r.lengths(q));
+        assert!((r.ik_jacobian(&p) - num_r).amax() < 1e-8);
+        let num_m = fd(&p, |q| {
+            let c = r.com(q);
+            vec![c.x, c.y]
+        });
+        assert!((r.com_jacobian() - num_m).amax() < 1e-8);
+    }
+
+    #[test]
+    fn node_vector_order_is_eq_1() {
+        let p = perturbed();
+        let x = to_x(&p);
+        assert_eq!(x[xi(6, 4, 1)], p[4].y);
+        assert_eq!(x[7], p[1].y);
+        assert_eq!(from_x(&x), p);
+    }
+}
