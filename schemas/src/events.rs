@@ -138,7 +138,7 @@ impl NodeEvent {
     }
 }
 
-fn copy_truncated(s: &str, dst: &mut [u8]) -> usize {
+pub(crate) fn copy_truncated(s: &str, dst: &mut [u8]) -> usize {
     let mut n = s.len().min(dst.len());
     while !s.is_char_boundary(n) {
         n -= 1;

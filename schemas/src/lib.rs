@@ -19,10 +19,12 @@
 
 mod events;
 mod plan;
+mod statics;
 mod terrain;
 
 pub use events::*;
 pub use plan::*;
+pub use statics::*;
 pub use terrain::*;
 
 /// Version of this wire contract. Checked at connect time through a service attribute.
@@ -63,6 +65,8 @@ mod tests {
             wire_type_name::<Pose>(),
             wire_type_name::<TrajectoryFrame>(),
             wire_type_name::<NodeEvent>(),
+            wire_type_name::<StaticsRequest>(),
+            wire_type_name::<StaticsResponse>(),
         ];
         for n in names {
             assert!(n.starts_with("vtt::"), "{n}");

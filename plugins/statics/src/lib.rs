@@ -1,0 +1,14 @@
+//! Statics of the truss (paper Sec. II-B, eq. 4) and the statics plugins.
+//!
+//! - [`solve`]: the cone program of eq. (4), built from the robot model and solved with
+//!   Clarabel, with the friction cone exact ([`FrictionModel::Cone`], `statics-socp`) or
+//!   replaced by an inscribed pyramid ([`FrictionModel::Pyramid`], `statics-pyramid`).
+//! - [`wire`]: conversion between [`solve::StaticsResult`] and the wire messages.
+//! - [`plugin`]: the server process shared by both plugins, and the client helper that PRT
+//!   and MPT use.
+
+pub mod plugin;
+pub mod solve;
+pub mod wire;
+
+pub use solve::{FrictionModel, StaticsError, StaticsProblem, StaticsResult, StaticsSolver};

@@ -1,0 +1,398 @@
+//! The statics cone program (paper eq. 4).
+//!
+//! Unknowns X: the forces F_{n,1}, F_{n,2} that the two end nodes apply to every member n
+//! (end 1 is the member's first node), then the ground reaction F_{R,i} of every ground node,
+//! all in newtons, world frame. Equalities A_f X = B_f:
+//! - force balance of each member under its weight w_n: F_{n,1} + F_{n,2} + w_n = 0;
+//! - moment balance of each member about its first node: L_n x F_{n,2} + L_CM x w_n = 0, taken
+//!   along two directions perpendicular to L_n (the component along L_n is identically zero,
+//!   so keeping it would make A_f rank deficient);
+//! - force balance of each node: W_i - sum of F_{n,k} of its members + F_{R,i} = 0.
+//!
+//! Objective: min ||X||, solved as min 1/2 ||X||^2 (same minimiser, a QP objective).
+//! Cones: ||f_i|| <= mu N_i at each ground node, N_i = F_{R,i} . n_i along the terrain normal
+//! and f_i the tangential rest: a second-order cone, or, for [`FrictionModel::Pyramid`], the
+//! pyramid of `facets` planes inscribed in it (conservative by at most 1 - cos(pi/facets)).
+//!
+//! The axial force of member n (tension positive) is (F_{n,2} - F_{n,1}) . u_n / 2, u_n the unit
+//! vector from its first to its second node. A solution is then checked against the member
+//! force limits.
+
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use glam::DVec3;
+use thiserror::Error;
+use vtt_robot::{ConstraintsConfig, Robot};
+
+/// How the friction cone is modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionModel {
+    /// The exact second-order cone ||f|| <= mu N.
+    Cone,
+    /// An inscribed pyramid with this many faces (>= 3).
+    Pyramid {
+        /// Number of faces.
+        facets: usize,
+    },
+}
+
+/// One statics question.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticsProblem {
+    /// Node positions, world frame, metres.
+    pub pose: Vec<DVec3>,
+    /// Ground nodes.
+    pub ground: Vec<usize>,
+    /// Unit terrain normal under each ground node (same order as `ground`).
+    pub normals: Vec<DVec3>,
+    /// Friction coefficient.
+    pub mu: f64,
+}
+
+/// Why a problem was refused before solving.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum StaticsError {
+    /// A coordinate, normal or mu is NaN or infinite.
+    #[error("non-finite input: {0}")]
+    NonFinite(String),
+    /// A ground node index is out of range or repeated, or there is none.
+    #[error("bad ground nodes: {0}")]
+    BadGround(String),
+    /// Two nodes of a member coincide.
+    #[error("member {member} has coincident nodes")]
+    Coincident {
+        /// Member index.
+        member: usize,
+    },
+    /// A normal is not a usable direction.
+    #[error("normal of ground node {0} is zero")]
+    BadNormal(usize),
+    /// mu is not positive.
+    #[error("mu must be positive, got {0}")]
+    BadMu(f64),
+    /// Clarabel refused the problem data.
+    #[error("solver setup: {0}")]
+    Setup(String),
+}
+
+/// Why a solved pose cannot stand.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Infeasibility {
+    /// No reactions inside the friction cones balance the robot (slip or tip).
+    Friction,
+    /// Member exceeds the tension limit.
+    MemberTension(usize),
+    /// Member exceeds the compression limit.
+    MemberCompression(usize),
+    /// The solver stopped without an answer.
+    Solver,
+}
+
+/// The answer to a [`StaticsProblem`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticsResult {
+    /// `None` when the pose stands, else why not.
+    pub infeasible: Option<Infeasibility>,
+    /// Member axial forces, newtons, tension positive (`None` without a solution).
+    pub member_forces: Option<Vec<f64>>,
+    /// Reaction at each ground node (order of `ground`), newtons.
+    pub reactions: Vec<DVec3>,
+    /// ||f|| / (mu N) at each ground node.
+    pub friction_ratio: Vec<f64>,
+    /// Largest equilibrium residual, newtons or newton-metres.
+    pub residual: f64,
+    /// Clarabel's status.
+    pub solver_status: String,
+}
+
+impl StaticsResult {
+    /// True when the pose stands.
+    pub fn feasible(&self) -> bool {
+        self.infeasible.is_none()
+    }
+
+    /// Largest friction ratio (0 without contacts).
+    pub fn max_friction_ratio(&self) -> f64 {
+        self.friction_ratio.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// The statics solver for one robot and its force limits.
+#[derive(Debug, Clone)]
+pub struct StaticsSolver {
+    robot: Robot,
+    limits: ConstraintsConfig,
+    model: FrictionModel,
+}
+
+/// Two unit vectors perpendicular to `v` and to each other.
+fn perpendiculars(v: DVec3) -> (DVec3, DVec3) {
+    let u = v.normalize();
+    let a = u.any_orthonormal_vector();
+    (a, u.cross(a))
+}
+
+/// Sparse rows collected as triplets.
+#[derive(Default)]
+struct Rows {
+    i: Vec<usize>,
+    j: Vec<usize>,
+    v: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Rows {
+    fn row(&mut self, entries: &[(usize, f64)], rhs: f64) {
+        let r = self.b.len();
+        for &(j, v) in entries {
+            if v != 0.0 {
+                self.i.push(r);
+                self.j.push(j);
+                self.v.push(v);
+            }
+        }
+        self.b.push(rhs);
+    }
+
+    fn len(&self) -> usize {
+        self.b.len()
+    }
+}
+
+impl StaticsSolver {
+    /// A solver for `robot` with the force limits of `limits`.
+    pub fn new(robot: Robot, limits: ConstraintsConfig, model: FrictionModel) -> Self {
+        Self {
+            robot,
+            limits,
+            model,
+        }
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    fn validate(&self, p: &StaticsProblem) -> Result<(), StaticsError> {
+        let n = self.robot.n();
+        if p.pose.len() != n {
+            return Err(StaticsError::BadGround(format!(
+                "pose has {} nodes, robot {n}",
+                p.pose.len()
+            )));
+        }
+        if let Some(i) = p.pose.iter().position(|q| !q.is_finite()) {
+            return Err(StaticsError::NonFinite(format!(
+                "node {i} at {}",
+                p.pose[i]
+            )));
+        }
+        if !p.mu.is_finite() {
+            return Err(StaticsError::NonFinite(format!("mu = {}", p.mu)));
+        }
+        if p.mu <= 0.0 {
+            return Err(StaticsError::BadMu(p.mu));
+        }
+        if p.ground.is_empty() || p.ground.len() != p.normals.len() {
+            return Err(StaticsError::BadGround(format!(
+                "{} ground nodes with {} normals",
+                p.ground.len(),
+                p.normals.len()
+            )));
+        }
+        for (k, &g) in p.ground.iter().enumerate() {
+            if g >= n || p.ground[..k].contains(&g) {
+                return Err(StaticsError::BadGround(format!(
+                    "node {g} is out of range or repeated"
+                )));
+            }
+            let nrm = p.normals[k];
+            if !nrm.is_finite() {
+                return Err(StaticsError::NonFinite(format!("normal of node {g}")));
+            }
+            if nrm.length() < 1e-9 {
+                return Err(StaticsError::BadNormal(g));
+            }
+        }
+        for (m, &[a, b]) in self.robot.topology.members.iter().enumerate() {
+            if p.pose[a].distance(p.pose[b]) < 1e-9 {
+                return Err(StaticsError::Coincident { member: m });
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves eq. (4) for `p` and checks the member force limits.
+    pub fn solve(&self, p: &StaticsProblem) -> Result<StaticsResult, StaticsError> {
+        self.validate(p)?;
+        let robot = &self.robot;
+        let cfg = &robot.config;
+        let members = &robot.topology.members;
+        let nm = members.len();
+        let nv = 6 * nm + 3 * p.ground.len();
+        let f1 = |m: usize, k: usize| 6 * m + k;
+        let f2 = |m: usize, k: usize| 6 * m + 3 + k;
+        let rr = |g: usize, k: usize| 6 * nm + 3 * g + k;
+        let wm = DVec3::new(0.0, 0.0, -cfg.member_mass * cfg.gravity);
+        let wn = DVec3::new(0.0, 0.0, -cfg.node_mass * cfg.gravity);
+
+        let mut eq = Rows::default();
+        for (m, &[a, b]) in members.iter().enumerate() {
+            for k in 0..3 {
+                eq.row(&[(f1(m, k), 1.0), (f2(m, k), 1.0)], -wm[k]);
+            }
+            let l = p.pose[b] - p.pose[a];
+            let lcm = l * cfg.member_com_fraction;
+            let (e1, e2) = perpendiculars(l);
+            for e in [e1, e2] {
+                // e . (L x F2) = F2 . (e x L)
+                let c = e.cross(l);
+                eq.row(
+                    &[(f2(m, 0), c.x), (f2(m, 1), c.y), (f2(m, 2), c.z)],
+                    -e.dot(lcm.cross(wm)),
+                );
+            }
+        }
+        for node in 0..robot.n() {
+            for k in 0..3 {
+                let mut entries = Vec::new();
+                for (m, &[a, b]) in members.iter().enumerate() {
+                    if a == node {
+                        entries.push((f1(m, k), -1.0));
+                    } else if b == node {
+                        entries.push((f2(m, k), -1.0));
+                    }
+                }
+                if let Some(g) = p.ground.iter().position(|&g| g == node) {
+                    entries.push((rr(g, k), 1.0));
+                }
+                eq.row(&entries, -wn[k]);
+            }
+        }
+        let n_eq = eq.len();
+
+        // Cone rows: s = b - A x, so A holds the negated cone coordinates.
+        let mut cones = vec![SupportedConeT::ZeroConeT(n_eq)];
+        let mut all = eq;
+        for (g, &nrm) in p.normals.iter().enumerate() {
+            let nrm = nrm.normalize();
+            let (t1, t2) = perpendiculars(nrm);
+            let cols = |v: DVec3| [(rr(g, 0), -v.x), (rr(g, 1), -v.y), (rr(g, 2), -v.z)];
+            match self.model {
+                FrictionModel::Cone => {
+                    all.row(&cols(nrm * p.mu), 0.0);
+                    all.row(&cols(t1), 0.0);
+                    all.row(&cols(t2), 0.0);
+                    cones.push(SupportedConeT::SecondOrderConeT(3));
+                }
+                FrictionModel::Pyramid { facets } => {
+                    let k = facets.max(3);
+                    let inner = p.mu * (std::f64::consts::PI / k as f64).cos();
+                    for j in 0..k {
+                        let th = 2.0 * std::f64::consts::PI * j as f64 / k as f64;
+                        let d = t1 * th.cos() + t2 * th.sin();
+                        all.row(&cols(nrm * inner - d), 0.0);
+                    }
+                    cones.push(SupportedConeT::NonnegativeConeT(k));
+                }
+            }
+        }
+        let a = CscMatrix::new_from_triplets(
+            all.len(),
+            nv,
+            all.i.clone(),
+            all.j.clone(),
+            all.v.clone(),
+        );
+        let pm = CscMatrix::identity(nv);
+        let q = vec![0.0; nv];
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .tol_feas(1e-10)
+            .tol_gap_abs(1e-10)
+            .tol_gap_rel(1e-10)
+            .max_threads(1)
+            .build()
+            .map_err(|e| StaticsError::Setup(format!("{e:?}")))?;
+        let mut solver = DefaultSolver::new(&pm, &q, &a, &all.b, &cones, settings)
+            .map_err(|e| StaticsError::Setup(format!("{e:?}")))?;
+        solver.solve();
+        let status = solver.solution.status;
+        let solver_status = format!("{status:?}");
+        let failed = |why| StaticsResult {
+            infeasible: Some(why),
+            member_forces: None,
+            reactions: vec![],
+            friction_ratio: vec![],
+            residual: f64::NAN,
+            solver_status: solver_status.clone(),
+        };
+        match status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => {}
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                return Ok(failed(Infeasibility::Friction))
+            }
+            _ => return Ok(failed(Infeasibility::Solver)),
+        }
+        let x = &solver.solution.x;
+        // Equilibrium residual of the equality rows.
+        let mut res = all.b[..n_eq].to_vec();
+        for ((&i, &j), &v) in all.i.iter().zip(&all.j).zip(&all.v) {
+            if i < n_eq {
+                res[i] -= v * x[j];
+            }
+        }
+        let residual = res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        let v3 = |f: &dyn Fn(usize) -> usize| DVec3::new(x[f(0)], x[f(1)], x[f(2)]);
+        let forces: Vec<f64> = members
+            .iter()
+            .enumerate()
+            .map(|(m, &[a, b])| {
+                let u = (p.pose[b] - p.pose[a]).normalize();
+                (v3(&|k| f2(m, k)) - v3(&|k| f1(m, k))).dot(u) / 2.0
+            })
+            .collect();
+        let reactions: Vec<DVec3> = (0..p.ground.len()).map(|g| v3(&|k| rr(g, k))).collect();
+        let friction_ratio = reactions
+            .iter()
+            .zip(&p.normals)
+            .map(|(r, n)| {
+                let n = n.normalize();
+                let normal = r.dot(n);
+                let tangential = (*r - n * normal).length();
+                if normal > 1e-12 {
+                    tangential / (p.mu * normal)
+                } else if tangential < 1e-9 {
+                    0.0
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect();
+        let mut infeasible = None;
+        let mut worst = 0.0;
+        for (m, &f) in forces.iter().enumerate() {
+            let over_t = f - self.limits.f_tens;
+            let over_c = -f - self.limits.f_comp;
+            if over_t > worst {
+                worst = over_t;
+                infeasible = Some(Infeasibility::MemberTension(m));
+            }
+            if over_c > worst {
+                worst = over_c;
+                infeasible = Some(Infeasibility::MemberCompression(m));
+            }
+        }
+        Ok(StaticsResult {
+            infeasible,
+            member_forces: Some(forces),
+            reactions,
+            friction_ratio,
+            residual,
+            solver_status,
+        })
+    }
+}
