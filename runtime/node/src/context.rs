@@ -15,7 +15,9 @@ use vtt_schemas::{LogLevel, NodeEvent, NodeEventKind};
 
 use crate::ports::{Counters, Qos, Wakeable};
 use crate::transport::{self, Svc};
-use crate::{Input, NodeSpec, Output, PluginDescriptor, SdkError, SliceInput, SliceOutput};
+use crate::{
+    Client, Input, NodeSpec, Output, PluginDescriptor, SdkError, Server, SliceInput, SliceOutput,
+};
 
 /// Why [`NodeContext::wait`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -182,6 +184,30 @@ impl NodeContext {
     ) -> Result<SliceInput<T, H>, SdkError> {
         let svc = self.service_of(port, false)?;
         SliceInput::open(&self.node, port, &svc, qos, self.counters.clone())
+    }
+
+    /// Opens the serving side of request-response port `port` (an output of the plugin).
+    pub fn server<
+        Req: Debug + ZeroCopySend + Copy + 'static,
+        Resp: Debug + ZeroCopySend + Copy + 'static,
+    >(
+        &self,
+        port: &str,
+    ) -> Result<Server<Req, Resp>, SdkError> {
+        let svc = self.service_of(port, true)?;
+        Server::open(&self.node, port, &svc, self.counters.clone())
+    }
+
+    /// Opens the calling side of request-response port `port` (an input of the plugin).
+    pub fn client<
+        Req: Debug + ZeroCopySend + Copy + 'static,
+        Resp: Debug + ZeroCopySend + Copy + 'static,
+    >(
+        &self,
+        port: &str,
+    ) -> Result<Client<Req, Resp>, SdkError> {
+        let svc = self.service_of(port, false)?;
+        Client::open(&self.node, port, &svc, self.counters.clone())
     }
 
     /// Sleeps until one of `inputs` announces data, the timeout passes, or a stop is requested

@@ -11,6 +11,7 @@ mod context;
 mod descriptor;
 mod error;
 mod ports;
+mod rpc;
 mod spec;
 pub mod transport;
 
@@ -18,6 +19,7 @@ pub use context::{NodeContext, Wake};
 pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl};
 pub use error::SdkError;
 pub use ports::{Input, Output, Qos, SliceInput, SliceOutput, Wakeable};
+pub use rpc::{Client, Server};
 pub use spec::{NodeSpec, NODE_SPEC_ENV};
 pub use vtt_schemas as schemas;
 

@@ -8,7 +8,12 @@ use std::time::{Duration, Instant};
 use vtt_node::PluginDescriptor;
 
 /// The plugins this workspace builds, in the order `vtt plugins` lists them.
-pub const BUILTIN_PLUGINS: &[&str] = &["terrain-slope", "terrain-none"];
+pub const BUILTIN_PLUGINS: &[&str] = &[
+    "terrain-slope",
+    "terrain-none",
+    "statics-socp",
+    "statics-pyramid",
+];
 
 /// Environment variable that overrides where built-in plugins are looked for.
 pub const PLUGIN_DIR_ENV: &str = "VTT_PLUGIN_DIR";

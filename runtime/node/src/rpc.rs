@@ -1,0 +1,226 @@
+//! Request-response ports: an iceoryx2 request-response service plus two event services
+//! (`<service>/requests`, `<service>/responses`) so that both sides sleep until there is
+//! something to do.
+
+use std::fmt::Debug;
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::client::Client as IoxClient;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::server::Server as IoxServer;
+use iceoryx2::prelude::*;
+
+use crate::ports::{Counters, Wakeable};
+use crate::transport::{self, Svc, MAX_GRAPH_NODES};
+use crate::{NodeContext, SdkError};
+
+/// Requests one client may have in flight.
+pub const MAX_ACTIVE_REQUESTS: usize = 4;
+/// Slice of a blocking wait after which a waiting client checks for a stop request.
+const STOP_CHECK: Duration = Duration::from_millis(50);
+
+macro_rules! open_rr {
+    ($node:expr, $name:expr, $req:ty, $resp:ty) => {
+        $node
+            .service_builder(&transport::service_name($name)?)
+            .request_response::<$req, $resp>()
+            .max_clients(MAX_GRAPH_NODES)
+            .max_servers(4)
+            .max_nodes(MAX_GRAPH_NODES)
+            .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
+            .max_response_buffer_size(2)
+            .open_or_create_with_attributes(&transport::schema_verifier()?)
+            .map_err(|e| SdkError::transport(&format!("open request-response {:?}", $name), e))?
+    };
+}
+
+fn notifier(node: &Node<Svc>, name: &str) -> Result<Notifier<Svc>, SdkError> {
+    transport::open_event(node, name)?
+        .notifier_builder()
+        .create()
+        .map_err(|e| SdkError::transport("create notifier", e))
+}
+
+fn listener(node: &Node<Svc>, name: &str) -> Result<Listener<Svc>, SdkError> {
+    transport::open_event(node, name)?
+        .listener_builder()
+        .create()
+        .map_err(|e| SdkError::transport("create listener", e))
+}
+
+/// The calling side of a request-response port.
+pub struct Client<
+    Req: Debug + ZeroCopySend + Copy + 'static,
+    Resp: Debug + ZeroCopySend + Copy + 'static,
+> {
+    port: String,
+    client: IoxClient<Svc, Req, (), Resp, ()>,
+    requests: Notifier<Svc>,
+    responses: Listener<Svc>,
+    counters: Rc<Counters>,
+}
+
+impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Copy + 'static>
+    Client<Req, Resp>
+{
+    pub(crate) fn open(
+        node: &Node<Svc>,
+        port: &str,
+        service: &str,
+        counters: Rc<Counters>,
+    ) -> Result<Self, SdkError> {
+        let svc = open_rr!(node, service, Req, Resp);
+        let client = svc
+            .client_builder()
+            .create()
+            .map_err(|e| SdkError::transport("create client", e))?;
+        Ok(Self {
+            port: port.into(),
+            client,
+            requests: notifier(node, &format!("{service}/requests"))?,
+            responses: listener(node, &format!("{service}/responses"))?,
+            counters,
+        })
+    }
+
+    /// Sends `req` and waits up to `timeout` for its response. A stop request interrupts the
+    /// wait (`Err(StopRequested)`); no answer in time is `Err(Timeout)` naming the port.
+    pub fn call(&self, ctx: &NodeContext, req: &Req, timeout: Duration) -> Result<Resp, SdkError> {
+        let deadline = Instant::now() + timeout;
+        let timed_out = || SdkError::Timeout {
+            port: self.port.clone(),
+            seconds: timeout.as_secs_f64(),
+        };
+        // A request sent while no server is connected is lost: wait for one (servers announce
+        // themselves on the responses event when they start).
+        let pending = loop {
+            let pending = self
+                .client
+                .send_copy(*req)
+                .map_err(|e| SdkError::transport(&format!("request on {}", self.port), e))?;
+            if pending.number_of_server_connections() > 0 {
+                break pending;
+            }
+            drop(pending);
+            self.sleep_until_response(ctx, deadline)
+                .map_err(|e| e.unwrap_or_else(timed_out))?;
+        };
+        self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
+        self.requests
+            .notify()
+            .map_err(|e| SdkError::transport(&format!("notify on {}", self.port), e))?;
+        loop {
+            if let Some(r) = pending
+                .receive()
+                .map_err(|e| SdkError::transport(&format!("response on {}", self.port), e))?
+            {
+                self.counters.msgs_in.set(self.counters.msgs_in.get() + 1);
+                return Ok(*r.payload());
+            }
+            self.sleep_until_response(ctx, deadline)
+                .map_err(|e| e.unwrap_or_else(timed_out))?;
+        }
+    }
+
+    /// Sleeps until a responses event, the deadline (`Err(None)`) or a stop request.
+    fn sleep_until_response(
+        &self,
+        ctx: &NodeContext,
+        deadline: Instant,
+    ) -> Result<(), Option<SdkError>> {
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Err(None);
+        }
+        if ctx.stop_requested() {
+            return Err(Some(SdkError::StopRequested));
+        }
+        self.responses
+            .timed_wait(|_| {}, left.min(STOP_CHECK))
+            .map(|_| ())
+            .map_err(|e| Some(SdkError::transport("wait for response", e)))
+    }
+}
+
+/// The serving side of a request-response port.
+pub struct Server<
+    Req: Debug + ZeroCopySend + Copy + 'static,
+    Resp: Debug + ZeroCopySend + Copy + 'static,
+> {
+    port: String,
+    server: IoxServer<Svc, Req, (), Resp, ()>,
+    requests: Listener<Svc>,
+    responses: Notifier<Svc>,
+    counters: Rc<Counters>,
+}
+
+impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Copy + 'static>
+    Server<Req, Resp>
+{
+    pub(crate) fn open(
+        node: &Node<Svc>,
+        port: &str,
+        service: &str,
+        counters: Rc<Counters>,
+    ) -> Result<Self, SdkError> {
+        let svc = open_rr!(node, service, Req, Resp);
+        let server = svc
+            .server_builder()
+            .create()
+            .map_err(|e| SdkError::transport("create server", e))?;
+        Ok(Self {
+            port: port.into(),
+            server,
+            requests: listener(node, &format!("{service}/requests"))?,
+            responses: notifier(node, &format!("{service}/responses"))?,
+            counters,
+        })
+    }
+
+    /// Answers requests with `handler` until a stop is requested (then `Ok`).
+    pub fn serve(
+        &self,
+        ctx: &NodeContext,
+        mut handler: impl FnMut(&Req) -> Resp,
+    ) -> Result<(), SdkError> {
+        // Clients waiting for a server to appear wake on this.
+        let _ = self.responses.notify();
+        loop {
+            let mut answered = false;
+            while let Some(active) = self
+                .server
+                .receive()
+                .map_err(|e| SdkError::transport(&format!("receive on {}", self.port), e))?
+            {
+                self.counters.msgs_in.set(self.counters.msgs_in.get() + 1);
+                let resp = handler(active.payload());
+                // A client that went away is its own problem; the server keeps serving.
+                if active.send_copy(resp).is_ok() {
+                    self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
+                }
+                answered = true;
+            }
+            if answered {
+                let _ = self.responses.notify();
+            }
+            match ctx.wait(&[self], None) {
+                Err(SdkError::StopRequested) => return Ok(()),
+                Err(e) => return Err(e),
+                Ok(_) => {}
+            }
+        }
+    }
+}
+
+impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Copy + 'static>
+    Wakeable for Server<Req, Resp>
+{
+    fn port(&self) -> &str {
+        &self.port
+    }
+    fn listener(&self) -> &Listener<Svc> {
+        &self.requests
+    }
+}

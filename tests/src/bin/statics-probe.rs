@@ -1,0 +1,91 @@
+//! `statics-probe`: a test plugin (run through `exec`) that asks the graph's statics server
+//! known questions and a burst of repeats, and writes the answers and round-trip times to
+//! `<out>/statics-probe.json`.
+
+use std::time::{Duration, Instant};
+
+use glam::{DQuat, DVec3};
+use vtt_node::{Lifetime, ParamDecl, PluginDescriptor};
+use vtt_robot::{Robot, RobotConfig};
+use vtt_schemas::StaticsResponse;
+use vtt_statics::plugin::{client_port, StaticsClient};
+
+fn descriptor() -> PluginDescriptor {
+    PluginDescriptor {
+        name: "statics-probe".into(),
+        kind: "test".into(),
+        summary: "test plugin: asks the statics server known questions".into(),
+        lifetime: Lifetime::Task,
+        inputs: vec![client_port()],
+        outputs: vec![],
+        params: vec![ParamDecl::int(
+            "burst",
+            1000,
+            0,
+            1_000_000,
+            "repeated requests timed",
+        )],
+    }
+}
+
+fn summary(r: &StaticsResponse) -> serde_json::Value {
+    serde_json::json!({
+        "status": r.status,
+        "reason": r.reason,
+        "reactions": r.reactions,
+        "member_forces": r.member_forces,
+        "max_friction_ratio": r.max_friction_ratio,
+        "residual": r.residual,
+        "text": r.text(),
+    })
+}
+
+fn main() -> std::process::ExitCode {
+    vtt_node::run(descriptor(), |ctx| {
+        let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+        let mut client = StaticsClient::open(ctx, 0.5, Duration::from_secs(5))?;
+        let flat = robot.nominal_octahedron()?;
+        let tilt = DQuat::from_rotation_x(30f64.to_radians());
+        let steep: Vec<DVec3> = flat.iter().map(|p| tilt * *p).collect();
+        let mut nan = flat.clone();
+        nan[5].z = f64::NAN;
+        let ground = [0, 1, 2];
+        let a = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
+        let b = client.check(ctx, &steep, &ground, &[tilt * DVec3::Z; 3])?;
+        let c = client.check(ctx, &nan, &ground, &[DVec3::Z; 3])?;
+        let after = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
+        let burst: i64 = ctx.param("burst")?;
+        let mut times = Vec::with_capacity(burst as usize);
+        let mut solve = Vec::with_capacity(burst as usize);
+        for _ in 0..burst {
+            let t = Instant::now();
+            let r = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
+            times.push(t.elapsed().as_secs_f64());
+            solve.push(r.solve_time_s);
+        }
+        let pct = |v: &mut Vec<f64>, q: f64| {
+            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            v.get(((v.len() as f64 - 1.0) * q).round() as usize)
+                .copied()
+                .unwrap_or(0.0)
+        };
+        let report = serde_json::json!({
+            "flat": summary(&a),
+            "steep": summary(&b),
+            "nan": summary(&c),
+            "after_nan": summary(&after),
+            "burst": burst,
+            "round_trip_median_s": pct(&mut times, 0.5),
+            "round_trip_p99_s": pct(&mut times, 0.99),
+            "solve_median_s": pct(&mut solve, 0.5),
+            "solve_p99_s": pct(&mut solve, 0.99),
+        });
+        std::fs::write(ctx.out_dir().join("statics-probe.json"), report.to_string())?;
+        ctx.info(&format!(
+            "statics round trip: median {:.1} us, p99 {:.1} us over {burst}",
+            report["round_trip_median_s"].as_f64().unwrap_or(0.0) * 1e6,
+            report["round_trip_p99_s"].as_f64().unwrap_or(0.0) * 1e6
+        ));
+        Ok(())
+    })
+}

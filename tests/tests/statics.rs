@@ -1,0 +1,70 @@
+//! The statics plugins as processes: a client process asks the real server over iceoryx2.
+
+use vtt_tests::*;
+
+fn graph(plugin: &str, dir: &std::path::Path) -> std::path::PathBuf {
+    let g = format!(
+        r#"
+[terrain]
+generator = "flat"
+
+[[node]]
+id = "statics"
+plugin = "{plugin}"
+
+[[node]]
+id = "probe"
+plugin = "statics-probe"
+exec = "{}"
+params = {{ burst = 500 }}
+"#,
+        bin_dir().join("statics-probe").display()
+    );
+    let p = dir.join("graph.toml");
+    std::fs::write(&p, g).unwrap();
+    p
+}
+
+#[test]
+fn both_statics_plugins_answer_over_iceoryx2() {
+    for plugin in ["statics-socp", "statics-pyramid"] {
+        let dir = scratch(&format!("statics_{plugin}"));
+        let out = dir.join("out");
+        let g = graph(plugin, &dir);
+        let o = run_vtt(&[
+            "launch",
+            g.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{plugin}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let r = read_json(&out.join("statics-probe.json"));
+        // Flat nominal pose: feasible, each foot carries W/3 = 98.1 N.
+        assert_eq!(r["flat"]["status"], 0, "{plugin}");
+        for g in 0..3 {
+            let z = r["flat"]["reactions"][g][2].as_f64().unwrap();
+            assert!((z - 98.1).abs() < 1e-6, "{plugin}: {z}");
+        }
+        assert!(r["flat"]["residual"].as_f64().unwrap() < 1e-8);
+        // 30 degrees with mu = 0.5: infeasible for friction.
+        assert_eq!(r["steep"]["status"], 1);
+        assert_eq!(r["steep"]["reason"], 1);
+        // A NaN gets an error answer and the server keeps serving.
+        assert_eq!(r["nan"]["status"], 2);
+        assert!(r["nan"]["text"].as_str().unwrap().contains("non-finite"));
+        assert_eq!(r["after_nan"]["status"], 0);
+        let s = read_json(&out.join("summary.json"));
+        assert_eq!(s["nodes"]["statics"]["msgs_in"], 504);
+        assert_eq!(s["nodes"]["probe"]["msgs_in"], 504);
+        eprintln!(
+            "{plugin}: round trip median {:.1} us p99 {:.1} us, solve median {:.1} us",
+            r["round_trip_median_s"].as_f64().unwrap() * 1e6,
+            r["round_trip_p99_s"].as_f64().unwrap() * 1e6,
+            r["solve_median_s"].as_f64().unwrap() * 1e6
+        );
+    }
+}
