@@ -408,6 +408,20 @@ pub struct ForceState {
     pub max_friction_ratio: f64,
 }
 
+/// Something that answers statics questions: the in-process solver, or a client of the
+/// statics plugin.
+pub trait StaticsOracle {
+    /// Member forces and friction use of `pose` standing on `ground`, with the unit terrain
+    /// normals under the ground nodes. `Err` when no answer could be had (transport, bad
+    /// input), which is not the same as an infeasible pose.
+    fn forces(
+        &mut self,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+    ) -> Result<ForceState, String>;
+}
+
 /// Member force and friction margins of a statics result (gradients zero: see
 /// [`numeric_gradient`]).
 pub fn force_margins(cons: &ConstraintsConfig, n: usize, state: &ForceState) -> Vec<Margin> {

@@ -119,3 +119,26 @@ impl StaticsClient {
         Ok(resp)
     }
 }
+
+/// A [`StaticsClient`] bound to its node, usable wherever the in-process solver is.
+pub struct RemoteStatics<'a> {
+    /// The client.
+    pub client: &'a mut StaticsClient,
+    /// The node it runs in (for stop requests while waiting).
+    pub ctx: &'a NodeContext,
+}
+
+impl vtt_robot::constraints::StaticsOracle for RemoteStatics<'_> {
+    fn forces(
+        &mut self,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+    ) -> Result<vtt_robot::constraints::ForceState, String> {
+        let r = self
+            .client
+            .check(self.ctx, pose, ground, normals)
+            .map_err(|e| format!("statics: {e}"))?;
+        wire::force_state(&r)
+    }
+}

@@ -396,3 +396,35 @@ impl StaticsSolver {
         })
     }
 }
+
+impl vtt_robot::constraints::StaticsOracle for StaticsSolver {
+    fn forces(
+        &mut self,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+    ) -> Result<vtt_robot::constraints::ForceState, String> {
+        let r = self
+            .solve(&StaticsProblem {
+                pose: pose.to_vec(),
+                ground: ground.to_vec(),
+                normals: normals.to_vec(),
+                mu: self.limits.mu,
+            })
+            .map_err(|e| e.to_string())?;
+        Ok(r.force_state())
+    }
+}
+
+impl StaticsResult {
+    /// What the force constraints need of this result.
+    pub fn force_state(&self) -> vtt_robot::constraints::ForceState {
+        vtt_robot::constraints::ForceState {
+            member_forces: match self.infeasible {
+                Some(Infeasibility::Friction) | Some(Infeasibility::Solver) => None,
+                _ => self.member_forces.clone(),
+            },
+            max_friction_ratio: self.max_friction_ratio(),
+        }
+    }
+}

@@ -133,6 +133,23 @@ fn fill(resp: &mut StaticsResponse, p: &StaticsProblem, r: &StaticsResult) {
     resp.set_text(&text);
 }
 
+/// What the force constraints need of a response; an invalid-request answer is an error.
+pub fn force_state(r: &StaticsResponse) -> Result<vtt_robot::constraints::ForceState, String> {
+    let status =
+        StaticsStatus::from_u32(r.status).ok_or_else(|| format!("unknown status {}", r.status))?;
+    if status == StaticsStatus::InvalidRequest {
+        return Err(format!("request refused: {}", r.text()));
+    }
+    let solved = !matches!(
+        StaticsReason::from_u32(r.reason),
+        Some(StaticsReason::Friction) | Some(StaticsReason::Solver)
+    );
+    Ok(vtt_robot::constraints::ForceState {
+        member_forces: solved.then(|| r.member_forces.to_vec()),
+        max_friction_ratio: r.max_friction_ratio,
+    })
+}
+
 /// Node positions of a wire pose.
 pub fn pose_nodes(p: &Pose, n: usize) -> Vec<DVec3> {
     p.nodes[..n.min(MAX_NODES)]

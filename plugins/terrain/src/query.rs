@@ -79,6 +79,13 @@ impl TerrainQuery {
     }
 }
 
+impl vtt_robot::constraints::Ground for TerrainQuery {
+    fn surface(&self, x: f64, y: f64) -> Option<(f64, glam::DVec3)> {
+        self.surface_at(x, y)
+            .map(|s| (s.p[2], glam::DVec3::from_array(s.normal)))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

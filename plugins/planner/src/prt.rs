@@ -1,0 +1,146 @@
+//! The Polygon-based Random Tree search (paper Algorithm 1).
+//!
+//! Each iteration draws Obj_Point (uniform over the terrain, or the goal with probability
+//! `mixing_factor`), takes the candidate foot nearest to it (FindNextFoot), moves it the
+//! distortion margin toward Obj_Point and back onto the terrain, skips it on excluded ground,
+//! and adds the polygon it makes (MakePolygon, FindPose) if its nominal pose violates no
+//! constraint (ConsViolation). The search ends when a polygon contains the goal
+//! (ExtractSequence) or the budget runs out.
+//!
+//! How this differs from the literal loop, giving the same kind of tree:
+//! - FootGen runs once per polygon, when it is added, not over the whole tree every
+//!   iteration: a polygon's candidate feet never change, so the candidate set is kept and
+//!   updated incrementally (its new edges added, the used edge removed).
+//! - A candidate that produced a polygon is removed (that edge now has a child, whose own
+//!   candidates take over); one that failed is retried with other Obj_Points (other
+//!   distortions) at most `max_candidate_attempts` times, then pruned.
+//! - A polygon whose centroid lies within `duplicate_radius` of one already in the tree is
+//!   not added (rolling around a node comes back to the same place).
+
+use glam::DVec2;
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+
+use crate::expand::{extract_sequence, Candidate, Expander};
+use crate::{Plan, PlanError, Polygon};
+
+/// PRT parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrtParams {
+    /// Probability that Obj_Point is the goal.
+    pub mixing_factor: f64,
+    /// How far a candidate foot moves toward Obj_Point, metres.
+    pub distortion_margin: f64,
+    /// Iteration budget.
+    pub max_iterations: u64,
+    /// Wall-clock budget, seconds.
+    pub max_seconds: f64,
+    /// Failures after which a candidate is pruned.
+    pub max_candidate_attempts: u32,
+}
+
+impl Default for PrtParams {
+    fn default() -> Self {
+        Self {
+            mixing_factor: 0.1,
+            distortion_margin: 0.2,
+            max_iterations: 200_000,
+            max_seconds: 60.0,
+            max_candidate_attempts: 3,
+        }
+    }
+}
+
+fn unit(rng: &mut ChaCha8Rng) -> f64 {
+    (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
+/// Runs PRT from `start` to `goal`. `on_add` sees every polygon as it is added (the start
+/// first); `stop` is polled every iteration.
+pub fn plan(
+    ex: &mut Expander,
+    start: DVec2,
+    goal: DVec2,
+    seed: u64,
+    params: &PrtParams,
+    on_add: &mut dyn FnMut(&Polygon),
+    stop: &dyn Fn() -> bool,
+) -> Result<Plan, PlanError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let root = ex.start(start, goal)?;
+    on_add(&root);
+    let (lo, hi) = ex.validity.terrain.mesh().bounds();
+    let mut cands: Vec<Candidate> = ex.candidates(&root);
+    let mut tree = vec![root];
+    let mut iterations = 0u64;
+    let done = |tree: &Vec<Polygon>, last: &Polygon, iterations, ex: &Expander| Plan {
+        sequence: extract_sequence(tree, last.id),
+        tree: tree.clone(),
+        iterations,
+        statics_calls: ex.statics_calls,
+    };
+    if tree[0].contains_xy(goal) {
+        return Ok(done(&tree, &tree[0], 0, ex));
+    }
+    loop {
+        if iterations >= params.max_iterations
+            || ex.elapsed() >= params.max_seconds
+            || cands.is_empty()
+        {
+            let nearest_m = tree
+                .iter()
+                .map(|p| p.centroid().truncate().distance(goal))
+                .fold(f64::INFINITY, f64::min);
+            return Err(PlanError::Budget {
+                iterations,
+                seconds: ex.elapsed(),
+                tree: tree.len(),
+                nearest_m,
+            });
+        }
+        if stop() {
+            return Err(PlanError::Stopped);
+        }
+        iterations += 1;
+        let obj = if unit(&mut rng) >= params.mixing_factor {
+            DVec2::new(
+                lo[0] + unit(&mut rng) * (hi[0] - lo[0]),
+                lo[1] + unit(&mut rng) * (hi[1] - lo[1]),
+            )
+        } else {
+            goal
+        };
+        // FindNextFoot: the nearest candidate (the first of equals, for determinism).
+        let (ci, _) = cands
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (i, c.foot.truncate().distance_squared(obj)))
+            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+        let c = cands[ci].clone();
+        let parent = tree[c.parent as usize].clone();
+        let made = match ex.distort(c.foot, obj, params.distortion_margin) {
+            Some(foot) => ex.make(&parent, c.edge, foot, c.node, tree.len() as u32)?,
+            None => Err(crate::expand::Rejection::Ground),
+        };
+        match made {
+            Ok(p) => {
+                cands.remove(ci);
+                ex.record(&p);
+                on_add(&p);
+                cands.extend(ex.candidates(&p));
+                let reached = p.contains_xy(goal);
+                tree.push(p);
+                if reached {
+                    let last = tree.last().expect("just pushed").clone();
+                    return Ok(done(&tree, &last, iterations, ex));
+                }
+            }
+            Err(_) => {
+                cands[ci].attempts += 1;
+                if cands[ci].attempts >= params.max_candidate_attempts {
+                    cands.remove(ci);
+                }
+            }
+        }
+    }
+}
