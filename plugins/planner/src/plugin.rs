@@ -1,1 +1,272 @@
+//! The planner process shared by `planner-prt` and `planner-astar`: receive the terrain, plan
+//! with the statics plugin as the statics oracle, publish every polygon as it is added on
+//! `tree` and the final sequence S on `sequence`, and write `sequence.json`.
 
+use std::time::Duration;
+
+use glam::DVec2;
+use vtt_node::{Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos};
+use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
+use vtt_schemas::{
+    wire_type_name, Pose, SupportPolygon, TerrainTriangle, TerrainVertex, NO_ID, SCHEMA_VERSION,
+};
+use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
+use vtt_terrain::TerrainQuery;
+
+use crate::astar::AstarParams;
+use crate::expand::Expander;
+use crate::prt::PrtParams;
+use crate::{Plan, Polygon, Validity};
+
+/// Output port with every polygon as it is added.
+pub const TREE_PORT: &str = "tree";
+/// Output port with the polygons of S, in order.
+pub const SEQUENCE_PORT: &str = "sequence";
+
+/// Which planner a process runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Which {
+    /// Algorithm 1.
+    Prt,
+    /// The best-first baseline.
+    Astar,
+}
+
+/// Descriptor of `planner-prt` or `planner-astar`.
+pub fn descriptor(which: Which) -> PluginDescriptor {
+    let common = vec![
+        ParamDecl::float(
+            "distortion_margin",
+            0.2,
+            0.0,
+            1.0,
+            "how far a candidate foot moves toward its target, m",
+        ),
+        ParamDecl::int(
+            "max_iterations",
+            200_000,
+            1,
+            100_000_000,
+            "iteration budget",
+        ),
+        ParamDecl::float("max_seconds", 60.0, 0.01, 86_400.0, "wall-clock budget, s"),
+        ParamDecl::float(
+            "duplicate_radius",
+            0.25,
+            0.001,
+            2.0,
+            "polygons with centroids closer than this to one in the tree are not added, m",
+        ),
+        ParamDecl::float(
+            "statics_timeout_s",
+            5.0,
+            0.01,
+            600.0,
+            "deadline of one statics request, s",
+        ),
+    ];
+    let (name, summary, mut params) = match which {
+        Which::Prt => (
+            "planner-prt",
+            "Polygon-based Random Tree search for irregular terrain (paper Algorithm 1)",
+            vec![
+                ParamDecl::float(
+                    "mixing_factor",
+                    0.1,
+                    0.0,
+                    1.0,
+                    "probability that the objective point is the goal",
+                ),
+                ParamDecl::int(
+                    "max_candidate_attempts",
+                    3,
+                    1,
+                    1000,
+                    "failures after which a candidate foot is pruned",
+                ),
+            ],
+        ),
+        Which::Astar => (
+            "planner-astar",
+            "deterministic best-first search over the same successors (baseline)",
+            vec![ParamDecl::float(
+                "heuristic_weight",
+                1.5,
+                0.0,
+                100.0,
+                "weight of remaining distance / step length",
+            )],
+        ),
+    };
+    params.extend(common);
+    PluginDescriptor {
+        name: name.into(),
+        kind: "planner".into(),
+        summary: summary.into(),
+        lifetime: Lifetime::Task,
+        inputs: vec![
+            PortDecl::topic(
+                "vertices",
+                wire_type_name::<TerrainVertex>(),
+                "terrain vertices",
+            ),
+            PortDecl::topic(
+                "triangles",
+                wire_type_name::<TerrainTriangle>(),
+                "terrain triangles with class",
+            ),
+            client_port(),
+        ],
+        outputs: vec![
+            PortDecl::topic(
+                TREE_PORT,
+                wire_type_name::<SupportPolygon>(),
+                "every polygon as it is added",
+            ),
+            PortDecl::topic(
+                SEQUENCE_PORT,
+                wire_type_name::<SupportPolygon>(),
+                "the sequence S, start first",
+            ),
+        ],
+        params,
+    }
+}
+
+/// The wire form of a polygon.
+pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize)>) -> SupportPolygon {
+    let mut pose = Pose::default();
+    for (i, q) in p.pose.iter().take(pose.nodes.len()).enumerate() {
+        pose.nodes[i] = q.to_array();
+    }
+    SupportPolygon {
+        schema_version: SCHEMA_VERSION,
+        id: p.id,
+        parent_id: p.parent.unwrap_or(NO_ID),
+        in_sequence: sequence.is_some() as u32,
+        sequence_index: sequence.map_or(0, |s| s.0 as u32),
+        sequence_len: sequence.map_or(0, |s| s.1 as u32),
+        feet: p.feet.map(|f| f.to_array()),
+        node_ids: p.nodes.map(|n| n as u32),
+        reserved: 0,
+        pose,
+    }
+}
+
+/// The process body.
+pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error::Error>> {
+    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+    let cons: ConstraintsConfig = ctx.section("constraints")?;
+    let plan_cfg: PlanConfig = ctx.section("plan")?;
+    let mesh = vtt_terrain::plugin::receive(ctx, Duration::from_secs(30))?;
+    let terrain = TerrainQuery::new(mesh)?;
+    let tree_out: Output<SupportPolygon> = ctx.output(TREE_PORT, Qos::STREAM)?;
+    let seq_out: Output<SupportPolygon> = ctx.output(SEQUENCE_PORT, Qos::STREAM)?;
+    let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
+    let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
+    let ctx_ref: &NodeContext = ctx;
+    let mut oracle = RemoteStatics {
+        client: &mut client,
+        ctx: ctx_ref,
+    };
+    let validity = Validity {
+        robot: &robot,
+        cons: &cons,
+        terrain: &terrain,
+    };
+    let mut ex = Expander::new(validity, &mut oracle, ctx_ref.param("duplicate_radius")?);
+    let (start, goal) = (
+        DVec2::from_array(plan_cfg.start),
+        DVec2::from_array(plan_cfg.goal),
+    );
+    let mut send_error = None;
+    let mut on_add = |p: &Polygon| {
+        if let Err(e) = tree_out.send(&to_wire(p, None)) {
+            send_error.get_or_insert(e);
+        }
+    };
+    let stop = || ctx_ref.stop_requested();
+    let t = std::time::Instant::now();
+    let result = match which {
+        Which::Prt => {
+            let params = PrtParams {
+                mixing_factor: ctx_ref.param("mixing_factor")?,
+                distortion_margin: ctx_ref.param("distortion_margin")?,
+                max_iterations: ctx_ref.param::<u64>("max_iterations")?,
+                max_seconds: ctx_ref.param("max_seconds")?,
+                max_candidate_attempts: ctx_ref.param::<u32>("max_candidate_attempts")?,
+            };
+            crate::prt::plan(
+                &mut ex,
+                start,
+                goal,
+                plan_cfg.seed,
+                &params,
+                &mut on_add,
+                &stop,
+            )
+        }
+        Which::Astar => {
+            let params = AstarParams {
+                distortion_margin: ctx_ref.param("distortion_margin")?,
+                heuristic_weight: ctx_ref.param("heuristic_weight")?,
+                max_iterations: ctx_ref.param::<u64>("max_iterations")?,
+                max_seconds: ctx_ref.param("max_seconds")?,
+            };
+            crate::astar::plan(&mut ex, start, goal, &params, &mut on_add, &stop)
+        }
+    };
+    let seconds = t.elapsed().as_secs_f64();
+    if let Some(e) = send_error {
+        return Err(e.into());
+    }
+    let plan = match result {
+        Ok(p) => p,
+        Err(crate::PlanError::Stopped) => return Err(vtt_node::SdkError::StopRequested.into()),
+        Err(e) => return Err(format!("{}: {e}", ctx_ref.spec().plugin).into()),
+    };
+    let seq = plan.sequence_polygons();
+    for (i, p) in seq.iter().enumerate() {
+        seq_out.send(&to_wire(p, Some((i, seq.len()))))?;
+    }
+    ctx_ref.info(&format!(
+        "{}: sequence of {} polygons, tree of {}, {} iterations, {} statics calls, {seconds:.3} s",
+        ctx_ref.spec().plugin,
+        seq.len(),
+        plan.tree.len(),
+        plan.iterations,
+        plan.statics_calls
+    ));
+    write_sequence(ctx_ref, &plan, seconds)?;
+    Ok(())
+}
+
+fn write_sequence(ctx: &NodeContext, plan: &Plan, seconds: f64) -> std::io::Result<()> {
+    let sequence: Vec<serde_json::Value> = plan
+        .sequence_polygons()
+        .iter()
+        .map(|p| {
+            serde_json::json!({
+                "id": p.id,
+                "feet": p.feet.map(|f| f.to_array()),
+                "ground_nodes": p.nodes,
+                "pose": p.pose.iter().map(|q| q.to_array()).collect::<Vec<_>>(),
+            })
+        })
+        .collect();
+    let doc = serde_json::json!({
+        "planner": ctx.spec().plugin,
+        "planner_s": seconds,
+        "tree_size": plan.tree.len(),
+        "iterations": plan.iterations,
+        "statics_calls": plan.statics_calls,
+        "sequence": sequence,
+    });
+    let path = ctx.out_dir().join("sequence.json");
+    let tmp = path.with_extension("json.tmp");
+    std::fs::write(
+        &tmp,
+        serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?,
+    )?;
+    std::fs::rename(tmp, path)
+}

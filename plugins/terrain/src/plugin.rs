@@ -118,7 +118,7 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     t_out.send(&header, &tris)?;
     ctx.ready();
     // History holds the mesh for late joiners only while the publishers live.
-    ctx.wait_for_stop()?;
+    ctx.serve_history(&[&v_out, &t_out])?;
     Ok(())
 }
 

@@ -140,6 +140,10 @@ impl NodeContext {
             .ok_or_else(|| SdkError::UnknownPort(port.into()))
     }
 
+    fn readers_of(&self, port: &str) -> usize {
+        self.spec.readers.get(port).copied().unwrap_or(0)
+    }
+
     /// Opens output port `port` for single messages.
     pub fn output<T: Debug + ZeroCopySend + Copy + 'static>(
         &self,
@@ -147,7 +151,14 @@ impl NodeContext {
         qos: Qos,
     ) -> Result<Output<T>, SdkError> {
         let svc = self.service_of(port, true)?;
-        Output::open(&self.node, port, &svc, qos, self.counters.clone())
+        Output::open(
+            &self.node,
+            port,
+            &svc,
+            qos,
+            self.readers_of(port),
+            self.counters.clone(),
+        )
     }
 
     /// Opens input port `port` for single messages.
@@ -170,7 +181,14 @@ impl NodeContext {
         qos: Qos,
     ) -> Result<SliceOutput<T, H>, SdkError> {
         let svc = self.service_of(port, true)?;
-        SliceOutput::open(&self.node, port, &svc, qos, self.counters.clone())
+        SliceOutput::open(
+            &self.node,
+            port,
+            &svc,
+            qos,
+            self.readers_of(port),
+            self.counters.clone(),
+        )
     }
 
     /// Opens input port `port` for slices with a header.
@@ -267,13 +285,15 @@ impl NodeContext {
         drain(&self.control) || self.node.wait(Duration::ZERO).is_err()
     }
 
-    /// Serves until the launcher asks the node to stop (for service nodes whose work is done).
-    pub fn wait_for_stop(&self) -> Result<(), SdkError> {
+    /// Serves until the launcher asks the node to stop, handing the history of `outputs` to
+    /// every reader that joins meanwhile (a restarted node, say).
+    pub fn serve_history(&self, outputs: &[&dyn crate::ports::Refresh]) -> Result<(), SdkError> {
+        let wakeables: Vec<&dyn Wakeable> = outputs.iter().map(|o| o.as_wakeable()).collect();
         loop {
-            match self.wait(&[], None) {
+            match self.wait(&wakeables, None) {
                 Err(SdkError::StopRequested) => return Ok(()),
                 Err(e) => return Err(e),
-                Ok(_) => continue,
+                Ok(_) => outputs.iter().for_each(|o| o.refresh()),
             }
         }
     }

@@ -9,7 +9,10 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory as TopicFactory;
+use std::time::{Duration, Instant};
 
 use crate::transport::{self, Svc, MAX_GRAPH_NODES};
 use crate::SdkError;
@@ -70,11 +73,89 @@ fn open_err(name: &str, e: impl Debug) -> SdkError {
     SdkError::transport(&format!("open topic {name:?}"), e)
 }
 
+/// How long a writer waits, before its first message, for the readers the graph connects to
+/// it. Later readers (a restarted node) get the history when they announce themselves.
+pub const READER_WAIT: Duration = Duration::from_secs(10);
+
+/// Name of the event service on which readers of `service` announce that they joined.
+fn joined(service: &str) -> String {
+    format!("{service}/joined")
+}
+
+/// Tells the writer of `service` that a reader joined (so it delivers its history).
+fn announce(node: &Node<Svc>, service: &str) -> Result<(), SdkError> {
+    let n = transport::open_event(node, &joined(service))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| SdkError::transport("create join notifier", e))?;
+    let _ = n.notify();
+    Ok(())
+}
+
+/// The writer side shared by [`Output`] and [`SliceOutput`]: its readers, their join events,
+/// and the data event that wakes them.
+struct WriterLink {
+    port: String,
+    expected_readers: usize,
+    waited: Cell<bool>,
+    joins: Listener<Svc>,
+    notifier: Notifier<Svc>,
+}
+
+impl WriterLink {
+    fn open(
+        node: &Node<Svc>,
+        port: &str,
+        service: &str,
+        expected_readers: usize,
+    ) -> Result<Self, SdkError> {
+        Ok(Self {
+            port: port.into(),
+            expected_readers,
+            waited: Cell::new(false),
+            joins: transport::open_event(node, &joined(service))?
+                .listener_builder()
+                .create()
+                .map_err(|e| SdkError::transport("create join listener", e))?,
+            notifier: transport::open_event(node, service)?
+                .notifier_builder()
+                .create()
+                .map_err(|e| SdkError::transport("create notifier", e))?,
+        })
+    }
+
+    /// Before the first message: waits (bounded by [`READER_WAIT`]) until the readers the
+    /// graph connects to this port are there, so none misses it.
+    fn await_readers(&self, count: &dyn Fn() -> usize, update: &dyn Fn()) {
+        if self.waited.replace(true) {
+            return;
+        }
+        let deadline = Instant::now() + READER_WAIT;
+        while count() < self.expected_readers {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                break;
+            }
+            let _ = self
+                .joins
+                .timed_wait(|_| {}, left.min(Duration::from_millis(100)));
+        }
+        update();
+    }
+
+    fn notify(&self) -> Result<(), SdkError> {
+        self.notifier
+            .notify()
+            .map(|_| ())
+            .map_err(|e| SdkError::transport(&format!("notify on {}", self.port), e))
+    }
+}
+
 /// Writer of single messages of type `T`.
 pub struct Output<T: Debug + ZeroCopySend + Copy + 'static> {
-    port: String,
+    topic: TopicFactory<Svc, T, ()>,
     publisher: Publisher<Svc, T, ()>,
-    notifier: Notifier<Svc>,
+    link: WriterLink,
     counters: Rc<Counters>,
 }
 
@@ -84,6 +165,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
         port: &str,
         service: &str,
         qos: Qos,
+        expected_readers: usize,
         counters: Rc<Counters>,
     ) -> Result<Self, SdkError> {
         let topic = open_topic!(node, service, T, qos)
@@ -93,28 +175,41 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
             .publisher_builder()
             .create()
             .map_err(|e| SdkError::transport("create publisher", e))?;
-        let notifier = transport::open_event(node, service)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| SdkError::transport("create notifier", e))?;
         Ok(Self {
-            port: port.into(),
+            topic,
             publisher,
-            notifier,
+            link: WriterLink::open(node, port, service, expected_readers)?,
             counters,
         })
     }
 
-    /// Sends one message and wakes the readers.
+    /// Sends one message and wakes the readers (the first send waits for them to connect).
     pub fn send(&self, value: &T) -> Result<(), SdkError> {
+        self.link.await_readers(
+            &|| self.topic.dynamic_config().number_of_subscribers(),
+            &|| self.refresh(),
+        );
         self.publisher
             .send_copy(*value)
-            .map_err(|e| SdkError::transport(&format!("send on {}", self.port), e))?;
+            .map_err(|e| SdkError::transport(&format!("send on {}", self.link.port), e))?;
         self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
-        self.notifier
-            .notify()
-            .map_err(|e| SdkError::transport(&format!("notify on {}", self.port), e))?;
-        Ok(())
+        self.link.notify()
+    }
+
+    /// Connects readers that joined since the last send and hands them the history.
+    pub fn refresh(&self) {
+        let _ = self.publisher.update_connections();
+        let _ = self.link.notify();
+    }
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Wakeable for Output<T> {
+    fn port(&self) -> &str {
+        &self.link.port
+    }
+    /// Fires when a reader joins.
+    fn listener(&self) -> &Listener<Svc> {
+        &self.link.joins
     }
 }
 
@@ -145,6 +240,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Input<T> {
             .listener_builder()
             .create()
             .map_err(|e| SdkError::transport("create listener", e))?;
+        announce(node, service)?;
         Ok(Self {
             port: port.into(),
             subscriber,
@@ -180,9 +276,9 @@ pub struct SliceOutput<
     T: Debug + ZeroCopySend + Copy + 'static,
     H: Debug + ZeroCopySend + Copy + 'static,
 > {
-    port: String,
+    topic: TopicFactory<Svc, [T], H>,
     publisher: Publisher<Svc, [T], H>,
-    notifier: Notifier<Svc>,
+    link: WriterLink,
     counters: Rc<Counters>,
 }
 
@@ -196,6 +292,7 @@ impl<
         port: &str,
         service: &str,
         qos: Qos,
+        expected_readers: usize,
         counters: Rc<Counters>,
     ) -> Result<Self, SdkError> {
         let topic = open_topic!(node, service, [T], qos)
@@ -208,34 +305,51 @@ impl<
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| SdkError::transport("create slice publisher", e))?;
-        let notifier = transport::open_event(node, service)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| SdkError::transport("create notifier", e))?;
         Ok(Self {
-            port: port.into(),
+            topic,
             publisher,
-            notifier,
+            link: WriterLink::open(node, port, service, expected_readers)?,
             counters,
         })
     }
 
-    /// Sends `header` with a copy of `items` and wakes the readers.
+    /// Sends `header` with a copy of `items` and wakes the readers (the first send waits for
+    /// them to connect).
     pub fn send(&self, header: &H, items: &[T]) -> Result<(), SdkError> {
+        self.link.await_readers(
+            &|| self.topic.dynamic_config().number_of_subscribers(),
+            &|| self.refresh(),
+        );
+        let port = &self.link.port;
         let mut sample = self
             .publisher
             .loan_slice_uninit(items.len())
-            .map_err(|e| SdkError::transport(&format!("loan on {}", self.port), e))?;
+            .map_err(|e| SdkError::transport(&format!("loan on {port}"), e))?;
         *sample.user_header_mut() = *header;
         let sample = sample.write_from_slice(items);
         sample
             .send()
-            .map_err(|e| SdkError::transport(&format!("send on {}", self.port), e))?;
+            .map_err(|e| SdkError::transport(&format!("send on {port}"), e))?;
         self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
-        self.notifier
-            .notify()
-            .map_err(|e| SdkError::transport(&format!("notify on {}", self.port), e))?;
-        Ok(())
+        self.link.notify()
+    }
+
+    /// Connects readers that joined since the last send and hands them the history.
+    pub fn refresh(&self) {
+        let _ = self.publisher.update_connections();
+        let _ = self.link.notify();
+    }
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + 'static> Wakeable
+    for SliceOutput<T, H>
+{
+    fn port(&self) -> &str {
+        &self.link.port
+    }
+    /// Fires when a reader joins.
+    fn listener(&self) -> &Listener<Svc> {
+        &self.link.joins
     }
 }
 
@@ -274,6 +388,7 @@ impl<
             .listener_builder()
             .create()
             .map_err(|e| SdkError::transport("create listener", e))?;
+        announce(node, service)?;
         Ok(Self {
             port: port.into(),
             subscriber,
@@ -303,5 +418,35 @@ impl<T: Debug + ZeroCopySend + Copy + 'static, H: Debug + ZeroCopySend + Copy + 
     }
     fn listener(&self) -> &Listener<Svc> {
         &self.listener
+    }
+}
+
+/// A writer that can hand its history to readers that joined late.
+pub trait Refresh {
+    /// Connects new readers and delivers the history.
+    fn refresh(&self);
+    /// The writer as something to sleep on (fires when a reader joins).
+    fn as_wakeable(&self) -> &dyn Wakeable;
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static> Refresh for Output<T> {
+    fn refresh(&self) {
+        Output::refresh(self)
+    }
+    fn as_wakeable(&self) -> &dyn Wakeable {
+        self
+    }
+}
+
+impl<
+        T: Debug + ZeroCopySend + Copy + 'static,
+        H: Debug + ZeroCopySend + Copy + Default + 'static,
+    > Refresh for SliceOutput<T, H>
+{
+    fn refresh(&self) {
+        SliceOutput::refresh(self)
+    }
+    fn as_wakeable(&self) -> &dyn Wakeable {
+        self
     }
 }

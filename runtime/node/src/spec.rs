@@ -29,6 +29,9 @@ pub struct NodeSpec {
     pub inputs: BTreeMap<String, String>,
     /// Output port name -> service name.
     pub outputs: BTreeMap<String, String>,
+    /// Output port name -> number of inputs in the graph reading it.
+    #[serde(default)]
+    pub readers: BTreeMap<String, usize>,
     /// Directory that relative file paths in the graph are resolved against.
     pub graph_dir: String,
 }

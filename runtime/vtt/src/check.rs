@@ -45,6 +45,16 @@ pub struct CheckedGraph {
     pub nodes: Vec<CheckedNode>,
 }
 
+impl CheckedGraph {
+    /// Number of inputs in the graph connected to service `svc`.
+    pub fn readers_of(&self, svc: &str) -> usize {
+        self.nodes
+            .iter()
+            .map(|n| n.inputs.values().filter(|v| *v == svc).count())
+            .sum()
+    }
+}
+
 /// Longest node id (it travels in status events).
 pub const MAX_NODE_ID_LEN: usize = vtt_schemas::EVENT_NODE_ID_CAPACITY - 1;
 

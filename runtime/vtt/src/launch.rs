@@ -278,6 +278,11 @@ fn supervise(
             graph: sections.clone(),
             inputs: n.inputs.clone(),
             outputs: n.outputs.clone(),
+            readers: n
+                .outputs
+                .iter()
+                .map(|(port, svc)| (port.clone(), cg.readers_of(svc)))
+                .collect(),
             graph_dir: graph_dir.display().to_string(),
         };
         let spec_path = specs.join(format!("{}.json", n.entry.id));

@@ -13,6 +13,8 @@ pub const BUILTIN_PLUGINS: &[&str] = &[
     "terrain-none",
     "statics-socp",
     "statics-pyramid",
+    "planner-prt",
+    "planner-astar",
 ];
 
 /// Environment variable that overrides where built-in plugins are looked for.

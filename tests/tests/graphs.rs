@@ -1,0 +1,107 @@
+//! The shipped graphs, launched end to end as real processes.
+
+use vtt_tests::*;
+
+fn launch(graph: &str, out: &std::path::Path, set: &[&str]) -> std::process::Output {
+    let mut args = vec!["launch", graph, "--out", out.to_str().unwrap(), "--quiet"];
+    for s in set {
+        args.push("--set");
+        args.push(s);
+    }
+    run_vtt(&args)
+}
+
+fn check_sequence(out: &std::path::Path, goal: [f64; 2]) -> serde_json::Value {
+    let seq = read_json(&out.join("sequence.json"));
+    let s = seq["sequence"].as_array().unwrap();
+    assert!(s.len() >= 12, "a dozen or more rolling steps: {}", s.len());
+    let feet =
+        |i: usize| -> Vec<[f64; 3]> { serde_json::from_value(s[i]["feet"].clone()).unwrap() };
+    let nodes =
+        |i: usize| -> Vec<u64> { serde_json::from_value(s[i]["ground_nodes"].clone()).unwrap() };
+    for i in 1..s.len() {
+        let shared = (0..3)
+            .filter(|&k| {
+                (0..3).any(|j| feet(i)[j] == feet(i - 1)[k] && nodes(i)[j] == nodes(i - 1)[k])
+            })
+            .count();
+        assert_eq!(shared, 2, "polygon {i} shares an edge with the one before");
+    }
+    // The last polygon holds the goal.
+    let f = feet(s.len() - 1);
+    let inside = (0..3).all(|k| {
+        let (a, b) = (f[k], f[(k + 1) % 3]);
+        (b[0] - a[0]) * (goal[1] - a[1]) - (b[1] - a[1]) * (goal[0] - a[0]) >= -1e-9
+    });
+    assert!(inside, "goal in the last polygon");
+    seq
+}
+
+#[test]
+fn every_shipped_graph_plans_through_real_processes() {
+    for g in [
+        "holes",
+        "spikes",
+        "hills",
+        "holes-no-tc",
+        "spikes-no-tc",
+        "hills-no-tc",
+    ] {
+        let dir = scratch(&format!("graph_{g}"));
+        let out = dir.join("out");
+        let o = launch(&format!("graphs/{g}.toml"), &out, &[]);
+        assert!(
+            o.status.success(),
+            "{g}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let seq = check_sequence(&out, [27.0, 10.0]);
+        let s = read_json(&out.join("summary.json"));
+        assert_eq!(s["success"], true);
+        // Every tree polygon and every sequence polygon went out over iceoryx2, and the
+        // planner's statics questions all reached the statics process.
+        let tree = seq["tree_size"].as_u64().unwrap();
+        let len = seq["sequence"].as_array().unwrap().len() as u64;
+        assert_eq!(
+            s["nodes"]["planner"]["msgs_out"].as_u64().unwrap(),
+            tree + len + seq["statics_calls"].as_u64().unwrap(),
+            "{g}"
+        );
+        assert_eq!(
+            s["nodes"]["statics"]["msgs_in"], seq["statics_calls"],
+            "{g}"
+        );
+        assert!(out.join("terrain.obj").exists());
+    }
+}
+
+#[test]
+fn swapping_the_planner_is_one_override() {
+    let dir = scratch("graph_astar");
+    let out = dir.join("out");
+    let o = launch(
+        "graphs/holes.toml",
+        &out,
+        &[
+            "node.planner.plugin=planner-astar",
+            "node.planner.params={}",
+            "node.statics.plugin=statics-pyramid",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let seq = check_sequence(&out, [27.0, 10.0]);
+    assert_eq!(seq["planner"], "planner-astar");
+}
+
+#[test]
+fn an_unreachable_goal_fails_the_launch_with_the_reason() {
+    let dir = scratch("graph_unreachable");
+    let out = dir.join("out");
+    let o = launch("graphs/holes.toml", &out, &["plan.goal=[45.0, 10.0]"]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("node `planner` (planner-prt) failed") && err.contains("outside the terrain"),
+        "{err}"
+    );
+}
