@@ -1,0 +1,18 @@
+//! The node trajectory: the one-step rolling motion primitive and its transformation along
+//! the support polygon sequence (paper Sec. III-A, III-D, Algorithm 2).
+//!
+//! - [`primitive`]: generates the primitive once on flat ground by differential kinematics
+//!   (eq. 5) in four phases.
+//! - [`transform`]: MatchNode, the rigid pre-alignment and the per-node maps of eqs. (8)-(9).
+//! - [`mpt`]: Algorithm 2 with the constraint check of every frame and the Revision of
+//!   eq. (10).
+//! - [`plan_file`]: `plan.json` and `lengths.csv`, the product a robot consumes.
+//! - [`plugin`]: the `mpt-primitive` process.
+
+pub mod mpt;
+pub mod plan_file;
+pub mod plugin;
+pub mod primitive;
+pub mod transform;
+
+pub use primitive::{Frame, Primitive, PrimitiveParams};

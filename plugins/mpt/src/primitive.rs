@@ -1,0 +1,305 @@
+//! The one-step rolling motion primitive (paper Sec. III-A), generated on flat ground from the
+//! nominal regular octahedron standing on face (0, 1, 2), rolling over edge (1, 2) so that
+//! node 3 lands on the mirror image of node 0 across that edge.
+//!
+//! Each step of length `dt` sets the node velocity xdot as the solution of eq. (5),
+//! min ||xdot - k (d - Lap x)||, where Lap is the graph Laplacian of the truss and d sums, at
+//! each node, L_nom times the unit vectors of its members (so d - Lap x pulls every member
+//! back toward L_nom; k = `shape_gain`), subject to: ground nodes fixed, and the centre of
+//! mass velocity the phase asks for (M xdot = v_C, eq. 2). Four phases:
+//! 1. moving: v_C toward the next support centre at `com_speed` until the centre of mass is
+//!    within `stability_margin + margin_buffer` of the edge (1, 2);
+//! 2. landing: v_C = 0; node 3 is brought to its landing point along the arc around edge
+//!    (1, 2) at `node_speed` (the path nearest its landing point that keeps members 3-1 and
+//!    3-2 at their length), the other free nodes follow eq. (5);
+//! 3. transient: four ground nodes; v_C toward the next centre until the centre of mass is
+//!    `stability_margin + margin_buffer` inside the new polygon (1, 2, 3);
+//! 4. returning: nodes 0, 4, 5 move straight toward the nominal pose on the new face at up to
+//!    `node_speed`.
+//! The last pose is the first one relabelled (0 <-> 3) and mirrored across the edge, so
+//! primitives chain.
+
+use glam::{DVec2, DVec3};
+use nalgebra::{DMatrix, DVector};
+use vtt_robot::{ConstraintsConfig, Robot};
+use vtt_schemas::Phase;
+
+/// Parameters of the primitive (TOML params of `mpt-primitive`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PrimitiveParams {
+    /// Integration step, seconds.
+    pub dt: f64,
+    /// Centre of mass speed in the moving and transient phases, m/s.
+    pub com_speed: f64,
+    /// Largest node speed in the landing and returning phases, m/s.
+    pub node_speed: f64,
+    /// Gain k of the shape-restoring term of eq. (5), 1/s.
+    pub shape_gain: f64,
+    /// Extra distance beyond the stability margin at which the moving and transient phases
+    /// end, metres.
+    pub margin_buffer: f64,
+    /// Frame budget of one primitive.
+    pub max_frames: usize,
+}
+
+impl Default for PrimitiveParams {
+    fn default() -> Self {
+        Self {
+            dt: 0.1,
+            com_speed: 0.2,
+            node_speed: 0.4,
+            shape_gain: 2.0,
+            margin_buffer: 0.02,
+            max_frames: 5000,
+        }
+    }
+}
+
+/// One frame of a primitive or trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Frame {
+    /// Phase.
+    pub phase: Phase,
+    /// Ground nodes in this frame.
+    pub ground: Vec<usize>,
+    /// Node positions, metres.
+    pub nodes: Vec<DVec3>,
+}
+
+/// The primitive u(t): frames `dt` apart, first = x_ini, last = x_fin.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Primitive {
+    /// The frames.
+    pub frames: Vec<Frame>,
+    /// Seconds between frames.
+    pub dt: f64,
+}
+
+/// Node in the primitive's labels that lands (rolls over edge (1, 2) away from 0).
+pub const FRONT: usize = 3;
+/// Ground nodes at the start, in counter-clockwise order.
+pub const START_GROUND: [usize; 3] = [0, 1, 2];
+/// Ground nodes at the end, in counter-clockwise order.
+pub const END_GROUND: [usize; 3] = [1, 3, 2];
+
+/// Signed distance of `c` from the line through `a`, `b`, positive on the side of `inside`.
+fn side_distance(a: DVec2, b: DVec2, inside: DVec2, c: DVec2) -> f64 {
+    let e = b - a;
+    let s = e.perp_dot(c - a) / e.length();
+    if e.perp_dot(inside - a) >= 0.0 {
+        s
+    } else {
+        -s
+    }
+}
+
+/// Why the primitive could not be generated.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("motion primitive: {0}")]
+pub struct PrimitiveError(pub String);
+
+struct Step<'a> {
+    robot: &'a Robot,
+    params: &'a PrimitiveParams,
+}
+
+impl Step<'_> {
+    /// Solves eq. (5) for one velocity: free-node velocities closest to the shape term, with
+    /// centre of mass velocity `vc`; node `given` (if any) moves at the given velocity.
+    fn velocity(
+        &self,
+        x: &[DVec3],
+        ground: &[usize],
+        vc: Option<DVec2>,
+        given: Option<(usize, DVec3)>,
+    ) -> Result<Vec<DVec3>, PrimitiveError> {
+        let robot = self.robot;
+        let n = robot.n();
+        let l_nom = robot.config.l_nom;
+        let free: Vec<usize> = (0..n)
+            .filter(|i| !ground.contains(i) && given.is_none_or(|(g, _)| g != *i))
+            .collect();
+        // Shape term r = k (d - Lap x): for each member, (L_nom - l) along it, at both ends.
+        let mut r = vec![DVec3::ZERO; n];
+        for &[a, b] in &robot.topology.members {
+            let d = x[a] - x[b];
+            let l = d.length();
+            let u = d / l;
+            r[a] += u * (l_nom - l);
+            r[b] -= u * (l_nom - l);
+        }
+        let nf = 3 * free.len();
+        let rows = if vc.is_some() { 2 } else { 0 };
+        let mut kkt = DMatrix::zeros(nf + rows, nf + rows);
+        let mut rhs = DVector::zeros(nf + rows);
+        for (i, &f) in free.iter().enumerate() {
+            let t = r[f] * self.params.shape_gain;
+            for k in 0..3 {
+                kkt[(3 * i + k, 3 * i + k)] = 1.0;
+                rhs[3 * i + k] = t[k];
+            }
+        }
+        let total: f64 = (0..n).map(|i| robot.lumped_mass(i)).sum();
+        if let Some(mut v) = vc {
+            if let Some((g, vg)) = given {
+                v -= vg.truncate() * (robot.lumped_mass(g) / total);
+            }
+            for (i, &f) in free.iter().enumerate() {
+                let w = robot.lumped_mass(f) / total;
+                for k in 0..2 {
+                    kkt[(nf + k, 3 * i + k)] = w;
+                    kkt[(3 * i + k, nf + k)] = w;
+                }
+            }
+            rhs[nf] = v.x;
+            rhs[nf + 1] = v.y;
+        }
+        let sol = kkt
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| PrimitiveError("singular velocity problem".into()))?;
+        let mut v = vec![DVec3::ZERO; n];
+        for (i, &f) in free.iter().enumerate() {
+            v[f] = DVec3::new(sol[3 * i], sol[3 * i + 1], sol[3 * i + 2]);
+        }
+        if let Some((g, vg)) = given {
+            v[g] = vg;
+        }
+        Ok(v)
+    }
+}
+
+fn phase_name(p: Phase) -> &'static str {
+    p.name()
+}
+
+impl Primitive {
+    /// Generates the primitive for `robot` (octahedral) with the stability margin of `cons`.
+    pub fn generate(
+        robot: &Robot,
+        cons: &ConstraintsConfig,
+        params: &PrimitiveParams,
+    ) -> Result<Self, PrimitiveError> {
+        let mut x = robot.nominal_octahedron().map_err(PrimitiveError)?;
+        let landing = x[1] + x[2] - x[0];
+        let final_pose =
+            vtt_planner::polygon::find_pose(robot, &[x[1], landing, x[2]], &END_GROUND);
+        let (p0, p1, p2) = (x[0].truncate(), x[1].truncate(), x[2].truncate());
+        let next_centre = (p1 + p2 + landing.truncate()) / 3.0;
+        let dir = (next_centre - robot.com(&x).truncate()).normalize();
+        let stop_at = cons.stability_margin + params.margin_buffer;
+        let step = Step { robot, params };
+        let dt = params.dt;
+        let mut frames = vec![Frame {
+            phase: Phase::Moving,
+            ground: START_GROUND.to_vec(),
+            nodes: x.clone(),
+        }];
+        let push = |frames: &mut Vec<Frame>,
+                    phase,
+                    ground: &[usize],
+                    x: &[DVec3]|
+         -> Result<(), PrimitiveError> {
+            if frames.len() >= params.max_frames {
+                return Err(PrimitiveError(format!(
+                    "more than {} frames (stuck in the {} phase)",
+                    params.max_frames,
+                    phase_name(phase)
+                )));
+            }
+            frames.push(Frame {
+                phase,
+                ground: ground.to_vec(),
+                nodes: x.to_vec(),
+            });
+            Ok(())
+        };
+        let advance = |x: &mut Vec<DVec3>, v: &[DVec3]| {
+            for (q, dv) in x.iter_mut().zip(v) {
+                *q += *dv * dt;
+            }
+        };
+        // 1. Moving: the centre of mass toward the next support centre.
+        let ground = START_GROUND;
+        loop {
+            let c = robot.com(&x).truncate();
+            let left = side_distance(p1, p2, p0, c) - stop_at;
+            if left <= 1e-12 {
+                break;
+            }
+            let speed = params.com_speed.min(left / dt);
+            let v = step.velocity(&x, &ground, Some(dir * speed), None)?;
+            advance(&mut x, &v);
+            push(&mut frames, Phase::Moving, &ground, &x)?;
+        }
+        // 2. Landing: centre of mass held, node 3 along the arc around edge (1, 2).
+        let axis = (x[2] - x[1]).normalize();
+        let hinge = (x[1] + x[2]) / 2.0;
+        let arm = |q: DVec3| q - hinge - axis * axis.dot(q - hinge);
+        let radius = arm(x[FRONT]).length();
+        loop {
+            let (now, goal) = (arm(x[FRONT]), arm(landing));
+            let left = now.cross(goal).dot(axis).atan2(now.dot(goal));
+            if left.abs() < 1e-12 {
+                x[FRONT] = landing;
+                break;
+            }
+            let turn = left.signum() * (params.node_speed * dt / radius).min(left.abs());
+            let next = hinge
+                + axis * axis.dot(x[FRONT] - hinge)
+                + glam::DQuat::from_axis_angle(axis, turn) * now;
+            let next = if (left - turn).abs() < 1e-12 {
+                landing
+            } else {
+                next
+            };
+            let v3 = (next - x[FRONT]) / dt;
+            let v = step.velocity(&x, &ground, Some(DVec2::ZERO), Some((FRONT, v3)))?;
+            advance(&mut x, &v);
+            x[FRONT] = next;
+            push(&mut frames, Phase::Landing, &ground, &x)?;
+        }
+        // 3. Transient: four ground nodes, the centre of mass into the new polygon.
+        let four = [0, 1, 2, FRONT];
+        let pl = landing.truncate();
+        loop {
+            let c = robot.com(&x).truncate();
+            let left = stop_at - side_distance(p1, p2, pl, c);
+            if left <= 1e-12 {
+                break;
+            }
+            let speed = params.com_speed.min(left / dt);
+            let v = step.velocity(&x, &four, Some(dir * speed), None)?;
+            advance(&mut x, &v);
+            push(&mut frames, Phase::Transient, &four, &x)?;
+        }
+        // 4. Returning: nodes 0, 4, 5 straight to the nominal pose on the new face.
+        loop {
+            let mut moved = false;
+            for i in [0usize, 4, 5] {
+                let to = final_pose[i] - x[i];
+                let d = to.length();
+                if d > 1e-12 {
+                    let s = (params.node_speed * dt).min(d);
+                    x[i] += to / d * s;
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
+            }
+            push(&mut frames, Phase::Returning, &END_GROUND, &x)?;
+        }
+        Ok(Self { frames, dt })
+    }
+
+    /// First pose x_ini.
+    pub fn first(&self) -> &[DVec3] {
+        &self.frames[0].nodes
+    }
+
+    /// Last pose x_fin.
+    pub fn last(&self) -> &[DVec3] {
+        &self.frames[self.frames.len() - 1].nodes
+    }
+}

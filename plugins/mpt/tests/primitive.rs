@@ -1,0 +1,70 @@
+//! The motion primitive on flat ground: closure and feasibility of every frame.
+
+use glam::DVec3;
+use vtt_mpt::{Primitive, PrimitiveParams};
+use vtt_robot::constraints::{force_margins, geometric_margins, Ground, StaticsOracle};
+use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
+use vtt_statics::{FrictionModel, StaticsSolver};
+
+struct Flat;
+impl Ground for Flat {
+    fn surface(&self, _: f64, _: f64) -> Option<(f64, DVec3)> {
+        Some((0.0, DVec3::Z))
+    }
+}
+
+#[test]
+fn every_frame_is_feasible_on_flat_ground() {
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let cons = ConstraintsConfig::default();
+    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+    let mut phases = std::collections::BTreeMap::new();
+    for (k, f) in prim.frames.iter().enumerate() {
+        *phases.entry(f.phase as u32).or_insert(0) += 1;
+        let m = geometric_margins(&robot, &cons, &f.nodes, &f.ground, Some(&Flat));
+        let bad: Vec<_> = m
+            .iter()
+            .filter(|m| m.violated())
+            .map(|m| (m.kind, m.index, m.value))
+            .collect();
+        assert!(bad.is_empty(), "frame {k} ({:?}): {bad:?}", f.phase);
+        let s = statics
+            .forces(&f.nodes, &f.ground, &vec![DVec3::Z; f.ground.len()])
+            .unwrap();
+        let bad: Vec<_> = force_margins(&cons, 6, &s)
+            .into_iter()
+            .filter(|m| m.violated())
+            .collect();
+        assert!(bad.is_empty(), "frame {k} ({:?}): {bad:?}", f.phase);
+    }
+    assert_eq!(phases.len(), 4, "all four phases: {phases:?}");
+    eprintln!("primitive: {} frames {phases:?}", prim.frames.len());
+}
+
+#[test]
+fn first_and_last_pose_chain() {
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let prim = Primitive::generate(
+        &robot,
+        &ConstraintsConfig::default(),
+        &PrimitiveParams::default(),
+    )
+    .unwrap();
+    let (a, b) = (prim.first(), prim.last());
+    // Relabel 0 <-> 3: the distance matrices agree, so the poses differ by a rigid motion.
+    let sigma = [3, 1, 2, 0, 4, 5];
+    for i in 0..6 {
+        for j in 0..6 {
+            let da = a[i].distance(a[j]);
+            let db = b[sigma[i]].distance(b[sigma[j]]);
+            assert!((da - db).abs() < 1e-6, "{i}-{j}: {da} vs {db}");
+        }
+    }
+    // Node 3 landed on the mirror of node 0 across edge (1, 2), and 1, 2 never moved.
+    assert!(b[3].distance(a[1] + a[2] - a[0]) < 1e-9);
+    for f in &prim.frames {
+        assert_eq!(f.nodes[1], a[1]);
+        assert_eq!(f.nodes[2], a[2]);
+    }
+}
