@@ -1,1 +1,351 @@
+//! Algorithm 2: the node trajectory along the sequence S.
+//!
+//! For each pair (S_i, S_i+1): MatchNode, pre-alignment and Transform ([`crate::transform`]),
+//! then every frame is checked against every constraint (geometry with the terrain, statics
+//! through the statics oracle). While a frame violates one, Revision (eq. 10): the worst frame
+//! (largest norm of its violated margins) has its controlled nodes stepped along the summed
+//! gradients of its violated margins (analytic for geometry, central differences of the
+//! statics for forces and friction) until it satisfies every constraint; then the parts
+//! before and after it are re-mapped with eqs. (8)-(9) to meet it. A step whose revisions
+//! run out fails with the step, the frame and the constraints still violated.
 
+use glam::DVec3;
+use nalgebra::DVector;
+use vtt_robot::constraints::{
+    force_margins, geometric_margins, numeric_gradient, ForceState, Margin, StaticsOracle,
+};
+use vtt_robot::kinematics::{from_x, to_x};
+use vtt_robot::{ConstraintsConfig, Robot};
+use vtt_schemas::Phase;
+use vtt_terrain::TerrainQuery;
+
+use crate::primitive::{Frame, Primitive};
+use crate::transform::{remap, transform};
+use vtt_planner::Polygon;
+
+/// Revision parameters.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MptParams {
+    /// Revisions allowed per step.
+    pub max_revisions: usize,
+    /// Gradient steps allowed per revised frame.
+    pub max_revision_iterations: usize,
+    /// Length of one gradient step of eq. (10) (the constant k, normalised), metres.
+    pub revision_step: f64,
+    /// Finite-difference step for force gradients, metres.
+    pub fd_step: f64,
+}
+
+impl Default for MptParams {
+    fn default() -> Self {
+        Self {
+            max_revisions: 20,
+            max_revision_iterations: 200,
+            revision_step: 0.01,
+            fd_step: 1e-4,
+        }
+    }
+}
+
+/// One frame of the finished trajectory.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrajFrame {
+    /// Seconds from the start.
+    pub t: f64,
+    /// Step (pair S_i, S_i+1) it belongs to.
+    pub step: usize,
+    /// Phase of the primitive.
+    pub phase: Phase,
+    /// Ground nodes.
+    pub ground: Vec<usize>,
+    /// Node positions, metres.
+    pub nodes: Vec<DVec3>,
+    /// Member lengths, metres.
+    pub lengths: Vec<f64>,
+    /// Member axial forces, newtons, tension positive.
+    pub member_forces: Vec<f64>,
+    /// Largest friction ratio at the contacts.
+    pub max_friction_ratio: f64,
+}
+
+/// The trajectory and what it cost.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MptResult {
+    /// Frames `dt` apart.
+    pub frames: Vec<TrajFrame>,
+    /// Seconds between frames.
+    pub dt: f64,
+    /// Revisions performed over all steps.
+    pub revisions: usize,
+    /// Statics questions asked.
+    pub statics_calls: u64,
+}
+
+/// Why no trajectory was produced.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MptError {
+    /// Two consecutive polygons share no edge.
+    #[error("step {step}: polygons {from} and {to} share no edge")]
+    Match {
+        /// Step index.
+        step: usize,
+        /// Polygon ids.
+        from: u32,
+        /// Polygon ids.
+        to: u32,
+    },
+    /// The revision budget ran out.
+    #[error("step {step}: frame {frame} still violates {constraints} after {revisions} revisions")]
+    Revision {
+        /// Step index.
+        step: usize,
+        /// Frame index within the step.
+        frame: usize,
+        /// The violated constraints.
+        constraints: String,
+        /// Revisions done.
+        revisions: usize,
+    },
+    /// Statics could not be asked.
+    #[error("{0}")]
+    Statics(String),
+    /// The sequence has fewer than two polygons.
+    #[error("the sequence has {0} polygons; a trajectory needs at least 2")]
+    TooShort(usize),
+    /// A stop was requested.
+    #[error("stopped")]
+    Stopped,
+}
+
+/// Checks poses against every constraint.
+pub struct Checker<'a> {
+    /// The robot.
+    pub robot: &'a Robot,
+    /// Limits.
+    pub cons: &'a ConstraintsConfig,
+    /// The terrain.
+    pub terrain: &'a TerrainQuery,
+    /// Statics.
+    pub statics: &'a mut dyn StaticsOracle,
+    /// Statics questions asked.
+    pub statics_calls: u64,
+}
+
+impl Checker<'_> {
+    fn forces(
+        &mut self,
+        nodes: &[DVec3],
+        ground: &[usize],
+    ) -> Result<Option<ForceState>, MptError> {
+        let normals: Option<Vec<DVec3>> = ground
+            .iter()
+            .map(|&g| {
+                self.terrain
+                    .surface_at(nodes[g].x, nodes[g].y)
+                    .map(|s| DVec3::from_array(s.normal))
+            })
+            .collect();
+        let Some(normals) = normals else {
+            return Ok(None);
+        };
+        self.statics_calls += 1;
+        self.statics
+            .forces(nodes, ground, &normals)
+            .map(Some)
+            .map_err(MptError::Statics)
+    }
+
+    /// Violated margins of a pose and its statics (when the ground nodes are on the terrain).
+    pub fn check(
+        &mut self,
+        nodes: &[DVec3],
+        ground: &[usize],
+    ) -> Result<(Vec<Margin>, Option<ForceState>), MptError> {
+        let mut v: Vec<Margin> =
+            geometric_margins(self.robot, self.cons, nodes, ground, Some(self.terrain))
+                .into_iter()
+                .filter(Margin::violated)
+                .collect();
+        let state = self.forces(nodes, ground)?;
+        match &state {
+            Some(s) => v.extend(
+                force_margins(self.cons, self.robot.n(), s)
+                    .into_iter()
+                    .filter(Margin::violated),
+            ),
+            None => v.push(Margin {
+                kind: vtt_robot::constraints::Kind::GroundContact,
+                index: 0,
+                value: -1.0,
+                grad: DVector::zeros(3 * self.robot.n()),
+            }),
+        }
+        Ok((v, state))
+    }
+
+    /// Eq. (10) on one frame: steps its controlled nodes along the summed gradients of its
+    /// violated margins until none is violated; `Err` names what is left.
+    pub fn revise(
+        &mut self,
+        f: &Frame,
+        params: &MptParams,
+    ) -> Result<Result<Vec<DVec3>, String>, MptError> {
+        let n = self.robot.n();
+        let free = |i: usize| !f.ground.contains(&(i % n));
+        let mut x = to_x(&f.nodes);
+        for _ in 0..params.max_revision_iterations {
+            let nodes = from_x(&x);
+            let (v, _) = self.check(&nodes, &f.ground)?;
+            if v.is_empty() {
+                return Ok(Ok(nodes));
+            }
+            let mut g = DVector::zeros(3 * n);
+            let mut force_kinds = false;
+            for m in &v {
+                g += &m.grad;
+                use vtt_robot::constraints::Kind::*;
+                force_kinds |= matches!(
+                    m.kind,
+                    MemberTension | MemberCompression | Friction | StaticsInfeasible
+                );
+            }
+            if force_kinds {
+                let cons = self.cons;
+                let selected: Vec<_> = v.iter().map(|m| (m.kind, m.index)).collect();
+                let mut err = None;
+                let gf = numeric_gradient(&x, params.fd_step, free, |xx| {
+                    let p = from_x(xx);
+                    match self.forces(&p, &f.ground) {
+                        Ok(Some(s)) => force_margins(cons, n, &s)
+                            .iter()
+                            .filter(|m| selected.contains(&(m.kind, m.index)))
+                            .map(|m| m.value)
+                            .sum(),
+                        Ok(None) => -1.0,
+                        Err(e) => {
+                            err.get_or_insert(e);
+                            0.0
+                        }
+                    }
+                });
+                if let Some(e) = err {
+                    return Err(e);
+                }
+                g += gf;
+            }
+            for i in 0..3 * n {
+                if !free(i) {
+                    g[i] = 0.0;
+                }
+            }
+            let norm = g.norm();
+            if norm < 1e-12 {
+                return Ok(Err(describe(&v)));
+            }
+            x += g * (params.revision_step / norm);
+        }
+        let (v, _) = self.check(&from_x(&x), &f.ground)?;
+        Ok(if v.is_empty() {
+            Ok(from_x(&x))
+        } else {
+            Err(describe(&v))
+        })
+    }
+}
+
+fn describe(v: &[Margin]) -> String {
+    vtt_planner::validity::describe(v)
+}
+
+fn amount(v: &[Margin]) -> f64 {
+    v.iter().map(|m| m.value * m.value).sum::<f64>().sqrt()
+}
+
+/// Runs Algorithm 2 over `seq`. `on_step` sees each finished step's frames.
+pub fn run(
+    checker: &mut Checker,
+    prim: &Primitive,
+    seq: &[Polygon],
+    params: &MptParams,
+    on_step: &mut dyn FnMut(&[TrajFrame]),
+    stop: &dyn Fn() -> bool,
+) -> Result<MptResult, MptError> {
+    if seq.len() < 2 {
+        return Err(MptError::TooShort(seq.len()));
+    }
+    let robot = checker.robot;
+    let mut out: Vec<TrajFrame> = Vec::new();
+    let mut revisions = 0;
+    for (step, pair) in seq.windows(2).enumerate() {
+        if stop() {
+            return Err(MptError::Stopped);
+        }
+        let mut frames = transform(robot, prim, &pair[0], &pair[1]).ok_or(MptError::Match {
+            step,
+            from: pair[0].id,
+            to: pair[1].id,
+        })?;
+        let mut step_revisions = 0;
+        let states = loop {
+            let mut worst = (0.0, 0usize, Vec::new());
+            let mut states = Vec::with_capacity(frames.len());
+            for (k, f) in frames.iter().enumerate() {
+                let (v, s) = checker.check(&f.nodes, &f.ground)?;
+                let a = amount(&v);
+                if a > worst.0 {
+                    worst = (a, k, v);
+                }
+                states.push(s);
+            }
+            if worst.2.is_empty() {
+                break states;
+            }
+            let (_, r, v) = worst;
+            let last = frames.len() - 1;
+            let fail = |constraints: String, revisions| MptError::Revision {
+                step,
+                frame: r,
+                constraints,
+                revisions,
+            };
+            if step_revisions >= params.max_revisions || r == 0 || r == last {
+                return Err(fail(describe(&v), step_revisions));
+            }
+            let revised = checker
+                .revise(&frames[r], params)?
+                .map_err(|c| fail(c, step_revisions))?;
+            let mut before = remap(&frames[..=r], &frames[0].nodes, &revised);
+            let after = remap(&frames[r..], &revised, &frames[last].nodes);
+            before.pop();
+            before.extend(after);
+            frames = before;
+            step_revisions += 1;
+            revisions += 1;
+        };
+        let skip = if step == 0 { 0 } else { 1 };
+        let start = out.len();
+        for (f, s) in frames.iter().zip(states).skip(skip) {
+            let forces = s
+                .as_ref()
+                .and_then(|s| s.member_forces.clone())
+                .unwrap_or_default();
+            out.push(TrajFrame {
+                t: out.len() as f64 * prim.dt,
+                step,
+                phase: f.phase,
+                ground: f.ground.clone(),
+                lengths: robot.lengths(&f.nodes),
+                member_forces: forces,
+                max_friction_ratio: s.map_or(f64::NAN, |s| s.max_friction_ratio),
+                nodes: f.nodes.clone(),
+            });
+        }
+        on_step(&out[start..]);
+    }
+    Ok(MptResult {
+        frames: out,
+        dt: prim.dt,
+        revisions,
+        statics_calls: checker.statics_calls,
+    })
+}

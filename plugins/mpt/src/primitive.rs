@@ -257,7 +257,13 @@ impl Primitive {
             let v = step.velocity(&x, &ground, Some(DVec2::ZERO), Some((FRONT, v3)))?;
             advance(&mut x, &v);
             x[FRONT] = next;
-            push(&mut frames, Phase::Landing, &ground, &x)?;
+            // The frame in which node 3 touches down already has it in contact.
+            let contact: &[usize] = if next == landing {
+                &[0, 1, 2, FRONT]
+            } else {
+                &ground
+            };
+            push(&mut frames, Phase::Landing, contact, &x)?;
         }
         // 3. Transient: four ground nodes, the centre of mass into the new polygon.
         let four = [0, 1, 2, FRONT];
