@@ -52,8 +52,10 @@ pub struct SupportPolygon {
     pub feet: [[f64; 3]; 3],
     /// Robot node standing on each foot (indices into the pose).
     pub node_ids: [u32; 3],
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Polygons in the planner's tree when S was extracted (sequence polygons), else 0.
+    pub tree_size: u32,
+    /// Seconds the planner spent on the search (sequence polygons), else 0.
+    pub planner_s: f64,
     /// Nominal pose standing on this polygon (paper FindPose).
     pub pose: Pose,
 }

@@ -1,1 +1,201 @@
+//! `plan.json` and `lengths.csv`: the product a robot consumes (a contract that tools and
+//! tests read). Both are written whole or not at all (temporary file, then rename).
+//!
+//! `plan.json` (format "vtt-plan/1"): `robot` {members, node_mass, member_mass,
+//! member_com_fraction, l_nom, member_diameter, gravity}, `constraints` {l_min, l_max,
+//! theta_min_deg, theta_max_deg, kappa_min, f_comp, f_tens, mu, stability_margin,
+//! contact_tolerance, max_frame_step}, `start`, `goal` ([x, y]), `sequence` [{feet,
+//! ground_nodes, pose}], `trajectory` {dt, frames [{t, step, phase, ground_nodes, nodes,
+//! lengths, member_forces}]}, `stats`. Metres, newtons, seconds; world frame, z up.
+//! `lengths.csv`: `t,L1..L12`, one row per frame: the actuator commands.
 
+use std::io::Write;
+use std::path::Path;
+
+use serde::{Deserialize, Serialize};
+use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
+
+/// The plan file's format tag.
+pub const FORMAT: &str = "vtt-plan/1";
+
+/// `robot`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRobot {
+    /// Members as node pairs.
+    pub members: Vec<[usize; 2]>,
+    /// kg.
+    pub node_mass: f64,
+    /// kg.
+    pub member_mass: f64,
+    /// Fraction along the member.
+    pub member_com_fraction: f64,
+    /// m.
+    pub l_nom: f64,
+    /// m.
+    #[serde(default = "default_diameter")]
+    pub member_diameter: f64,
+    /// m/s^2.
+    #[serde(default = "default_gravity")]
+    pub gravity: f64,
+}
+
+fn default_diameter() -> f64 {
+    RobotConfig::default().member_diameter
+}
+
+fn default_gravity() -> f64 {
+    RobotConfig::default().gravity
+}
+
+impl PlanRobot {
+    /// The `[robot]` section this describes.
+    pub fn config(&self) -> RobotConfig {
+        RobotConfig {
+            l_nom: self.l_nom,
+            node_mass: self.node_mass,
+            member_mass: self.member_mass,
+            member_com_fraction: self.member_com_fraction,
+            member_diameter: self.member_diameter,
+            gravity: self.gravity,
+            node_count: self.members.iter().flatten().max().map_or(0, |m| m + 1),
+            members: self.members.clone(),
+        }
+    }
+}
+
+/// One polygon of `sequence`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanPolygon {
+    /// Feet [x, y, z], metres.
+    pub feet: Vec<[f64; 3]>,
+    /// Node on each foot.
+    pub ground_nodes: Vec<usize>,
+    /// Nominal pose.
+    pub pose: Vec<[f64; 3]>,
+}
+
+/// One frame of `trajectory.frames`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanFrame {
+    /// Seconds from the start.
+    pub t: f64,
+    /// Step index.
+    pub step: usize,
+    /// `moving`, `landing`, `transient` or `returning`.
+    pub phase: String,
+    /// Ground nodes.
+    pub ground_nodes: Vec<usize>,
+    /// Node positions, metres.
+    pub nodes: Vec<[f64; 3]>,
+    /// Member lengths, metres.
+    pub lengths: Vec<f64>,
+    /// Member axial forces, newtons, tension positive.
+    pub member_forces: Vec<f64>,
+}
+
+/// `trajectory`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanTrajectory {
+    /// Seconds between frames.
+    pub dt: f64,
+    /// The frames.
+    pub frames: Vec<PlanFrame>,
+}
+
+/// `stats`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanStats {
+    /// Planner seconds (PRT time in the paper's Table II).
+    pub prt_s: f64,
+    /// Trajectory seconds (MPT time in Table II).
+    pub mpt_s: f64,
+    /// Polygons in the planner's tree.
+    pub tree_size: usize,
+    /// Rolling steps (sequence length - 1).
+    pub steps: usize,
+    /// Trajectory frames.
+    pub frames: usize,
+    /// Revisions (eq. 10) performed.
+    pub revisions: usize,
+    /// Statics questions asked by MPT.
+    pub statics_calls: u64,
+}
+
+/// The whole `plan.json`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanFile {
+    /// [`FORMAT`].
+    pub format: String,
+    /// The robot.
+    pub robot: PlanRobot,
+    /// The limits the plan was made and is verified with.
+    pub constraints: ConstraintsConfig,
+    /// [x, y], metres.
+    pub start: [f64; 2],
+    /// [x, y], metres.
+    pub goal: [f64; 2],
+    /// The support polygon sequence S.
+    pub sequence: Vec<PlanPolygon>,
+    /// The node trajectory.
+    pub trajectory: PlanTrajectory,
+    /// Times and counts.
+    pub stats: PlanStats,
+}
+
+impl PlanFile {
+    /// The robot section of a plan for `robot`.
+    pub fn robot_of(robot: &Robot) -> PlanRobot {
+        let c = &robot.config;
+        PlanRobot {
+            members: robot.topology.members.clone(),
+            node_mass: c.node_mass,
+            member_mass: c.member_mass,
+            member_com_fraction: c.member_com_fraction,
+            l_nom: c.l_nom,
+            member_diameter: c.member_diameter,
+            gravity: c.gravity,
+        }
+    }
+
+    /// Reads and parses a plan file.
+    pub fn read(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let plan: Self =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        if plan.format != FORMAT {
+            return Err(format!(
+                "{}: format {:?}, expected {FORMAT:?}",
+                path.display(),
+                plan.format
+            ));
+        }
+        Ok(plan)
+    }
+
+    /// Writes `plan.json` and `lengths.csv` into `dir`, each atomically.
+    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
+        let json = serde_json::to_vec_pretty(self).map_err(std::io::Error::other)?;
+        write_atomic(&dir.join("plan.json"), &json)?;
+        let mut csv = Vec::new();
+        let members = self.robot.members.len();
+        write!(csv, "t")?;
+        for m in 1..=members {
+            write!(csv, ",L{m}")?;
+        }
+        writeln!(csv)?;
+        for f in &self.trajectory.frames {
+            write!(csv, "{}", f.t)?;
+            for l in &f.lengths {
+                write!(csv, ",{l}")?;
+            }
+            writeln!(csv)?;
+        }
+        write_atomic(&dir.join("lengths.csv"), &csv)
+    }
+}
+
+fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(tmp, path)
+}

@@ -1,1 +1,260 @@
+//! The `mpt-primitive` process: generate the primitive, receive the terrain and the sequence
+//! S, run Algorithm 2 with the statics plugin, publish the trajectory step by step and write
+//! `plan.json` and `lengths.csv`.
 
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+use vtt_node::{
+    Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos, SdkError,
+};
+use vtt_planner::Polygon;
+use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
+use vtt_schemas::{
+    wire_type_name, Pose, SupportPolygon, TerrainTriangle, TerrainVertex, TrajectoryFrame,
+    SCHEMA_VERSION,
+};
+use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
+use vtt_terrain::TerrainQuery;
+
+use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
+use crate::plan_file::{PlanFile, PlanFrame, PlanPolygon, PlanStats, PlanTrajectory, FORMAT};
+use crate::{Primitive, PrimitiveParams};
+
+/// Output port with the trajectory frames.
+pub const TRAJECTORY_PORT: &str = "trajectory";
+
+/// Descriptor of `mpt-primitive`.
+pub fn descriptor() -> PluginDescriptor {
+    let d = PrimitiveParams::default();
+    let m = MptParams::default();
+    PluginDescriptor {
+        name: "mpt-primitive".into(),
+        kind: "mpt".into(),
+        summary: "motion primitive transformation along the polygon sequence (paper Algorithm 2, eqs. 5, 8-10)".into(),
+        lifetime: Lifetime::Task,
+        inputs: vec![
+            PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the sequence S, start first"),
+            PortDecl::topic("vertices", wire_type_name::<TerrainVertex>(), "terrain vertices"),
+            PortDecl::topic("triangles", wire_type_name::<TerrainTriangle>(), "terrain triangles with class"),
+            client_port(),
+        ],
+        outputs: vec![PortDecl::topic(TRAJECTORY_PORT, wire_type_name::<TrajectoryFrame>(), "trajectory frames, step by step")],
+        params: vec![
+            ParamDecl::float("dt", d.dt, 0.001, 10.0, "primitive integration step, s"),
+            ParamDecl::float("com_speed", d.com_speed, 0.001, 10.0, "centre of mass speed (moving, transient), m/s"),
+            ParamDecl::float("node_speed", d.node_speed, 0.001, 10.0, "largest node speed (landing, returning), m/s"),
+            ParamDecl::float("shape_gain", d.shape_gain, 0.0, 100.0, "gain of the length-restoring term of eq. (5), 1/s"),
+            ParamDecl::float("margin_buffer", d.margin_buffer, 0.0, 1.0, "distance beyond the stability margin at which phases end, m"),
+            ParamDecl::int("max_revisions", m.max_revisions as i64, 0, 100_000, "revisions allowed per step"),
+            ParamDecl::int("max_revision_iterations", m.max_revision_iterations as i64, 1, 100_000, "gradient steps per revised frame"),
+            ParamDecl::float("revision_step", m.revision_step, 1e-6, 1.0, "length of one eq. (10) step, m"),
+            ParamDecl::float("statics_timeout_s", 5.0, 0.01, 600.0, "deadline of one statics request, s"),
+        ],
+    }
+}
+
+fn bad(reason: String) -> SdkError {
+    SdkError::BadMessage {
+        port: "sequence".into(),
+        reason,
+    }
+}
+
+/// Decodes one sequence polygon for a robot of `n` nodes, refusing malformed messages.
+pub fn from_wire(m: &SupportPolygon, n: usize) -> Result<Polygon, SdkError> {
+    if m.schema_version != SCHEMA_VERSION {
+        return Err(bad(format!("schema version {}", m.schema_version)));
+    }
+    if m.node_ids.iter().any(|&i| i as usize >= n) {
+        return Err(bad(format!("node ids {:?} out of range", m.node_ids)));
+    }
+    let finite = m
+        .feet
+        .iter()
+        .chain(m.pose.nodes.iter())
+        .flatten()
+        .all(|v| v.is_finite());
+    if !finite {
+        return Err(bad(format!("polygon {} has non-finite coordinates", m.id)));
+    }
+    Ok(Polygon {
+        id: m.id,
+        parent: (m.parent_id != vtt_schemas::NO_ID).then_some(m.parent_id),
+        feet: m.feet.map(DVec3::from_array),
+        nodes: m.node_ids.map(|i| i as usize),
+        parent_edge: None,
+        pose: m.pose.nodes[..n]
+            .iter()
+            .map(|&p| DVec3::from_array(p))
+            .collect(),
+    })
+}
+
+/// Waits for the whole sequence S; returns it with the planner's tree size and seconds.
+fn receive_sequence(
+    ctx: &NodeContext,
+    input: &Input<SupportPolygon>,
+    n: usize,
+) -> Result<(Vec<Polygon>, usize, f64), SdkError> {
+    let mut got: Vec<Option<Polygon>> = Vec::new();
+    let mut meta = (0, 0.0);
+    loop {
+        while let Some(m) = input.try_recv()? {
+            if m.in_sequence != 1 || m.sequence_len == 0 || m.sequence_index >= m.sequence_len {
+                return Err(bad(format!(
+                    "polygon {} is not a valid sequence entry",
+                    m.id
+                )));
+            }
+            let len = m.sequence_len as usize;
+            if got.is_empty() {
+                got = vec![None; len];
+            } else if got.len() != len {
+                return Err(bad(format!(
+                    "sequence length changed from {} to {len}",
+                    got.len()
+                )));
+            }
+            meta = (m.tree_size as usize, m.planner_s);
+            got[m.sequence_index as usize] = Some(from_wire(&m, n)?);
+        }
+        if !got.is_empty() && got.iter().all(Option::is_some) {
+            return Ok((got.into_iter().flatten().collect(), meta.0, meta.1));
+        }
+        ctx.wait(&[input], None)?;
+    }
+}
+
+fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
+    let mut pose = Pose::default();
+    for (i, p) in f.nodes.iter().take(pose.nodes.len()).enumerate() {
+        pose.nodes[i] = p.to_array();
+    }
+    let mut out = TrajectoryFrame {
+        schema_version: SCHEMA_VERSION,
+        step: f.step as u32,
+        phase: f.phase as u32,
+        ground_mask: f.ground.iter().fold(0, |m, g| m | (1 << g)),
+        t: f.t,
+        pose,
+        last: last as u32,
+        ..Default::default()
+    };
+    for (d, s) in out.lengths.iter_mut().zip(&f.lengths) {
+        *d = *s;
+    }
+    for (d, s) in out.member_forces.iter_mut().zip(&f.member_forces) {
+        *d = *s;
+    }
+    out
+}
+
+/// The process body.
+pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
+    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+    let cons: ConstraintsConfig = ctx.section("constraints")?;
+    let plan_cfg: PlanConfig = ctx.section("plan")?;
+    let pp = PrimitiveParams {
+        dt: ctx.param("dt")?,
+        com_speed: ctx.param("com_speed")?,
+        node_speed: ctx.param("node_speed")?,
+        shape_gain: ctx.param("shape_gain")?,
+        margin_buffer: ctx.param("margin_buffer")?,
+        ..PrimitiveParams::default()
+    };
+    let params = MptParams {
+        max_revisions: ctx.param("max_revisions")?,
+        max_revision_iterations: ctx.param("max_revision_iterations")?,
+        revision_step: ctx.param("revision_step")?,
+        ..MptParams::default()
+    };
+    let prim = Primitive::generate(&robot, &cons, &pp)?;
+    let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
+    let traj_out: Output<TrajectoryFrame> = ctx.output(TRAJECTORY_PORT, Qos::STREAM)?;
+    let terrain = TerrainQuery::new(vtt_terrain::plugin::receive(ctx, Duration::from_secs(30))?)?;
+    let (seq, tree_size, prt_s) = receive_sequence(ctx, &seq_in, robot.n())?;
+    let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
+    let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
+    let ctx_ref: &NodeContext = ctx;
+    let mut oracle = RemoteStatics {
+        client: &mut client,
+        ctx: ctx_ref,
+    };
+    let mut checker = Checker {
+        robot: &robot,
+        cons: &cons,
+        terrain: &terrain,
+        statics: &mut oracle,
+        statics_calls: 0,
+    };
+    let clock = Instant::now();
+    let mut send_err = None;
+    let steps = seq.len().saturating_sub(1);
+    let mut on_step = |frames: &[TrajFrame]| {
+        for f in frames {
+            let last = f.step + 1 == steps && std::ptr::eq(f, frames.last().expect("non-empty"));
+            if let Err(e) = traj_out.send(&wire_frame(f, last)) {
+                send_err.get_or_insert(e);
+            }
+        }
+    };
+    let stop = || ctx_ref.stop_requested();
+    let result = match mpt(&mut checker, &prim, &seq, &params, &mut on_step, &stop) {
+        Ok(r) => r,
+        Err(crate::mpt::MptError::Stopped) => return Err(SdkError::StopRequested.into()),
+        Err(e) => return Err(format!("mpt-primitive: {e}").into()),
+    };
+    let mpt_s = clock.elapsed().as_secs_f64();
+    if let Some(e) = send_err {
+        return Err(e.into());
+    }
+    let plan = PlanFile {
+        format: FORMAT.into(),
+        robot: PlanFile::robot_of(&robot),
+        constraints: cons.clone(),
+        start: plan_cfg.start,
+        goal: plan_cfg.goal,
+        sequence: seq
+            .iter()
+            .map(|p| PlanPolygon {
+                feet: p.feet.iter().map(|f| f.to_array()).collect(),
+                ground_nodes: p.nodes.to_vec(),
+                pose: p.pose.iter().map(|q| q.to_array()).collect(),
+            })
+            .collect(),
+        trajectory: PlanTrajectory {
+            dt: result.dt,
+            frames: result
+                .frames
+                .iter()
+                .map(|f| PlanFrame {
+                    t: f.t,
+                    step: f.step,
+                    phase: f.phase.name().into(),
+                    ground_nodes: f.ground.clone(),
+                    nodes: f.nodes.iter().map(|q| q.to_array()).collect(),
+                    lengths: f.lengths.clone(),
+                    member_forces: f.member_forces.clone(),
+                })
+                .collect(),
+        },
+        stats: PlanStats {
+            prt_s,
+            mpt_s,
+            tree_size,
+            steps,
+            frames: result.frames.len(),
+            revisions: result.revisions,
+            statics_calls: result.statics_calls,
+        },
+    };
+    plan.write(&ctx_ref.out_dir())?;
+    ctx_ref.info(&format!(
+        "mpt-primitive: {steps} steps, {} frames, {} revisions, {} statics calls, {mpt_s:.3} s",
+        result.frames.len(),
+        result.revisions,
+        result.statics_calls
+    ));
+    Ok(())
+}

@@ -133,8 +133,9 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
     }
 }
 
-/// The wire form of a polygon.
-pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize)>) -> SupportPolygon {
+/// The wire form of a polygon; `sequence` = (index in S, length of S, tree size, planner
+/// seconds) for the polygons of S.
+pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> SupportPolygon {
     let mut pose = Pose::default();
     for (i, q) in p.pose.iter().take(pose.nodes.len()).enumerate() {
         pose.nodes[i] = q.to_array();
@@ -148,7 +149,8 @@ pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize)>) -> SupportPolygon 
         sequence_len: sequence.map_or(0, |s| s.1 as u32),
         feet: p.feet.map(|f| f.to_array()),
         node_ids: p.nodes.map(|n| n as u32),
-        reserved: 0,
+        tree_size: sequence.map_or(0, |s| s.2 as u32),
+        planner_s: sequence.map_or(0.0, |s| s.3),
         pose,
     }
 }
@@ -227,7 +229,7 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
     };
     let seq = plan.sequence_polygons();
     for (i, p) in seq.iter().enumerate() {
-        seq_out.send(&to_wire(p, Some((i, seq.len()))))?;
+        seq_out.send(&to_wire(p, Some((i, seq.len(), plan.tree.len(), seconds))))?;
     }
     ctx_ref.info(&format!(
         "{}: sequence of {} polygons, tree of {}, {} iterations, {} statics calls, {seconds:.3} s",

@@ -86,6 +86,9 @@ pub struct ConstraintsConfig {
     pub stability_margin: f64,
     /// Largest distance of a ground node from the terrain surface, metres.
     pub contact_tolerance: f64,
+    /// Largest distance any node may move between two trajectory frames, metres (the bound
+    /// `vtt verify` applies).
+    pub max_frame_step: f64,
 }
 
 impl Default for ConstraintsConfig {
@@ -101,6 +104,7 @@ impl Default for ConstraintsConfig {
             mu: 0.5,
             stability_margin: 0.1,
             contact_tolerance: 0.005,
+            max_frame_step: 0.1,
         }
     }
 }
@@ -124,6 +128,7 @@ impl ConstraintsConfig {
         positive("mu", self.mu)?;
         non_negative("stability_margin", self.stability_margin)?;
         positive("contact_tolerance", self.contact_tolerance)?;
+        positive("max_frame_step", self.max_frame_step)?;
         Ok(())
     }
 }

@@ -262,10 +262,19 @@ pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
                     }
                     found
                 }
-                None => outputs
-                    .iter()
-                    .filter(|o| o.2 == p.message && o.3 == p.pattern && o.0 != n.id)
-                    .collect(),
+                None => {
+                    let typed: Vec<_> = outputs
+                        .iter()
+                        .filter(|o| o.2 == p.message && o.3 == p.pattern && o.0 != n.id)
+                        .collect();
+                    // Several of the type: the one whose port has the input's name wins.
+                    let named: Vec<_> = typed.iter().copied().filter(|o| o.1 == p.name).collect();
+                    if typed.len() > 1 && named.len() == 1 {
+                        named
+                    } else {
+                        typed
+                    }
+                }
             };
             match candidates.len() {
                 1 => {

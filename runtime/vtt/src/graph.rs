@@ -60,7 +60,7 @@ pub struct NodeEntry {
     #[serde(default)]
     pub exec: Option<String>,
     /// Input remaps: input port -> `node_id.output_port`. Unmapped inputs connect to the one
-    /// output of the same message type.
+    /// output of the same message type (of several, the one whose port has the input's name).
     #[serde(default)]
     pub inputs: BTreeMap<String, String>,
     /// Restart policy.

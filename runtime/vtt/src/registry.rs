@@ -15,6 +15,7 @@ pub const BUILTIN_PLUGINS: &[&str] = &[
     "statics-pyramid",
     "planner-prt",
     "planner-astar",
+    "mpt-primitive",
 ];
 
 /// Environment variable that overrides where built-in plugins are looked for.
