@@ -253,6 +253,46 @@ impl Checker<'_> {
     }
 }
 
+/// Inserts linearly interpolated frames wherever a node would move more than `max_step`
+/// metres between two frames (a revision can compress a segment); `None` when none is needed.
+/// New frames take the earlier frame's phase and the contacts common to both.
+pub fn subdivide(frames: &[Frame], max_step: f64) -> Option<Vec<Frame>> {
+    let step = |a: &Frame, b: &Frame| {
+        a.nodes
+            .iter()
+            .zip(&b.nodes)
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f64::max)
+    };
+    if frames.windows(2).all(|w| step(&w[0], &w[1]) <= max_step) {
+        return None;
+    }
+    let mut out = vec![frames[0].clone()];
+    for w in frames.windows(2) {
+        let parts = (step(&w[0], &w[1]) / (0.9 * max_step)).ceil().max(1.0) as usize;
+        for j in 1..parts {
+            let s = j as f64 / parts as f64;
+            out.push(Frame {
+                phase: w[0].phase,
+                ground: w[0]
+                    .ground
+                    .iter()
+                    .copied()
+                    .filter(|g| w[1].ground.contains(g))
+                    .collect(),
+                nodes: w[0]
+                    .nodes
+                    .iter()
+                    .zip(&w[1].nodes)
+                    .map(|(p, q)| p.lerp(*q, s))
+                    .collect(),
+            });
+        }
+        out.push(w[1].clone());
+    }
+    Some(out)
+}
+
 fn describe(v: &[Margin]) -> String {
     vtt_planner::validity::describe(v)
 }
@@ -298,7 +338,13 @@ pub fn run(
                 states.push(s);
             }
             if worst.2.is_empty() {
-                break states;
+                match subdivide(&frames, checker.cons.max_frame_step) {
+                    Some(finer) => {
+                        frames = finer;
+                        continue;
+                    }
+                    None => break states,
+                }
             }
             let (_, r, v) = worst;
             let last = frames.len() - 1;

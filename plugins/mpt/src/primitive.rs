@@ -236,19 +236,24 @@ impl Primitive {
         let axis = (x[2] - x[1]).normalize();
         let hinge = (x[1] + x[2]) / 2.0;
         let arm = |q: DVec3| q - hinge - axis * axis.dot(q - hinge);
-        let radius = arm(x[FRONT]).length();
+        let along = |q: DVec3| axis.dot(q - hinge);
         loop {
             let (now, goal) = (arm(x[FRONT]), arm(landing));
             let left = now.cross(goal).dot(axis).atan2(now.dot(goal));
-            if left.abs() < 1e-12 {
+            if left.abs() < 1e-12 && x[FRONT].distance(landing) < 1e-12 {
                 x[FRONT] = landing;
                 break;
             }
+            // Turn about the edge at `node_speed`, closing the radius and axial offset to the
+            // landing point's in proportion (the moving phase may have bent members 3-1, 3-2).
+            let radius = now.length();
             let turn = left.signum() * (params.node_speed * dt / radius).min(left.abs());
-            let next = hinge
-                + axis * axis.dot(x[FRONT] - hinge)
-                + glam::DQuat::from_axis_angle(axis, turn) * now;
-            let next = if (left - turn).abs() < 1e-12 {
+            let f = if left.abs() > 1e-12 { turn / left } else { 1.0 };
+            let r = radius + (goal.length() - radius) * f;
+            let a = along(x[FRONT]) + (along(landing) - along(x[FRONT])) * f;
+            let next =
+                hinge + axis * a + (glam::DQuat::from_axis_angle(axis, turn) * now).normalize() * r;
+            let next = if (f - 1.0).abs() < 1e-12 {
                 landing
             } else {
                 next

@@ -68,3 +68,20 @@ fn first_and_last_pose_chain() {
         assert_eq!(f.nodes[2], a[2]);
     }
 }
+
+#[test]
+fn no_node_jumps_between_frames() {
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let cons = ConstraintsConfig::default();
+    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    // Within the bound `vtt verify` applies, with room for the transform to stretch steps.
+    for (k, w) in prim.frames.windows(2).enumerate() {
+        for i in 0..6 {
+            let d = w[0].nodes[i].distance(w[1].nodes[i]);
+            assert!(
+                d <= 0.7 * cons.max_frame_step,
+                "frame {k} node {i} moves {d}"
+            );
+        }
+    }
+}

@@ -240,6 +240,7 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
         plan.statics_calls
     ));
     write_sequence(ctx_ref, &plan, seconds)?;
+    ctx_ref.done_and_hold()?;
     Ok(())
 }
 

@@ -54,7 +54,8 @@ pub enum Kind {
     MemberTension,
     /// f_comp + axial force, newtons (index: member).
     MemberCompression,
-    /// 1 - largest friction ratio ||f|| / (mu N), dimensionless.
+    /// 1 - largest friction ratio ||f|| / (mu N), dimensionless (plus
+    /// [`FRICTION_RATIO_TOLERANCE`]).
     Friction,
     /// Statics has no solution at all (value -1).
     StaticsInfeasible,
@@ -422,6 +423,11 @@ pub trait StaticsOracle {
     ) -> Result<ForceState, String>;
 }
 
+/// Relative accuracy of a friction ratio from the interior-point statics solution: a solved
+/// (feasible) problem may report a contact on its cone at 1 + this; that is the cone's
+/// boundary, not slipping.
+pub const FRICTION_RATIO_TOLERANCE: f64 = 1e-6;
+
 /// Member force and friction margins of a statics result (gradients zero: see
 /// [`numeric_gradient`]).
 pub fn force_margins(cons: &ConstraintsConfig, n: usize, state: &ForceState) -> Vec<Margin> {
@@ -452,7 +458,7 @@ pub fn force_margins(cons: &ConstraintsConfig, n: usize, state: &ForceState) -> 
     out.push(Margin {
         kind: Kind::Friction,
         index: 0,
-        value: 1.0 - state.max_friction_ratio,
+        value: 1.0 + FRICTION_RATIO_TOLERANCE - state.max_friction_ratio,
         grad: zero(),
     });
     out

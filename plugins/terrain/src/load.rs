@@ -78,10 +78,7 @@ fn load_obj(path: &Path) -> Loaded {
         if vertices.len() + p.len() / 3 > MAX_VERTICES {
             return Err(format!("more than {MAX_VERTICES} vertices"));
         }
-        vertices.extend(
-            p.chunks_exact(3)
-                .map(|c| [c[0] as f64, c[1] as f64, c[2] as f64]),
-        );
+        vertices.extend(p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
         for t in m.mesh.indices.chunks_exact(3) {
             triangles.push([base + t[0], base + t[1], base + t[2]]);
         }

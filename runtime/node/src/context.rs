@@ -330,6 +330,25 @@ impl NodeContext {
         self.event(NodeEventKind::Ready, LogLevel::Info, "ready");
     }
 
+    /// For task nodes whose outputs others read: reports the work done, then keeps the node
+    /// (and so its publishers, whose samples a slow reader may not have taken yet) alive until
+    /// the launcher stops the graph. Call it at the end of the body, with the ports in scope.
+    pub fn done_and_hold(&self) -> Result<(), SdkError> {
+        self.done();
+        self.wait_for_stop()
+    }
+
+    /// Sleeps until a stop is requested.
+    pub fn wait_for_stop(&self) -> Result<(), SdkError> {
+        loop {
+            match self.wait(&[], None) {
+                Err(SdkError::StopRequested) => return Ok(()),
+                Err(e) => return Err(e),
+                Ok(_) => {}
+            }
+        }
+    }
+
     pub(crate) fn done(&self) {
         self.event(NodeEventKind::Done, LogLevel::Info, "done");
     }

@@ -2,8 +2,9 @@
 //! namespace, supervises them, stops them in order, and writes `summary.json`.
 //!
 //! Supervision rules:
-//! - the graph is done when every task node has exited 0 and every service node has reported
-//!   ready (or exited 0); the services are then stopped;
+//! - the graph is done when every task node has reported done (it may hold its publishers
+//!   until stopped, so that readers miss nothing) or exited 0, and every service node has
+//!   reported ready (or exited 0); then everything still running is stopped;
 //! - a node that crashes or exits non-zero is named with its last log lines, the others are
 //!   stopped and the launch fails, unless the node has `restart = "on-failure"` and restarts
 //!   left; a node past its `timeout` fails the launch the same way;
@@ -127,6 +128,7 @@ struct Proc<'a> {
     status: Option<ExitStatus>,
     restarts: u32,
     ready: bool,
+    done: bool,
     failure: Option<String>,
     msgs_in: u64,
     msgs_out: u64,
@@ -300,6 +302,7 @@ fn supervise(
             status: None,
             restarts: 0,
             ready: false,
+            done: false,
             failure: None,
             msgs_in: 0,
             msgs_out: 0,
@@ -402,7 +405,7 @@ fn supervise(
                 if p.node.is_service() {
                     p.ready || exited_ok
                 } else {
-                    exited_ok
+                    p.done || exited_ok
                 }
             });
             if finished {
@@ -537,6 +540,7 @@ fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) {
                 println!("[{id}] {}", e.text());
             }
         }
-        Some(NodeEventKind::Done) | None => {}
+        Some(NodeEventKind::Done) => p.done = true,
+        None => {}
     }
 }

@@ -7,3 +7,4 @@ pub mod cleanup;
 pub mod graph;
 pub mod launch;
 pub mod registry;
+pub mod verify;

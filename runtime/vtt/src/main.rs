@@ -50,6 +50,15 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// Re-check a written plan (plan.json, lengths.csv, terrain.obj in DIR) against every
+    /// constraint; exits non-zero if anything is violated.
+    Verify {
+        /// The output directory of a launch.
+        dir: PathBuf,
+        /// Print the counts as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 fn load_checked(graph: &PathBuf, set: &[String]) -> Result<vtt::check::CheckedGraph, ExitCode> {
@@ -109,6 +118,37 @@ fn main() -> ExitCode {
                 ExitCode::SUCCESS
             }
             Err(code) => code,
+        },
+        Cmd::Verify { dir, json } => match vtt::verify::verify(&dir) {
+            Ok(r) => {
+                if json {
+                    let v = serde_json::json!({"frames": r.frames, "violations": r.violations, "total": r.total()});
+                    println!("{v}");
+                } else {
+                    println!("{}: {} frames checked", dir.display(), r.frames);
+                    for (kind, count) in &r.violations {
+                        println!("  {kind}: {count}");
+                    }
+                    for (kind, frame, value) in &r.examples {
+                        let at = if *frame == usize::MAX {
+                            "plan".to_string()
+                        } else {
+                            format!("frame {frame}")
+                        };
+                        println!("  e.g. {kind} at {at} (margin {value:.3e})");
+                    }
+                    println!("{} violation(s)", r.total());
+                }
+                if r.total() == 0 {
+                    ExitCode::SUCCESS
+                } else {
+                    ExitCode::FAILURE
+                }
+            }
+            Err(e) => {
+                eprintln!("vtt verify: {e}");
+                ExitCode::from(2)
+            }
         },
         Cmd::Launch {
             graph,
