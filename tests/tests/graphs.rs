@@ -67,11 +67,30 @@ fn every_shipped_graph_plans_through_real_processes() {
             tree + len + seq["statics_calls"].as_u64().unwrap(),
             "{g}"
         );
+        // The statics process answered the planner's and the trajectory's questions.
+        let plan = read_json(&out.join("plan.json"));
+        assert_eq!(plan["format"], "vtt-plan/1");
         assert_eq!(
-            s["nodes"]["statics"]["msgs_in"], seq["statics_calls"],
+            s["nodes"]["statics"]["msgs_in"].as_u64().unwrap(),
+            seq["statics_calls"].as_u64().unwrap()
+                + plan["stats"]["statics_calls"].as_u64().unwrap(),
             "{g}"
         );
-        assert!(out.join("terrain.obj").exists());
+        // Every trajectory frame went out over iceoryx2.
+        let frames = plan["trajectory"]["frames"].as_array().unwrap().len() as u64;
+        assert_eq!(
+            s["nodes"]["mpt"]["msgs_out"].as_u64().unwrap(),
+            frames + plan["stats"]["statics_calls"].as_u64().unwrap()
+        );
+        assert_eq!(plan["stats"]["steps"].as_u64().unwrap() + 1, len);
+        // lengths.csv: t,L1..L12, one row per frame.
+        let csv = std::fs::read_to_string(out.join("lengths.csv")).unwrap();
+        assert!(csv.starts_with("t,L1,L2,L3,L4,L5,L6,L7,L8,L9,L10,L11,L12\n"));
+        assert_eq!(csv.lines().count() as u64, frames + 1);
+        // The independent check finds nothing.
+        let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
+        let report: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+        assert!(v.status.success() && report["total"] == 0, "{g}: {report}");
     }
 }
 

@@ -630,8 +630,7 @@ mod tests {
         assert!(m
             .iter()
             .any(|m| m.kind == Kind::MemberCompression && m.index == 1 && m.value == -50.0));
-        assert!(m
-            .iter()
-            .any(|m| m.kind == Kind::Friction && (m.value + 0.2).abs() < 1e-12));
+        assert!(m.iter().any(|m| m.kind == Kind::Friction
+            && (m.value - (FRICTION_RATIO_TOLERANCE - 0.2)).abs() < 1e-12));
     }
 }

@@ -1,0 +1,175 @@
+//! `vtt verify` catches each way a good plan can be corrupted.
+
+use std::path::Path;
+
+use serde_json::Value;
+use vtt_tests::*;
+
+/// A good plan, made once per test process by a real launch.
+fn good_plan() -> &'static Path {
+    static DIR: std::sync::OnceLock<std::path::PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = scratch("verify_good");
+        let out = dir.join("out");
+        let o = run_vtt(&[
+            "launch",
+            "graphs/holes.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    })
+}
+
+fn verify(dir: &Path) -> (bool, Value) {
+    let o = run_vtt(&["verify", dir.to_str().unwrap(), "--json"]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap_or(Value::Null);
+    (o.status.success(), v)
+}
+
+/// Copies the good plan, applies `corrupt` to its plan.json, and returns the verdict.
+fn corrupted(name: &str, corrupt: impl Fn(&mut Value)) -> Value {
+    let src = good_plan();
+    let dir = scratch(&format!("verify_{name}"));
+    for f in ["plan.json", "lengths.csv", "terrain.obj"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let mut plan = read_json(&dir.join("plan.json"));
+    corrupt(&mut plan);
+    std::fs::write(dir.join("plan.json"), plan.to_string()).unwrap();
+    let (ok, v) = verify(&dir);
+    assert!(!ok, "{name}: corruption not caught");
+    v["violations"].clone()
+}
+
+fn frame(p: &mut Value, k: usize) -> &mut Value {
+    &mut p["trajectory"]["frames"][k]
+}
+
+fn free_node(p: &Value, k: usize) -> usize {
+    let g: Vec<u64> =
+        serde_json::from_value(p["trajectory"]["frames"][k]["ground_nodes"].clone()).unwrap();
+    (0..6).find(|i| !g.contains(&(*i as u64))).unwrap()
+}
+
+fn ground_node(p: &Value, k: usize) -> usize {
+    p["trajectory"]["frames"][k]["ground_nodes"][0]
+        .as_u64()
+        .unwrap() as usize
+}
+
+#[test]
+fn the_good_plan_verifies() {
+    let (ok, v) = verify(good_plan());
+    assert!(ok, "{v}");
+    assert_eq!(v["total"], 0);
+}
+
+#[test]
+fn each_corruption_is_caught() {
+    // A member stretched past l_max (and the written lengths no longer match).
+    let v = corrupted("stretch", |p| {
+        let i = free_node(p, 10);
+        frame(p, 10)["nodes"][i][2] = Value::from(
+            p["trajectory"]["frames"][10]["nodes"][i][2]
+                .as_f64()
+                .unwrap()
+                + 2.0,
+        );
+    });
+    assert!(v["length_max"].as_u64().unwrap() >= 1, "{v}");
+    assert!(v["lengths_mismatch"].as_u64().unwrap() >= 1, "{v}");
+    // A ground node that slides while in contact.
+    let v = corrupted("slide", |p| {
+        let g = ground_node(p, 20);
+        let x = p["trajectory"]["frames"][20]["nodes"][g][0]
+            .as_f64()
+            .unwrap();
+        for k in 20..22 {
+            frame(p, k)["nodes"][g][0] = Value::from(x + 0.03 * (k - 19) as f64);
+        }
+    });
+    assert!(v["ground_node_moved"].as_u64().unwrap() >= 1, "{v}");
+    // A ground node lifted off the terrain.
+    let v = corrupted("lift", |p| {
+        let g = ground_node(p, 30);
+        let z = p["trajectory"]["frames"][30]["nodes"][g][2]
+            .as_f64()
+            .unwrap();
+        frame(p, 30)["nodes"][g][2] = Value::from(z + 0.05);
+    });
+    assert!(v["ground_contact"].as_u64().unwrap() >= 1, "{v}");
+    // A free node pushed below the terrain, taking members with it.
+    let v = corrupted("sink", |p| {
+        let i = free_node(p, 40);
+        frame(p, 40)["nodes"][i][2] = Value::from(-1.0);
+    });
+    assert!(v["node_clearance"].as_u64().unwrap() >= 1, "{v}");
+    assert!(v["member_clearance"].as_u64().unwrap() >= 1, "{v}");
+    // A jump between frames.
+    let v = corrupted("jump", |p| {
+        let i = free_node(p, 50);
+        let x = p["trajectory"]["frames"][50]["nodes"][i][0]
+            .as_f64()
+            .unwrap();
+        frame(p, 50)["nodes"][i][0] = Value::from(x + 0.3);
+    });
+    assert!(v["frame_step"].as_u64().unwrap() >= 1, "{v}");
+    // Start and goal outside the first and last polygons.
+    let v = corrupted("start", |p| p["start"] = serde_json::json!([20.0, 2.0]));
+    assert_eq!(v["start_not_in_first_polygon"], 1, "{v}");
+    let v = corrupted("goal", |p| p["goal"] = serde_json::json!([20.0, 2.0]));
+    assert_eq!(v["goal_not_in_last_polygon"], 1, "{v}");
+    // The centre of mass pushed out of the support polygon: every free node far to one side.
+    let v = corrupted("tip", |p| {
+        let g: Vec<u64> =
+            serde_json::from_value(p["trajectory"]["frames"][5]["ground_nodes"].clone()).unwrap();
+        for i in (0..6).filter(|i| !g.contains(&(*i as u64))) {
+            let y = p["trajectory"]["frames"][5]["nodes"][i][1]
+                .as_f64()
+                .unwrap();
+            frame(p, 5)["nodes"][i][1] = Value::from(y + 1.5);
+        }
+    });
+    assert!(v["stability"].as_u64().unwrap() >= 1, "{v}");
+    // Members squeezed together: angle and manipulability break.
+    let v = corrupted("fold", |p| {
+        let i = free_node(p, 60);
+        let g = ground_node(p, 60);
+        let q = p["trajectory"]["frames"][60]["nodes"][g].clone();
+        let mut above = q.clone();
+        above[2] = Value::from(q[2].as_f64().unwrap() + 0.05);
+        frame(p, 60)["nodes"][i] = above;
+    });
+    assert!(
+        v["length_min"].as_u64().unwrap() >= 1 || v["angle_min"].as_u64().unwrap() >= 1,
+        "{v}"
+    );
+    // The actuator commands altered in lengths.csv only.
+    let src = good_plan();
+    let dir = scratch("verify_csv");
+    for f in ["plan.json", "terrain.obj"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let csv = std::fs::read_to_string(src.join("lengths.csv")).unwrap();
+    let mut lines: Vec<String> = csv.lines().map(str::to_string).collect();
+    lines[5] = lines[5].replacen(",2", ",3", 1);
+    std::fs::write(dir.join("lengths.csv"), lines.join("\n") + "\n").unwrap();
+    let (ok, v) = verify(&dir);
+    assert!(!ok && v["violations"]["lengths_csv_mismatch"] == 1, "{v}");
+}
+
+#[test]
+fn a_missing_or_truncated_plan_is_an_error() {
+    let dir = scratch("verify_missing");
+    let o = run_vtt(&["verify", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    std::fs::copy(good_plan().join("terrain.obj"), dir.join("terrain.obj")).unwrap();
+    let text = std::fs::read_to_string(good_plan().join("plan.json")).unwrap();
+    std::fs::write(dir.join("plan.json"), &text[..text.len() / 2]).unwrap();
+    let o = run_vtt(&["verify", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("plan.json"));
+}
