@@ -6,7 +6,8 @@ use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use vtt_node::{
-    Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos, SdkError,
+    param_from, Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
+    SdkError,
 };
 use vtt_planner::Polygon;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
@@ -52,6 +53,28 @@ pub fn descriptor() -> PluginDescriptor {
             ParamDecl::float("statics_timeout_s", 5.0, 0.01, 600.0, "deadline of one statics request, s"),
         ],
     }
+}
+
+/// Primitive parameters from an `mpt-primitive` parameter map.
+pub fn primitive_params(p: &vtt_planner::plugin::Params) -> Result<PrimitiveParams, SdkError> {
+    Ok(PrimitiveParams {
+        dt: param_from(p, "dt")?,
+        com_speed: param_from(p, "com_speed")?,
+        node_speed: param_from(p, "node_speed")?,
+        shape_gain: param_from(p, "shape_gain")?,
+        margin_buffer: param_from(p, "margin_buffer")?,
+        ..PrimitiveParams::default()
+    })
+}
+
+/// Revision parameters from an `mpt-primitive` parameter map.
+pub fn mpt_params(p: &vtt_planner::plugin::Params) -> Result<MptParams, SdkError> {
+    Ok(MptParams {
+        max_revisions: param_from(p, "max_revisions")?,
+        max_revision_iterations: param_from(p, "max_revision_iterations")?,
+        revision_step: param_from(p, "revision_step")?,
+        ..MptParams::default()
+    })
 }
 
 fn bad(reason: String) -> SdkError {
@@ -155,20 +178,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
-    let pp = PrimitiveParams {
-        dt: ctx.param("dt")?,
-        com_speed: ctx.param("com_speed")?,
-        node_speed: ctx.param("node_speed")?,
-        shape_gain: ctx.param("shape_gain")?,
-        margin_buffer: ctx.param("margin_buffer")?,
-        ..PrimitiveParams::default()
-    };
-    let params = MptParams {
-        max_revisions: ctx.param("max_revisions")?,
-        max_revision_iterations: ctx.param("max_revision_iterations")?,
-        revision_step: ctx.param("revision_step")?,
-        ..MptParams::default()
-    };
+    let pp = primitive_params(&ctx.spec().params)?;
+    let params = mpt_params(&ctx.spec().params)?;
     let prim = Primitive::generate(&robot, &cons, &pp)?;
     let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
     let traj_out: Output<TrajectoryFrame> = ctx.output(TRAJECTORY_PORT, Qos::STREAM)?;

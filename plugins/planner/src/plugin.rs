@@ -5,7 +5,9 @@
 use std::time::Duration;
 
 use glam::DVec2;
-use vtt_node::{Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos};
+use vtt_node::{
+    param_from, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
+};
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{
     wire_type_name, Pose, SupportPolygon, TerrainTriangle, TerrainVertex, NO_ID, SCHEMA_VERSION,
@@ -133,6 +135,30 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
     }
 }
 
+/// A node's parameter map (declared defaults filled in by the launcher).
+pub type Params = std::collections::BTreeMap<String, serde_json::Value>;
+
+/// PRT parameters from a `planner-prt` parameter map.
+pub fn prt_params(p: &Params) -> Result<PrtParams, vtt_node::SdkError> {
+    Ok(PrtParams {
+        mixing_factor: param_from(p, "mixing_factor")?,
+        distortion_margin: param_from(p, "distortion_margin")?,
+        max_iterations: param_from(p, "max_iterations")?,
+        max_seconds: param_from(p, "max_seconds")?,
+        max_candidate_attempts: param_from(p, "max_candidate_attempts")?,
+    })
+}
+
+/// A* parameters from a `planner-astar` parameter map.
+pub fn astar_params(p: &Params) -> Result<AstarParams, vtt_node::SdkError> {
+    Ok(AstarParams {
+        distortion_margin: param_from(p, "distortion_margin")?,
+        heuristic_weight: param_from(p, "heuristic_weight")?,
+        max_iterations: param_from(p, "max_iterations")?,
+        max_seconds: param_from(p, "max_seconds")?,
+    })
+}
+
 /// The wire form of a polygon; `sequence` = (index in S, length of S, tree size, planner
 /// seconds) for the polygons of S.
 pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> SupportPolygon {
@@ -189,34 +215,25 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
     };
     let stop = || ctx_ref.stop_requested();
     let t = std::time::Instant::now();
+    let params = &ctx_ref.spec().params;
     let result = match which {
-        Which::Prt => {
-            let params = PrtParams {
-                mixing_factor: ctx_ref.param("mixing_factor")?,
-                distortion_margin: ctx_ref.param("distortion_margin")?,
-                max_iterations: ctx_ref.param::<u64>("max_iterations")?,
-                max_seconds: ctx_ref.param("max_seconds")?,
-                max_candidate_attempts: ctx_ref.param::<u32>("max_candidate_attempts")?,
-            };
-            crate::prt::plan(
-                &mut ex,
-                start,
-                goal,
-                plan_cfg.seed,
-                &params,
-                &mut on_add,
-                &stop,
-            )
-        }
-        Which::Astar => {
-            let params = AstarParams {
-                distortion_margin: ctx_ref.param("distortion_margin")?,
-                heuristic_weight: ctx_ref.param("heuristic_weight")?,
-                max_iterations: ctx_ref.param::<u64>("max_iterations")?,
-                max_seconds: ctx_ref.param("max_seconds")?,
-            };
-            crate::astar::plan(&mut ex, start, goal, &params, &mut on_add, &stop)
-        }
+        Which::Prt => crate::prt::plan(
+            &mut ex,
+            start,
+            goal,
+            plan_cfg.seed,
+            &prt_params(params)?,
+            &mut on_add,
+            &stop,
+        ),
+        Which::Astar => crate::astar::plan(
+            &mut ex,
+            start,
+            goal,
+            &astar_params(params)?,
+            &mut on_add,
+            &stop,
+        ),
     };
     let seconds = t.elapsed().as_secs_f64();
     if let Some(e) = send_error {

@@ -19,6 +19,22 @@ use crate::{
     Client, Input, NodeSpec, Output, PluginDescriptor, SdkError, Server, SliceInput, SliceOutput,
 };
 
+/// Parameter `name` of a node's parameter map, deserialised (used by plugins and by tools
+/// that run a plugin's algorithm in-process with the same parameters).
+pub fn param_from<T: DeserializeOwned>(
+    params: &std::collections::BTreeMap<String, serde_json::Value>,
+    name: &str,
+) -> Result<T, SdkError> {
+    let v = params.get(name).ok_or_else(|| SdkError::Param {
+        name: name.into(),
+        reason: "missing".into(),
+    })?;
+    serde_json::from_value(v.clone()).map_err(|e| SdkError::Param {
+        name: name.into(),
+        reason: e.to_string(),
+    })
+}
+
 /// Why [`NodeContext::wait`] returned.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Wake {
@@ -105,14 +121,7 @@ impl NodeContext {
 
     /// Parameter `name`, deserialised (the launcher has filled in declared defaults).
     pub fn param<T: DeserializeOwned>(&self, name: &str) -> Result<T, SdkError> {
-        let v = self.spec.params.get(name).ok_or_else(|| SdkError::Param {
-            name: name.into(),
-            reason: "missing".into(),
-        })?;
-        serde_json::from_value(v.clone()).map_err(|e| SdkError::Param {
-            name: name.into(),
-            reason: e.to_string(),
-        })
+        param_from(&self.spec.params, name)
     }
 
     /// Shared graph section `name` (`robot`, `constraints`, `terrain`, `plan`), deserialised.

@@ -15,7 +15,7 @@ mod rpc;
 mod spec;
 pub mod transport;
 
-pub use context::{NodeContext, Wake};
+pub use context::{param_from, NodeContext, Wake};
 pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl};
 pub use error::SdkError;
 pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, Wakeable};
