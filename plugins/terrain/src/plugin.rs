@@ -87,6 +87,20 @@ pub fn build(
     }
 }
 
+/// The slope rule of a `terrain-slope` parameter map.
+pub fn slope_rule(
+    params: &std::collections::BTreeMap<String, serde_json::Value>,
+    robot: &RobotConfig,
+    cons: &ConstraintsConfig,
+) -> Result<SlopeRule, SdkError> {
+    Ok(SlopeRule {
+        mu: cons.mu,
+        h: robot.support_height(),
+        keep_band_fraction: vtt_node::param_from(params, "keep_band_fraction")?,
+        keep_radius_fraction: vtt_node::param_from(params, "keep_radius_fraction")?,
+    })
+}
+
 /// The process body of both terrain plugins.
 pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std::error::Error>> {
     let cfg: TerrainConfig = ctx.section("terrain")?;
@@ -95,13 +109,7 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let mut mesh = build(&cfg, &plan, Path::new(&ctx.spec().graph_dir))?;
     if characterized {
-        let rule = SlopeRule {
-            mu: cons.mu,
-            h: robot.support_height(),
-            keep_band_fraction: ctx.param("keep_band_fraction")?,
-            keep_radius_fraction: ctx.param("keep_radius_fraction")?,
-        };
-        characterize(&mut mesh, &rule);
+        characterize(&mut mesh, &slope_rule(&ctx.spec().params, &robot, &cons)?);
     }
     let (usable, excluded, kept) = mesh.class_counts();
     ctx.info(&format!(

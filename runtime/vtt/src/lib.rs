@@ -2,6 +2,7 @@
 //!
 //! The `vtt` binary only parses arguments and calls into here (see `main.rs`).
 
+pub mod bench;
 pub mod check;
 pub mod cleanup;
 pub mod graph;

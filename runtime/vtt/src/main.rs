@@ -50,6 +50,36 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run the benchmark: every (environment, seed, TC mode) case through the process graph.
+    Bench {
+        /// Environments (shipped graph names).
+        #[arg(long, default_value = "holes,spikes,hills", value_delimiter = ',')]
+        envs: Vec<String>,
+        /// Seeds 1..=N per environment and TC mode.
+        #[arg(long, default_value_t = 10)]
+        seeds: u64,
+        /// TC modes: on, off or both.
+        #[arg(long, default_value = "both")]
+        tc: String,
+        /// Planner plugin.
+        #[arg(long, default_value = "planner-prt")]
+        planner: String,
+        /// Write the cases as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write an OMPL benchmark log here (for Planner Arena).
+        #[arg(long = "ompl-log")]
+        ompl_log: Option<PathBuf>,
+        /// Also run the scaling cases (goal distance, terrain resolution).
+        #[arg(long)]
+        scaling: bool,
+        /// Directory of the graphs.
+        #[arg(long, default_value = "graphs")]
+        graphs: PathBuf,
+        /// Where the cases' outputs go.
+        #[arg(long, default_value = "out/bench")]
+        out: PathBuf,
+    },
     /// Re-check a written plan (plan.json, lengths.csv, terrain.obj in DIR) against every
     /// constraint; exits non-zero if anything is violated.
     Verify {
@@ -119,6 +149,19 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
+        Cmd::Bench { envs, seeds, tc, planner, json, ompl_log, scaling, graphs, out } => {
+            let tc = match tc.as_str() {
+                "both" => vec![true, false],
+                "on" => vec![true],
+                "off" => vec![false],
+                other => {
+                    eprintln!("vtt bench: --tc must be on, off or both, not {other:?}");
+                    return ExitCode::from(2);
+                }
+            };
+            let opts = vtt::bench::BenchOptions { graphs, envs: envs.clone(), seeds, tc: tc.clone(), planner, out_dir: out };
+            bench(&opts, json, ompl_log, scaling)
+        }
         Cmd::Verify { dir, json } => match vtt::verify::verify(&dir) {
             Ok(r) => {
                 if json {
@@ -194,5 +237,63 @@ fn main() -> ExitCode {
                 }
             }
         }
+    }
+}
+
+fn bench(opts: &vtt::bench::BenchOptions, json: Option<PathBuf>, ompl_log: Option<PathBuf>, scaling: bool) -> ExitCode {
+    use indicatif::{ProgressBar, ProgressStyle};
+    let machine = vtt::bench::machine();
+    let total = opts.envs.len() as u64 * opts.seeds * opts.tc.len() as u64;
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]") {
+        bar.set_style(style);
+    }
+    let mut cases = Vec::new();
+    let mut interrupted = false;
+    'all: for env in &opts.envs {
+        for &tc in &opts.tc {
+            for seed in 1..=opts.seeds {
+                bar.set_message(format!("{env} tc={tc} seed {seed}"));
+                match vtt::bench::run_case(opts, env, seed, tc, &[]) {
+                    Ok(c) => {
+                        if let Some(e) = &c.error {
+                            bar.println(format!("{env} tc={tc} seed {seed}: {e}"));
+                        }
+                        cases.push(c);
+                    }
+                    Err(()) => {
+                        interrupted = true;
+                        break 'all;
+                    }
+                }
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    println!("vtt bench on {machine} ({} cases{})", cases.len(), if interrupted { ", interrupted" } else { "" });
+    println!("{}", vtt::bench::table(&cases, &opts.envs));
+    if let Some(p) = &json {
+        let doc = serde_json::json!({ "machine": machine, "cases": cases });
+        if let Err(e) = vtt::bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
+            eprintln!("vtt bench: {}: {e}", p.display());
+        }
+    }
+    if let Some(p) = &ompl_log {
+        if let Err(e) = vtt::bench::write(p, &vtt::bench::ompl_log(&cases, &opts.envs, &machine)) {
+            eprintln!("vtt bench: {}: {e}", p.display());
+        }
+    }
+    if scaling && !interrupted {
+        match vtt::bench::scaling(opts, &|m| eprintln!("scaling: {m}")) {
+            Ok(t) => println!("{t}"),
+            Err(()) => interrupted = true,
+        }
+    }
+    let failed = cases.iter().any(|c| !c.success || c.violations > 0);
+    if interrupted || failed {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
     }
 }
