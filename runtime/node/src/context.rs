@@ -52,6 +52,8 @@ pub struct NodeContext {
     status_notifier: Notifier<Svc>,
     control: Listener<Svc>,
     counters: Rc<Counters>,
+    /// Latched once a stop was seen (the signal flag is consumed when read).
+    stopped: std::cell::Cell<bool>,
 }
 
 impl NodeContext {
@@ -101,6 +103,7 @@ impl NodeContext {
             status_notifier,
             control,
             counters: Rc::new(Counters::default()),
+            stopped: std::cell::Cell::new(false),
         })
     }
 
@@ -244,6 +247,9 @@ impl NodeContext {
         inputs: &[&dyn Wakeable],
         timeout: Option<Duration>,
     ) -> Result<Wake, SdkError> {
+        if self.stopped.get() {
+            return Err(SdkError::StopRequested);
+        }
         let waitset = WaitSetBuilder::new()
             .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
             .create::<Svc>()
@@ -278,20 +284,42 @@ impl NodeContext {
             None => waitset.wait_and_process_once(on_event),
         }
         .map_err(|e| SdkError::transport("wait", e))?;
+        let stop = stop
+            || matches!(
+                result,
+                WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt
+            );
+        if stop {
+            self.stopped.set(true);
+        }
         match result {
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
-                Err(SdkError::StopRequested)
-            }
             _ if stop => Err(SdkError::StopRequested),
             _ if data => Ok(Wake::Data),
             _ => Ok(Wake::Timeout),
         }
     }
 
+    /// The listener of the launcher's stop event (for loops that keep their own WaitSet).
+    pub(crate) fn control_listener(&self) -> &Listener<Svc> {
+        &self.control
+    }
+
+    /// Records that a stop was seen elsewhere (a loop with its own WaitSet).
+    pub(crate) fn latch_stop(&self) {
+        self.stopped.set(true);
+    }
+
     /// True when a stop has been requested (non-blocking; for long computations to poll
     /// between iterations).
     pub fn stop_requested(&self) -> bool {
-        drain(&self.control) || self.node.wait(Duration::ZERO).is_err()
+        // No syscall: the control listener is drained and iceoryx2's signal flag read.
+        if !self.stopped.get()
+            && (drain(&self.control)
+                || iceoryx2_bb_posix::signal::SignalHandler::termination_requested())
+        {
+            self.stopped.set(true);
+        }
+        self.stopped.get()
     }
 
     /// Serves until the launcher asks the node to stop, handing the history of `outputs` to

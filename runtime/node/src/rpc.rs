@@ -11,6 +11,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::server::Server as IoxServer;
 use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
 
 use crate::ports::{Counters, Wakeable};
 use crate::transport::{self, Svc, MAX_GRAPH_NODES};
@@ -185,9 +186,21 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
         ctx: &NodeContext,
         mut handler: impl FnMut(&Req) -> Resp,
     ) -> Result<(), SdkError> {
+        // One WaitSet for the whole loop: requests and the stop event wake it.
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+            .create::<Svc>()
+            .map_err(|e| SdkError::transport("create waitset", e))?;
+        let _requests = waitset
+            .attach_notification(&self.requests)
+            .map_err(|e| SdkError::transport("attach requests", e))?;
+        let _control = waitset
+            .attach_notification(ctx.control_listener())
+            .map_err(|e| SdkError::transport("attach control", e))?;
         // Clients waiting for a server to appear wake on this.
         let _ = self.responses.notify();
         loop {
+            let _ = self.requests.try_wait(|_| {});
             let mut answered = false;
             while let Some(active) = self
                 .server
@@ -205,10 +218,16 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
             if answered {
                 let _ = self.responses.notify();
             }
-            match ctx.wait(&[self], None) {
-                Err(SdkError::StopRequested) => return Ok(()),
-                Err(e) => return Err(e),
+            if ctx.stop_requested() {
+                return Ok(());
+            }
+            match waitset.wait_and_process_once(|_| CallbackProgression::Continue) {
+                Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
+                    ctx.latch_stop();
+                    return Ok(());
+                }
                 Ok(_) => {}
+                Err(e) => return Err(SdkError::transport("wait for requests", e)),
             }
         }
     }

@@ -77,30 +77,59 @@ pub struct BenchOptions {
 pub fn machine() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|s| s.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown processor".into());
     let mem_gib = std::fs::read_to_string("/proc/meminfo")
         .ok()
-        .and_then(|s| s.lines().next().and_then(|l| l.split_whitespace().nth(1)).and_then(|k| k.parse::<f64>().ok()))
+        .and_then(|s| {
+            s.lines()
+                .next()
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|k| k.parse::<f64>().ok())
+        })
         .map_or(0.0, |kib| kib / 1024.0 / 1024.0);
     let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
     format!("{cores} cores, {cpu}, {mem_gib:.0} GiB")
 }
 
 /// The checked graph of one case.
-pub fn case_graph(opts: &BenchOptions, env: &str, tc: bool, overrides: &[String]) -> Result<CheckedGraph, String> {
-    let name = if tc { format!("{env}.toml") } else { format!("{env}-no-tc.toml") };
+pub fn case_graph(
+    opts: &BenchOptions,
+    env: &str,
+    tc: bool,
+    overrides: &[String],
+) -> Result<CheckedGraph, String> {
+    let name = if tc {
+        format!("{env}.toml")
+    } else {
+        format!("{env}-no-tc.toml")
+    };
     let mut set = overrides.to_vec();
     set.push(format!("node.planner.plugin={}", opts.planner));
     if opts.planner != "planner-prt" {
         set.push("node.planner.params={}".into());
     }
     let g = Graph::load(&opts.graphs.join(name), &set).map_err(|e| e.to_string())?;
-    check(g).map_err(|es| es.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("; "))
+    check(g).map_err(|es| {
+        es.iter()
+            .map(|e| e.to_string())
+            .collect::<Vec<_>>()
+            .join("; ")
+    })
 }
 
-fn node_params<'a>(cg: &'a CheckedGraph, id: &str) -> Result<&'a crate::check::CheckedNode, String> {
-    cg.nodes.iter().find(|n| n.entry.id == id).ok_or_else(|| format!("the graph has no `{id}` node"))
+fn node_params<'a>(
+    cg: &'a CheckedGraph,
+    id: &str,
+) -> Result<&'a crate::check::CheckedNode, String> {
+    cg.nodes
+        .iter()
+        .find(|n| n.entry.id == id)
+        .ok_or_else(|| format!("the graph has no `{id}` node"))
 }
 
 /// Runs terrain, planner and MPT of `cg` in this process with the in-process statics solver;
@@ -111,25 +140,40 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
     let robot = Robot::new(&f.robot)?;
     let cons = &f.constraints;
     let terrain_node = node_params(cg, "terrain")?;
-    let mut mesh = vtt_terrain::plugin::build(&f.terrain, &f.plan, &cg.graph.dir()).map_err(|e| e.to_string())?;
+    let mut mesh = vtt_terrain::plugin::build(&f.terrain, &f.plan, &cg.graph.dir())
+        .map_err(|e| e.to_string())?;
     if terrain_node.descriptor.name == "terrain-slope" {
-        let rule = vtt_terrain::plugin::slope_rule(&terrain_node.params, &f.robot, cons).map_err(|e| e.to_string())?;
+        let rule = vtt_terrain::plugin::slope_rule(&terrain_node.params, &f.robot, cons)
+            .map_err(|e| e.to_string())?;
         characterize(&mut mesh, &rule);
     }
     let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
     let statics_node = node_params(cg, "statics")?;
     let model = match statics_node.descriptor.name.as_str() {
         "statics-pyramid" => FrictionModel::Pyramid {
-            facets: vtt_node::param_from::<usize>(&statics_node.params, "facets").map_err(|e| e.to_string())?,
+            facets: vtt_node::param_from::<usize>(&statics_node.params, "facets")
+                .map_err(|e| e.to_string())?,
         },
         _ => FrictionModel::Cone,
     };
     let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), model);
     let planner = node_params(cg, "planner")?;
-    let (start, goal) = (DVec2::from_array(f.plan.start), DVec2::from_array(f.plan.goal));
-    let radius = vtt_node::param_from(&planner.params, "duplicate_radius").map_err(|e| e.to_string())?;
+    let (start, goal) = (
+        DVec2::from_array(f.plan.start),
+        DVec2::from_array(f.plan.goal),
+    );
+    let radius =
+        vtt_node::param_from(&planner.params, "duplicate_radius").map_err(|e| e.to_string())?;
     let seq = {
-        let mut ex = Expander::new(Validity { robot: &robot, cons, terrain: &terrain }, &mut statics, radius);
+        let mut ex = Expander::new(
+            Validity {
+                robot: &robot,
+                cons,
+                terrain: &terrain,
+            },
+            &mut statics,
+            radius,
+        );
         let plan = match planner.descriptor.name.as_str() {
             "planner-astar" => {
                 let p = astar_params(&planner.params).map_err(|e| e.to_string())?;
@@ -137,24 +181,41 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
             }
             _ => {
                 let p = prt_params(&planner.params).map_err(|e| e.to_string())?;
-                vtt_planner::prt::plan(&mut ex, start, goal, f.plan.seed, &p, &mut |_| {}, &|| false)
+                vtt_planner::prt::plan(&mut ex, start, goal, f.plan.seed, &p, &mut |_| {}, &|| {
+                    false
+                })
             }
         }
         .map_err(|e| e.to_string())?;
-        plan.sequence_polygons().into_iter().cloned().collect::<Vec<_>>()
+        plan.sequence_polygons()
+            .into_iter()
+            .cloned()
+            .collect::<Vec<_>>()
     };
     let mpt_node = node_params(cg, "mpt")?;
     let pp = vtt_mpt::plugin::primitive_params(&mpt_node.params).map_err(|e| e.to_string())?;
     let mp = vtt_mpt::plugin::mpt_params(&mpt_node.params).map_err(|e| e.to_string())?;
     let prim = Primitive::generate(&robot, cons, &pp).map_err(|e| e.to_string())?;
-    let mut checker = Checker { robot: &robot, cons, terrain: &terrain, statics: &mut statics, statics_calls: 0 };
+    let mut checker = Checker {
+        robot: &robot,
+        cons,
+        terrain: &terrain,
+        statics: &mut statics,
+        statics_calls: 0,
+    };
     mpt(&mut checker, &prim, &seq, &mp, &mut |_| {}, &|| false).map_err(|e| e.to_string())?;
     Ok(t.elapsed().as_secs_f64())
 }
 
 /// Runs one case through the real process graph (then in-process, for the overhead ratio).
 /// `Err` only when the launch was interrupted.
-pub fn run_case(opts: &BenchOptions, env: &str, seed: u64, tc: bool, extra: &[String]) -> Result<CaseResult, ()> {
+pub fn run_case(
+    opts: &BenchOptions,
+    env: &str,
+    seed: u64,
+    tc: bool,
+    extra: &[String],
+) -> Result<CaseResult, ()> {
     let mut r = CaseResult {
         env: env.into(),
         seed,
@@ -180,16 +241,28 @@ pub fn run_case(opts: &BenchOptions, env: &str, seed: u64, tc: bool, extra: &[St
             return Ok(r);
         }
     };
-    let out = opts.out_dir.join(format!("{env}-{}-{seed}", if tc { "tc" } else { "no-tc" }));
+    let out = opts
+        .out_dir
+        .join(format!("{env}-{}-{seed}", if tc { "tc" } else { "no-tc" }));
     let _ = std::fs::remove_dir_all(&out);
-    let report = match launch(&cg, &LaunchOptions { out_dir: out.clone(), echo: false }) {
+    let report = match launch(
+        &cg,
+        &LaunchOptions {
+            out_dir: out.clone(),
+            echo: false,
+        },
+    ) {
         Ok(rep) => rep,
         Err(e) => {
             r.error = Some(e.to_string());
             return Ok(r);
         }
     };
-    if report.error.as_deref().is_some_and(|e| e.starts_with("interrupted")) {
+    if report
+        .error
+        .as_deref()
+        .is_some_and(|e| e.starts_with("interrupted"))
+    {
         return Err(());
     }
     r.wall_s = report.wall_s;
@@ -255,14 +328,30 @@ pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
         }
         s += if tc { "w/ TC        " } else { "w/o TC       " };
         for e in envs {
-            let sel = || cases.iter().filter(|c| c.tc == tc && &c.env == e && c.success);
-            s += &format!(" | {:>12.3} {:>12.3}", mean(sel().map(|c| c.prt_s)), mean(sel().map(|c| c.mpt_s)));
+            let sel = || {
+                cases
+                    .iter()
+                    .filter(|c| c.tc == tc && &c.env == e && c.success)
+            };
+            s += &format!(
+                " | {:>12.3} {:>12.3}",
+                mean(sel().map(|c| c.prt_s)),
+                mean(sel().map(|c| c.mpt_s))
+            );
         }
         s += "\n";
     }
     let ok = cases.iter().filter(|c| c.success).count();
-    let clean = cases.iter().filter(|c| c.success && c.violations == 0).count();
-    s += &format!("success {ok}/{} ({:.0}%), zero violations {clean}/{}\n", cases.len(), 100.0 * ok as f64 / cases.len().max(1) as f64, cases.len());
+    let clean = cases
+        .iter()
+        .filter(|c| c.success && c.violations == 0)
+        .count();
+    s += &format!(
+        "success {ok}/{} ({:.0}%), zero violations {clean}/{}\n",
+        cases.len(),
+        100.0 * ok as f64 / cases.len().max(1) as f64,
+        cases.len()
+    );
     for (name, f) in [
         ("PRT", (|c: &CaseResult| c.prt_s) as fn(&CaseResult) -> f64),
         ("MPT", |c| c.mpt_s),
@@ -272,15 +361,24 @@ pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
         let (m, p) = median_p90(cases.iter().filter(|c| c.success).map(f));
         s += &format!("{name:>10}: median {m:.3} s, p90 {p:.3} s\n");
     }
-    let (ratio, p90) = median_p90(cases.iter().filter(|c| c.success).map(|c| c.wall_s / c.inprocess_s));
-    s += &format!("process graph / in-process: median {ratio:.2}, p90 {p90:.2} (start-up included)\n");
+    let (ratio, p90) = median_p90(
+        cases
+            .iter()
+            .filter(|c| c.success)
+            .map(|c| c.wall_s / c.inprocess_s),
+    );
+    s += &format!(
+        "process graph / in-process: median {ratio:.2}, p90 {p90:.2} (start-up included)\n"
+    );
     s
 }
 
 /// OMPL's benchmark log format: one experiment per environment, each planner and TC mode a
 /// planner configuration, our per-run fields as properties.
 pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String {
-    let host = std::fs::read_to_string("/etc/hostname").map(|h| h.trim().to_string()).unwrap_or_else(|_| "UNKNOWN".into());
+    let host = std::fs::read_to_string("/etc/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "UNKNOWN".into());
     let mut out = String::new();
     for env in envs {
         let mine: Vec<&CaseResult> = cases.iter().filter(|c| &c.env == env).collect();
@@ -289,16 +387,30 @@ pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String 
             let name = format!("{}{}", c.planner, if c.tc { "" } else { "-no-tc" });
             configs.entry(name).or_default().push(c);
         }
-        let total: f64 = mine.iter().map(|c| if c.wall_s.is_finite() { c.wall_s } else { 0.0 }).sum();
-        out += &format!("Experiment vtt-{env}\nRunning on {host}\nStarting at unknown\n<<<|\n{machine}\n|>>>\n");
+        let total: f64 = mine
+            .iter()
+            .map(|c| if c.wall_s.is_finite() { c.wall_s } else { 0.0 })
+            .sum();
+        out += &format!(
+            "Experiment vtt-{env}\nRunning on {host}\nStarting at unknown\n<<<|\n{machine}\n|>>>\n"
+        );
         out += &format!("0 is the random seed\n0 seconds per run\n0 MB per run\n{} runs per planner\n{total} seconds spent to collect the data\n", mine.len() / configs.len().max(1));
         out += "0 enum types\n";
         out += &format!("{} planners\n", configs.len());
         for (name, runs) in &configs {
             out += &format!("{name}\n0 common properties\n");
             let props = [
-                "time REAL", "solved BOOLEAN", "violations INTEGER", "prt_s REAL", "mpt_s REAL", "wall_s REAL",
-                "inprocess_s REAL", "graph states INTEGER", "steps INTEGER", "revisions INTEGER", "seed INTEGER",
+                "time REAL",
+                "solved BOOLEAN",
+                "violations INTEGER",
+                "prt_s REAL",
+                "mpt_s REAL",
+                "wall_s REAL",
+                "inprocess_s REAL",
+                "graph states INTEGER",
+                "steps INTEGER",
+                "revisions INTEGER",
+                "seed INTEGER",
             ];
             out += &format!("{} properties for each run\n", props.len());
             for p in props {
@@ -306,7 +418,13 @@ pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String 
             }
             out += &format!("{} runs\n", runs.len());
             for c in runs {
-                let num = |x: f64| if x.is_finite() { x.to_string() } else { String::new() };
+                let num = |x: f64| {
+                    if x.is_finite() {
+                        x.to_string()
+                    } else {
+                        String::new()
+                    }
+                };
                 out += &format!(
                     "{}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; \n",
                     num(c.prt_s + c.mpt_s),
@@ -335,16 +453,32 @@ pub fn scaling(opts: &BenchOptions, progress: &dyn Fn(&str)) -> Result<String, (
     for d in [10.0, 20.0, 40.0, 80.0] {
         progress(&format!("distance {d} m"));
         let size = (d + 10.0f64).max(30.0);
-        let set = vec![format!("terrain.size_x={size:.1}"), "plan.start=[5.0, 10.0]".into(), format!("plan.goal=[{:.1}, 10.0]", 5.0 + d)];
+        let set = vec![
+            format!("terrain.size_x={size:.1}"),
+            "plan.start=[5.0, 10.0]".into(),
+            format!("plan.goal=[{:.1}, 10.0]", 5.0 + d),
+        ];
         let c = run_case(opts, &env, 1, true, &set)?;
-        s += &format!("{d:>9} | {:>5.3} | {:>5.3} | {:>5} | {:.4}{}\n", c.prt_s, c.mpt_s, c.steps, c.mpt_s / c.steps.max(1) as f64, c.error.map(|e| format!("  ({e})")).unwrap_or_default());
+        s += &format!(
+            "{d:>9} | {:>5.3} | {:>5.3} | {:>5} | {:.4}{}\n",
+            c.prt_s,
+            c.mpt_s,
+            c.steps,
+            c.mpt_s / c.steps.max(1) as f64,
+            c.error.map(|e| format!("  ({e})")).unwrap_or_default()
+        );
     }
     s += "resolution (goal 24 m)\n   res m | triangles | PRT s | MPT s\n";
     for res in [0.5, 0.25, 0.125] {
         progress(&format!("resolution {res} m"));
         let c = run_case(opts, &env, 1, true, &[format!("terrain.resolution={res}")])?;
         let tris = 2.0 * (30.0 / res) * (20.0 / res);
-        s += &format!("{res:>8} | {tris:>9.0} | {:>5.3} | {:>5.3}{}\n", c.prt_s, c.mpt_s, c.error.map(|e| format!("  ({e})")).unwrap_or_default());
+        s += &format!(
+            "{res:>8} | {tris:>9.0} | {:>5.3} | {:>5.3}{}\n",
+            c.prt_s,
+            c.mpt_s,
+            c.error.map(|e| format!("  ({e})")).unwrap_or_default()
+        );
     }
     Ok(s)
 }

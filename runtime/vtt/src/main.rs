@@ -149,7 +149,17 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Cmd::Bench { envs, seeds, tc, planner, json, ompl_log, scaling, graphs, out } => {
+        Cmd::Bench {
+            envs,
+            seeds,
+            tc,
+            planner,
+            json,
+            ompl_log,
+            scaling,
+            graphs,
+            out,
+        } => {
             let tc = match tc.as_str() {
                 "both" => vec![true, false],
                 "on" => vec![true],
@@ -159,7 +169,14 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
-            let opts = vtt::bench::BenchOptions { graphs, envs: envs.clone(), seeds, tc: tc.clone(), planner, out_dir: out };
+            let opts = vtt::bench::BenchOptions {
+                graphs,
+                envs: envs.clone(),
+                seeds,
+                tc: tc.clone(),
+                planner,
+                out_dir: out,
+            };
             bench(&opts, json, ompl_log, scaling)
         }
         Cmd::Verify { dir, json } => match vtt::verify::verify(&dir) {
@@ -240,7 +257,12 @@ fn main() -> ExitCode {
     }
 }
 
-fn bench(opts: &vtt::bench::BenchOptions, json: Option<PathBuf>, ompl_log: Option<PathBuf>, scaling: bool) -> ExitCode {
+fn bench(
+    opts: &vtt::bench::BenchOptions,
+    json: Option<PathBuf>,
+    ompl_log: Option<PathBuf>,
+    scaling: bool,
+) -> ExitCode {
     use indicatif::{ProgressBar, ProgressStyle};
     let machine = vtt::bench::machine();
     let total = opts.envs.len() as u64 * opts.seeds * opts.tc.len() as u64;
@@ -271,11 +293,17 @@ fn bench(opts: &vtt::bench::BenchOptions, json: Option<PathBuf>, ompl_log: Optio
         }
     }
     bar.finish_and_clear();
-    println!("vtt bench on {machine} ({} cases{})", cases.len(), if interrupted { ", interrupted" } else { "" });
+    println!(
+        "vtt bench on {machine} ({} cases{})",
+        cases.len(),
+        if interrupted { ", interrupted" } else { "" }
+    );
     println!("{}", vtt::bench::table(&cases, &opts.envs));
     if let Some(p) = &json {
         let doc = serde_json::json!({ "machine": machine, "cases": cases });
-        if let Err(e) = vtt::bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
+        if let Err(e) =
+            vtt::bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default())
+        {
             eprintln!("vtt bench: {}: {e}", p.display());
         }
     }
