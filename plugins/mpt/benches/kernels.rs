@@ -1,0 +1,49 @@
+//! The hot kernels of a plan: FindPose, one constraint check, one statics solve (both
+//! friction models) and one primitive transform. `cargo bench -p vtt-mpt`.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use glam::{DVec2, DVec3};
+use std::hint::black_box;
+use vtt_mpt::transform::transform;
+use vtt_mpt::{Primitive, PrimitiveParams};
+use vtt_planner::expand::Expander;
+use vtt_planner::polygon::find_pose;
+use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::Validity;
+use vtt_robot::constraints::geometric_margins;
+use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
+use vtt_statics::{FrictionModel, StaticsProblem, StaticsSolver};
+use vtt_terrain::{TerrainConfig, TerrainQuery};
+
+fn kernels(c: &mut Criterion) {
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let cons = ConstraintsConfig::default();
+    let cfg = TerrainConfig { generator: Some("holes".into()), ..TerrainConfig::default() };
+    let mesh = vtt_terrain::plugin::build(&cfg, &PlanConfig::default(), std::path::Path::new(".")).unwrap();
+    let terrain = TerrainQuery::new(mesh).unwrap();
+    let mut solver = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+    let seq = {
+        let mut ex = Expander::new(Validity { robot: &robot, cons: &cons, terrain: &terrain }, &mut solver, 0.25);
+        let p = plan(&mut ex, DVec2::new(3.0, 10.0), DVec2::new(27.0, 10.0), 1, &PrtParams::default(), &mut |_| {}, &|| false).unwrap();
+        p.sequence_polygons().into_iter().cloned().collect::<Vec<_>>()
+    };
+    let poly = &seq[5];
+    c.bench_function("find_pose", |b| b.iter(|| find_pose(&robot, black_box(&poly.feet), &poly.nodes)));
+    c.bench_function("constraint_check", |b| {
+        b.iter(|| geometric_margins(&robot, &cons, black_box(&poly.pose), &poly.nodes, Some(&terrain)))
+    });
+    let problem = StaticsProblem {
+        pose: poly.pose.clone(),
+        ground: poly.nodes.to_vec(),
+        normals: vec![DVec3::Z; 3],
+        mu: cons.mu,
+    };
+    c.bench_function("statics_socp", |b| b.iter(|| solver.solve(black_box(&problem)).unwrap()));
+    let pyramid = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Pyramid { facets: 8 });
+    c.bench_function("statics_pyramid", |b| b.iter(|| pyramid.solve(black_box(&problem)).unwrap()));
+    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    c.bench_function("primitive_transform", |b| b.iter(|| transform(&robot, &prim, black_box(&seq[5]), &seq[6]).unwrap()));
+}
+
+criterion_group!(benches, kernels);
+criterion_main!(benches);
