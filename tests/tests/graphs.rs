@@ -124,3 +124,44 @@ fn an_unreachable_goal_fails_the_launch_with_the_reason() {
         "{err}"
     );
 }
+
+#[test]
+fn a_killed_statics_server_is_restarted_and_the_plan_still_verifies() {
+    let dir = scratch("graph_statics_restart");
+    let out = dir.join("out");
+    let child = vtt()
+        .current_dir(workspace())
+        .args([
+            "launch",
+            "graphs/holes.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .args([
+            "--set",
+            "node.statics.restart=\"on-failure\"",
+            "--set",
+            "node.mpt.params.statics_timeout_s=1.0",
+        ])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let launcher = child.id();
+    // Kill the statics server while the trajectory is being made (the planner is done).
+    let t = std::time::Instant::now();
+    while !out.join("sequence.json").exists() {
+        assert!(t.elapsed().as_secs() < 30, "planner did not finish");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let pid = node_pid(launcher, "statics").expect("statics runs");
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(s["nodes"]["statics"]["restarts"], 1);
+    let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+}

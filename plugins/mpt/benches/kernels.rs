@@ -18,19 +18,53 @@ use vtt_terrain::{TerrainConfig, TerrainQuery};
 fn kernels(c: &mut Criterion) {
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let cons = ConstraintsConfig::default();
-    let cfg = TerrainConfig { generator: Some("holes".into()), ..TerrainConfig::default() };
-    let mesh = vtt_terrain::plugin::build(&cfg, &PlanConfig::default(), std::path::Path::new(".")).unwrap();
+    let cfg = TerrainConfig {
+        generator: Some("holes".into()),
+        ..TerrainConfig::default()
+    };
+    let mesh = vtt_terrain::plugin::build(&cfg, &PlanConfig::default(), std::path::Path::new("."))
+        .unwrap();
     let terrain = TerrainQuery::new(mesh).unwrap();
     let mut solver = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let seq = {
-        let mut ex = Expander::new(Validity { robot: &robot, cons: &cons, terrain: &terrain }, &mut solver, 0.25);
-        let p = plan(&mut ex, DVec2::new(3.0, 10.0), DVec2::new(27.0, 10.0), 1, &PrtParams::default(), &mut |_| {}, &|| false).unwrap();
-        p.sequence_polygons().into_iter().cloned().collect::<Vec<_>>()
+        let mut ex = Expander::new(
+            Validity {
+                robot: &robot,
+                cons: &cons,
+                terrain: &terrain,
+            },
+            &mut solver,
+            0.25,
+        );
+        let p = plan(
+            &mut ex,
+            DVec2::new(3.0, 10.0),
+            DVec2::new(27.0, 10.0),
+            1,
+            &PrtParams::default(),
+            &mut |_| {},
+            &|| false,
+        )
+        .unwrap();
+        p.sequence_polygons()
+            .into_iter()
+            .cloned()
+            .collect::<Vec<_>>()
     };
     let poly = &seq[5];
-    c.bench_function("find_pose", |b| b.iter(|| find_pose(&robot, black_box(&poly.feet), &poly.nodes)));
+    c.bench_function("find_pose", |b| {
+        b.iter(|| find_pose(&robot, black_box(&poly.feet), &poly.nodes))
+    });
     c.bench_function("constraint_check", |b| {
-        b.iter(|| geometric_margins(&robot, &cons, black_box(&poly.pose), &poly.nodes, Some(&terrain)))
+        b.iter(|| {
+            geometric_margins(
+                &robot,
+                &cons,
+                black_box(&poly.pose),
+                &poly.nodes,
+                Some(&terrain),
+            )
+        })
     });
     let problem = StaticsProblem {
         pose: poly.pose.clone(),
@@ -38,11 +72,21 @@ fn kernels(c: &mut Criterion) {
         normals: vec![DVec3::Z; 3],
         mu: cons.mu,
     };
-    c.bench_function("statics_socp", |b| b.iter(|| solver.solve(black_box(&problem)).unwrap()));
-    let pyramid = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Pyramid { facets: 8 });
-    c.bench_function("statics_pyramid", |b| b.iter(|| pyramid.solve(black_box(&problem)).unwrap()));
+    c.bench_function("statics_socp", |b| {
+        b.iter(|| solver.solve(black_box(&problem)).unwrap())
+    });
+    let pyramid = StaticsSolver::new(
+        robot.clone(),
+        cons.clone(),
+        FrictionModel::Pyramid { facets: 8 },
+    );
+    c.bench_function("statics_pyramid", |b| {
+        b.iter(|| pyramid.solve(black_box(&problem)).unwrap())
+    });
     let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
-    c.bench_function("primitive_transform", |b| b.iter(|| transform(&robot, &prim, black_box(&seq[5]), &seq[6]).unwrap()));
+    c.bench_function("primitive_transform", |b| {
+        b.iter(|| transform(&robot, &prim, black_box(&seq[5]), &seq[6]).unwrap())
+    });
 }
 
 criterion_group!(benches, kernels);

@@ -19,6 +19,8 @@ use crate::{NodeContext, SdkError};
 
 /// Requests one client may have in flight.
 pub const MAX_ACTIVE_REQUESTS: usize = 4;
+/// Attempts of one call before it fails.
+pub const CALL_ATTEMPTS: usize = 3;
 /// Slice of a blocking wait after which a waiting client checks for a stop request.
 const STOP_CHECK: Duration = Duration::from_millis(50);
 
@@ -86,42 +88,72 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
         })
     }
 
-    /// Sends `req` and waits up to `timeout` for its response. A stop request interrupts the
-    /// wait (`Err(StopRequested)`); no answer in time is `Err(Timeout)` naming the port.
+    /// Sends `req` and waits up to `timeout` for its response, and so up to
+    /// [`CALL_ATTEMPTS`] times: a request whose server went away unanswered, or that got no
+    /// answer in time (the server was killed and restarted, say), is sent again. A stop request
+    /// interrupts the wait (`Err(StopRequested)`); no answer after the last attempt is
+    /// `Err(Timeout)` naming the port.
     pub fn call(&self, ctx: &NodeContext, req: &Req, timeout: Duration) -> Result<Resp, SdkError> {
-        let deadline = Instant::now() + timeout;
-        let timed_out = || SdkError::Timeout {
+        for _ in 0..CALL_ATTEMPTS {
+            match self.attempt(ctx, req, Instant::now() + timeout) {
+                Err(None) => continue,
+                Err(Some(e)) => return Err(e),
+                Ok(r) => return Ok(r),
+            }
+        }
+        Err(SdkError::Timeout {
             port: self.port.clone(),
-            seconds: timeout.as_secs_f64(),
+            seconds: timeout.as_secs_f64() * CALL_ATTEMPTS as f64,
+        })
+    }
+
+    /// One attempt of [`Self::call`]; `Err(None)` when its deadline passed.
+    fn attempt(
+        &self,
+        ctx: &NodeContext,
+        req: &Req,
+        deadline: Instant,
+    ) -> Result<Resp, Option<SdkError>> {
+        let transport = |what: &str, e: &dyn Debug| {
+            Some(SdkError::transport(&format!("{what} on {}", self.port), e))
         };
         // A request sent while no server is connected is lost: wait for one (servers announce
-        // themselves on the responses event when they start).
-        let pending = loop {
-            let pending = self
-                .client
-                .send_copy(*req)
-                .map_err(|e| SdkError::transport(&format!("request on {}", self.port), e))?;
-            if pending.number_of_server_connections() > 0 {
-                break pending;
+        // themselves on the responses event when they start). A request whose server let go
+        // of it unanswered (it died) is sent again the same way.
+        type Pending<Req, Resp> =
+            iceoryx2::pending_response::PendingResponse<Svc, Req, (), Resp, ()>;
+        let send = || -> Result<Pending<Req, Resp>, Option<SdkError>> {
+            loop {
+                let pending = self
+                    .client
+                    .send_copy(*req)
+                    .map_err(|e| transport("request", &e))?;
+                if pending.number_of_server_connections() > 0 {
+                    self.requests
+                        .notify()
+                        .map_err(|e| transport("notify", &e))?;
+                    self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
+                    return Ok(pending);
+                }
+                drop(pending);
+                self.sleep_until_response(ctx, deadline)?;
             }
-            drop(pending);
-            self.sleep_until_response(ctx, deadline)
-                .map_err(|e| e.unwrap_or_else(timed_out))?;
         };
-        self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
-        self.requests
-            .notify()
-            .map_err(|e| SdkError::transport(&format!("notify on {}", self.port), e))?;
+        let mut pending = send()?;
         loop {
-            if let Some(r) = pending
-                .receive()
-                .map_err(|e| SdkError::transport(&format!("response on {}", self.port), e))?
-            {
+            let receive =
+                |p: &Pending<Req, Resp>| p.receive().map_err(|e| transport("response", &e));
+            let connected = pending.is_connected();
+            // The server lets go of a request only after answering it: read after the check.
+            if let Some(r) = receive(&pending)? {
                 self.counters.msgs_in.set(self.counters.msgs_in.get() + 1);
                 return Ok(*r.payload());
             }
-            self.sleep_until_response(ctx, deadline)
-                .map_err(|e| e.unwrap_or_else(timed_out))?;
+            if !connected {
+                pending = send()?;
+                continue;
+            }
+            self.sleep_until_response(ctx, deadline)?;
         }
     }
 
