@@ -210,27 +210,7 @@ impl Checker<'_> {
                 );
             }
             if force_kinds {
-                let cons = self.cons;
-                let selected: Vec<_> = v.iter().map(|m| (m.kind, m.index)).collect();
-                let mut err = None;
-                let gf = numeric_gradient(&x, params.fd_step, free, |xx| {
-                    let p = from_x(xx);
-                    match self.forces(&p, &f.ground) {
-                        Ok(Some(s)) => force_margins(cons, n, &s)
-                            .iter()
-                            .filter(|m| selected.contains(&(m.kind, m.index)))
-                            .map(|m| m.value)
-                            .sum(),
-                        Ok(None) => -1.0,
-                        Err(e) => {
-                            err.get_or_insert(e);
-                            0.0
-                        }
-                    }
-                });
-                if let Some(e) = err {
-                    return Err(e);
-                }
+                let gf = self.force_gradient(&x, &f.ground, &v, params, &free)?;
                 g += gf;
             }
             for i in 0..3 * n {
@@ -291,6 +271,97 @@ pub fn subdivide(frames: &[Frame], max_step: f64) -> Option<Vec<Frame>> {
         out.push(w[1].clone());
     }
     Some(out)
+}
+
+impl Checker<'_> {
+    /// Friction coefficients, as multiples of mu, tried to measure how far from standing a
+    /// pose is whose statics has no solution.
+    const MU_SCALES: [f64; 5] = [1.5, 2.0, 3.0, 5.0, 10.0];
+
+    /// Central-difference gradient of the sum of the violated force margins in `v` over the
+    /// controlled coordinates. When statics has no solution at all, the margin used instead is
+    /// 1 - k r, r the largest friction ratio at friction k mu for the smallest k in
+    /// [`Self::MU_SCALES`] that stands: how much more friction the pose would need, which is
+    /// continuous where "infeasible" is not.
+    fn force_gradient(
+        &mut self,
+        x: &DVector<f64>,
+        ground: &[usize],
+        v: &[Margin],
+        params: &MptParams,
+        free: &dyn Fn(usize) -> bool,
+    ) -> Result<DVector<f64>, MptError> {
+        use vtt_robot::constraints::Kind;
+        let n = self.robot.n();
+        let cons = self.cons;
+        let selected: Vec<_> = v.iter().map(|m| (m.kind, m.index)).collect();
+        let infeasible = selected.iter().any(|(k, _)| *k == Kind::StaticsInfeasible);
+        let nodes = from_x(x);
+        let normals: Option<Vec<DVec3>> = ground
+            .iter()
+            .map(|&g| {
+                self.terrain
+                    .surface_at(nodes[g].x, nodes[g].y)
+                    .map(|s| DVec3::from_array(s.normal))
+            })
+            .collect();
+        let Some(normals) = normals else {
+            return Ok(DVector::zeros(3 * n));
+        };
+        let mu = self.statics.mu();
+        let mut scale = None;
+        if infeasible {
+            for k in Self::MU_SCALES {
+                self.statics_calls += 1;
+                let s = self
+                    .statics
+                    .forces_with_mu(&nodes, ground, &normals, k * mu)
+                    .map_err(MptError::Statics)?;
+                if s.member_forces.is_some() {
+                    scale = Some(k);
+                    break;
+                }
+            }
+        }
+        let mut err = None;
+        let g = numeric_gradient(x, params.fd_step, free, |xx| {
+            let p = from_x(xx);
+            let Some(normals) = ground
+                .iter()
+                .map(|&gn| {
+                    self.terrain
+                        .surface_at(p[gn].x, p[gn].y)
+                        .map(|s| DVec3::from_array(s.normal))
+                })
+                .collect::<Option<Vec<DVec3>>>()
+            else {
+                return -1.0;
+            };
+            self.statics_calls += 1;
+            let answer = match (infeasible, scale) {
+                (true, Some(k)) => self
+                    .statics
+                    .forces_with_mu(&p, ground, &normals, k * mu)
+                    .map(|s| 1.0 - k * s.max_friction_ratio),
+                (true, None) => Ok(-1.0),
+                (false, _) => self.statics.forces(&p, ground, &normals).map(|s| {
+                    force_margins(cons, n, &s)
+                        .iter()
+                        .filter(|m| selected.contains(&(m.kind, m.index)))
+                        .map(|m| m.value)
+                        .sum()
+                }),
+            };
+            answer.unwrap_or_else(|e| {
+                err.get_or_insert(MptError::Statics(e));
+                0.0
+            })
+        });
+        match err {
+            Some(e) => Err(e),
+            None => Ok(g),
+        }
+    }
 }
 
 fn describe(v: &[Margin]) -> String {

@@ -420,6 +420,22 @@ pub trait StaticsOracle {
         pose: &[DVec3],
         ground: &[usize],
         normals: &[DVec3],
+    ) -> Result<ForceState, String> {
+        let mu = self.mu();
+        self.forces_with_mu(pose, ground, normals, mu)
+    }
+
+    /// The friction coefficient [`Self::forces`] uses.
+    fn mu(&self) -> f64;
+
+    /// As [`Self::forces`] with another friction coefficient (to measure how far from
+    /// standing an infeasible pose is).
+    fn forces_with_mu(
+        &mut self,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+        mu: f64,
     ) -> Result<ForceState, String>;
 }
 

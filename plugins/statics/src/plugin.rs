@@ -103,9 +103,22 @@ impl StaticsClient {
         ground: &[usize],
         normals: &[DVec3],
     ) -> Result<StaticsResponse, SdkError> {
+        let mu = self.mu;
+        self.check_with_mu(ctx, pose, ground, normals, mu)
+    }
+
+    /// As [`Self::check`] with friction coefficient `mu`.
+    pub fn check_with_mu(
+        &mut self,
+        ctx: &NodeContext,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+        mu: f64,
+    ) -> Result<StaticsResponse, SdkError> {
         let id = self.next_id;
         self.next_id += 1;
-        let req = wire::request(id, pose, ground, normals, self.mu);
+        let req = wire::request(id, pose, ground, normals, mu);
         let resp = self.client.call(ctx, &req, self.timeout)?;
         if resp.request_id != id {
             return Err(SdkError::BadMessage {
@@ -129,15 +142,20 @@ pub struct RemoteStatics<'a> {
 }
 
 impl vtt_robot::constraints::StaticsOracle for RemoteStatics<'_> {
-    fn forces(
+    fn mu(&self) -> f64 {
+        self.client.mu
+    }
+
+    fn forces_with_mu(
         &mut self,
         pose: &[DVec3],
         ground: &[usize],
         normals: &[DVec3],
+        mu: f64,
     ) -> Result<vtt_robot::constraints::ForceState, String> {
         let r = self
             .client
-            .check(self.ctx, pose, ground, normals)
+            .check_with_mu(self.ctx, pose, ground, normals, mu)
             .map_err(|e| format!("statics: {e}"))?;
         wire::force_state(&r)
     }

@@ -398,18 +398,23 @@ impl StaticsSolver {
 }
 
 impl vtt_robot::constraints::StaticsOracle for StaticsSolver {
-    fn forces(
+    fn mu(&self) -> f64 {
+        self.limits.mu
+    }
+
+    fn forces_with_mu(
         &mut self,
         pose: &[DVec3],
         ground: &[usize],
         normals: &[DVec3],
+        mu: f64,
     ) -> Result<vtt_robot::constraints::ForceState, String> {
         let r = self
             .solve(&StaticsProblem {
                 pose: pose.to_vec(),
                 ground: ground.to_vec(),
                 normals: normals.to_vec(),
-                mu: self.limits.mu,
+                mu,
             })
             .map_err(|e| e.to_string())?;
         Ok(r.force_state())
