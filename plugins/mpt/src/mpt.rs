@@ -137,15 +137,7 @@ impl Checker<'_> {
         nodes: &[DVec3],
         ground: &[usize],
     ) -> Result<Option<ForceState>, MptError> {
-        let normals: Option<Vec<DVec3>> = ground
-            .iter()
-            .map(|&g| {
-                self.terrain
-                    .surface_at(nodes[g].x, nodes[g].y)
-                    .map(|s| DVec3::from_array(s.normal))
-            })
-            .collect();
-        let Some(normals) = normals else {
+        let Some(normals) = self.terrain.normals_under(nodes, ground) else {
             return Ok(None);
         };
         self.statics_calls += 1;
@@ -297,15 +289,7 @@ impl Checker<'_> {
         let selected: Vec<_> = v.iter().map(|m| (m.kind, m.index)).collect();
         let infeasible = selected.iter().any(|(k, _)| *k == Kind::StaticsInfeasible);
         let nodes = from_x(x);
-        let normals: Option<Vec<DVec3>> = ground
-            .iter()
-            .map(|&g| {
-                self.terrain
-                    .surface_at(nodes[g].x, nodes[g].y)
-                    .map(|s| DVec3::from_array(s.normal))
-            })
-            .collect();
-        let Some(normals) = normals else {
+        let Some(normals) = self.terrain.normals_under(&nodes, ground) else {
             return Ok(DVector::zeros(3 * n));
         };
         let mu = self.statics.mu();
@@ -326,15 +310,7 @@ impl Checker<'_> {
         let mut err = None;
         let g = numeric_gradient(x, params.fd_step, free, |xx| {
             let p = from_x(xx);
-            let Some(normals) = ground
-                .iter()
-                .map(|&gn| {
-                    self.terrain
-                        .surface_at(p[gn].x, p[gn].y)
-                        .map(|s| DVec3::from_array(s.normal))
-                })
-                .collect::<Option<Vec<DVec3>>>()
-            else {
+            let Some(normals) = self.terrain.normals_under(&p, ground) else {
                 return -1.0;
             };
             self.statics_calls += 1;

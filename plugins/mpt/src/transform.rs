@@ -13,7 +13,7 @@
 //! no direction for eq. (9); its displacement from S_i.Pose is then blended in linearly over
 //! the segment (zero for a pivot node, whose foot S_i and S_i+1 share).
 
-use glam::{DQuat, DVec2, DVec3};
+use glam::{DQuat, DVec3};
 
 use crate::primitive::{Frame, Primitive, FRONT};
 use vtt_planner::Polygon;
@@ -140,13 +140,4 @@ pub fn transform(
     });
     pre_align(&mut frames, &ground, &feet);
     Some(remap(&frames, &from.pose, &to.pose))
-}
-
-/// Ground-plane heading of a frame's support (for tests).
-pub fn support_centre(f: &Frame) -> DVec2 {
-    f.ground
-        .iter()
-        .map(|&g| f.nodes[g].truncate())
-        .sum::<DVec2>()
-        / f.ground.len() as f64
 }

@@ -1,7 +1,7 @@
 //! Eqs. (8)-(9): the transformed primitive starts and ends exactly on the sequence's poses.
 
 use glam::DVec3;
-use vtt_mpt::transform::{remap, transform};
+use vtt_mpt::transform::remap;
 use vtt_mpt::{Primitive, PrimitiveParams};
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 
@@ -49,5 +49,4 @@ fn a_primitive_mapped_onto_itself_is_unchanged() {
             assert!(a.nodes[i].distance(b.nodes[i]) < 1e-12);
         }
     }
-    let _ = transform;
 }

@@ -280,7 +280,7 @@ mod tests {
     fn foot_gen_on_flat_ground_mirrors_the_third_foot() {
         let t = flat();
         let robot = Robot::new(&RobotConfig::default()).unwrap();
-        let (feet, nodes) =
+        let (feet, _) =
             start_feet(&robot, &t, DVec2::new(10.0, 10.0), DVec2::new(20.0, 10.0)).unwrap();
         let (a, b, c) = (feet[0], feet[1], feet[2]);
         let f = foot_candidate(&t, a, b, c, 2.0).unwrap();
@@ -290,7 +290,6 @@ mod tests {
         assert!(f.z.abs() < 1e-12);
         // Rolling over edge (1, 2) brings node 3 down (shared/REFERENCE.md).
         assert_eq!(rolling_node(&robot, 1, 2, 0), Some(3));
-        let _ = nodes;
     }
 
     #[test]

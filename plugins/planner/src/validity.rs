@@ -19,18 +19,6 @@ pub struct Validity<'a> {
 }
 
 impl Validity<'_> {
-    /// Unit terrain normals under the ground nodes of `pose`; `None` off the terrain.
-    pub fn normals(&self, pose: &[DVec3], ground: &[usize]) -> Option<Vec<DVec3>> {
-        ground
-            .iter()
-            .map(|&g| {
-                self.terrain
-                    .surface_at(pose[g].x, pose[g].y)
-                    .map(|s| DVec3::from_array(s.normal))
-            })
-            .collect()
-    }
-
     /// The violated constraints of `pose` standing on `ground` (empty when it is valid), and
     /// whether statics was asked: geometry is checked first, statics only for a geometrically
     /// valid pose.
@@ -48,7 +36,7 @@ impl Validity<'_> {
         if !geo.is_empty() {
             return Ok((geo, false));
         }
-        let Some(normals) = self.normals(pose, ground) else {
+        let Some(normals) = self.terrain.normals_under(pose, ground) else {
             let off = Margin {
                 kind: vtt_robot::constraints::Kind::GroundContact,
                 index: 0,

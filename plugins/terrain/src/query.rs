@@ -73,6 +73,22 @@ impl TerrainQuery {
         })
     }
 
+    /// Unit terrain normals under the nodes `ground` of `nodes`; `None` if one is off the
+    /// terrain.
+    pub fn normals_under(
+        &self,
+        nodes: &[glam::DVec3],
+        ground: &[usize],
+    ) -> Option<Vec<glam::DVec3>> {
+        ground
+            .iter()
+            .map(|&g| {
+                self.surface_at(nodes[g].x, nodes[g].y)
+                    .map(|s| glam::DVec3::from_array(s.normal))
+            })
+            .collect()
+    }
+
     /// Signed height of `p` above the top surface (negative below it); `None` outside.
     pub fn height_above(&self, p: [f64; 3]) -> Option<f64> {
         self.surface_at(p[0], p[1]).map(|s| p[2] - s.p[2])

@@ -116,16 +116,10 @@ pub fn verify(dir: &Path) -> Result<VerifyReport, String> {
                 r.add_at(m.kind.name(), k, m.value);
             }
         }
-        let normals: Option<Vec<DVec3>> = f
-            .ground_nodes
-            .iter()
-            .map(|&g| {
-                terrain
-                    .surface_at(nodes[g].x, nodes[g].y)
-                    .map(|s| DVec3::from_array(s.normal))
-            })
-            .collect();
-        match normals.map(|nr| statics.forces(&nodes, &f.ground_nodes, &nr)) {
+        match terrain
+            .normals_under(&nodes, &f.ground_nodes)
+            .map(|nr| statics.forces(&nodes, &f.ground_nodes, &nr))
+        {
             Some(Ok(state)) => {
                 for m in force_margins(cons, n, &state) {
                     if m.violated() {
