@@ -32,6 +32,19 @@ params = {{ hold_seconds = {hold:.1}, fail = {fail} }}
     path
 }
 
+/// Runs `vtt launch graph --out out` to its end.
+fn launch_to_end(graph: &Path, out: &Path) -> std::process::Output {
+    vtt()
+        .args([
+            "launch",
+            graph.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap()
+}
+
 fn start_launch(graph: &Path, out: &Path) -> Child {
     vtt()
         .args([
@@ -71,15 +84,7 @@ fn terrain_reaches_a_consumer_process_over_iceoryx2() {
     let dir = scratch("launch_e2e");
     let out = dir.join("out");
     let g = probe_graph(&dir, 1, 0.0, false, "");
-    let o = vtt()
-        .args([
-            "launch",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = launch_to_end(&g, &out);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let probe = read_json(&out.join("probe.json"));
     let obj = std::fs::read_to_string(out.join("terrain.obj")).unwrap();
@@ -177,15 +182,7 @@ fn a_failing_node_shows_its_last_log_lines() {
     let dir = scratch("launch_fail");
     let out = dir.join("out");
     let g = probe_graph(&dir, 1, 0.0, true, "");
-    let o = vtt()
-        .args([
-            "launch",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = launch_to_end(&g, &out);
     assert_eq!(o.status.code(), Some(1));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -207,15 +204,7 @@ fn restart_on_failure_is_bounded() {
         true,
         "restart = \"on-failure\"\nmax_restarts = 2",
     );
-    let o = vtt()
-        .args([
-            "launch",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = launch_to_end(&g, &out);
     assert!(!o.status.success());
     let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["nodes"]["probe"]["restarts"], 2);
@@ -228,15 +217,7 @@ fn a_node_past_its_timeout_fails_the_launch() {
     let out = dir.join("out");
     let g = probe_graph(&dir, 1, 60.0, false, "timeout = 1.0");
     let t = Instant::now();
-    let o = vtt()
-        .args([
-            "launch",
-            g.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ])
-        .output()
-        .unwrap();
+    let o = launch_to_end(&g, &out);
     assert!(t.elapsed() < Duration::from_secs(10));
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);

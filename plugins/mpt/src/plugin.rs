@@ -11,10 +11,7 @@ use vtt_node::{
 };
 use vtt_planner::Polygon;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{
-    wire_type_name, Pose, SupportPolygon, TerrainTriangle, TerrainVertex, TrajectoryFrame,
-    SCHEMA_VERSION,
-};
+use vtt_schemas::{wire_type_name, Pose, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
 use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
 use vtt_terrain::TerrainQuery;
 
@@ -34,12 +31,11 @@ pub fn descriptor() -> PluginDescriptor {
         kind: "mpt".into(),
         summary: "motion primitive transformation along the polygon sequence (paper Algorithm 2, eqs. 5, 8-10)".into(),
         lifetime: Lifetime::Task,
-        inputs: vec![
-            PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the sequence S, start first"),
-            PortDecl::topic("vertices", wire_type_name::<TerrainVertex>(), "terrain vertices"),
-            PortDecl::topic("triangles", wire_type_name::<TerrainTriangle>(), "terrain triangles with class"),
-            client_port(),
-        ],
+        inputs: [PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the sequence S, start first")]
+            .into_iter()
+            .chain(vtt_terrain::plugin::mesh_ports())
+            .chain([client_port()])
+            .collect(),
         outputs: vec![PortDecl::topic(TRAJECTORY_PORT, wire_type_name::<TrajectoryFrame>(), "trajectory frames, step by step")],
         params: vec![
             ParamDecl::float("dt", d.dt, 0.001, 10.0, "primitive integration step, s"),

@@ -9,9 +9,7 @@ use vtt_node::{
     param_from, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
 };
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{
-    wire_type_name, Pose, SupportPolygon, TerrainTriangle, TerrainVertex, NO_ID, SCHEMA_VERSION,
-};
+use vtt_schemas::{wire_type_name, Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
 use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
 use vtt_terrain::TerrainQuery;
 
@@ -106,19 +104,10 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
         kind: "planner".into(),
         summary: summary.into(),
         lifetime: Lifetime::Task,
-        inputs: vec![
-            PortDecl::topic(
-                "vertices",
-                wire_type_name::<TerrainVertex>(),
-                "terrain vertices",
-            ),
-            PortDecl::topic(
-                "triangles",
-                wire_type_name::<TerrainTriangle>(),
-                "terrain triangles with class",
-            ),
-            client_port(),
-        ],
+        inputs: vtt_terrain::plugin::mesh_ports()
+            .into_iter()
+            .chain([client_port()])
+            .collect(),
         outputs: vec![
             PortDecl::topic(
                 TREE_PORT,

@@ -18,7 +18,9 @@ pub const VERTICES_PORT: &str = "vertices";
 /// Output port carrying the triangle slice.
 pub const TRIANGLES_PORT: &str = "triangles";
 
-fn ports() -> Vec<PortDecl> {
+/// The two terrain ports: outputs of the terrain plugins, and the inputs every consumer
+/// declares (the ones [`receive`] reads).
+pub fn mesh_ports() -> Vec<PortDecl> {
     vec![
         PortDecl::topic(
             VERTICES_PORT,
@@ -69,7 +71,7 @@ pub fn descriptor(characterize: bool) -> PluginDescriptor {
         summary: summary.into(),
         lifetime: Lifetime::Service,
         inputs: vec![],
-        outputs: ports(),
+        outputs: mesh_ports(),
         params,
     }
 }

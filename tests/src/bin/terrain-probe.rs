@@ -4,8 +4,7 @@
 
 use std::time::Duration;
 
-use vtt_node::{Lifetime, ParamDecl, PluginDescriptor, PortDecl};
-use vtt_schemas::{wire_type_name, TerrainTriangle, TerrainVertex};
+use vtt_node::{Lifetime, ParamDecl, PluginDescriptor};
 
 fn descriptor() -> PluginDescriptor {
     PluginDescriptor {
@@ -13,18 +12,7 @@ fn descriptor() -> PluginDescriptor {
         kind: "test".into(),
         summary: "test plugin: receives the terrain and reports it".into(),
         lifetime: Lifetime::Task,
-        inputs: vec![
-            PortDecl::topic(
-                "vertices",
-                wire_type_name::<TerrainVertex>(),
-                "terrain vertices",
-            ),
-            PortDecl::topic(
-                "triangles",
-                wire_type_name::<TerrainTriangle>(),
-                "terrain triangles",
-            ),
-        ],
+        inputs: vtt_terrain::plugin::mesh_ports(),
         outputs: vec![],
         params: vec![
             ParamDecl::float(
