@@ -28,7 +28,8 @@ pub use statics::*;
 pub use terrain::*;
 
 /// Version of this wire contract. Checked at connect time through a service attribute.
-pub const SCHEMA_VERSION: u32 = 1;
+/// History: 1 first contract; 2 added `TrajectoryFrame::max_friction_ratio`.
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Name of the iceoryx2 service attribute that holds [`SCHEMA_VERSION`] (as decimal text).
 pub const SCHEMA_ATTRIBUTE: &str = "vtt.schema";

@@ -122,4 +122,7 @@ pub struct TrajectoryFrame {
     pub last: u32,
     /// Reserved, zero.
     pub reserved: u32,
+    /// Largest friction ratio ||f|| / (mu N) over the contacts (1 is the edge of the cone);
+    /// NaN when statics was not solved for this frame.
+    pub max_friction_ratio: f64,
 }

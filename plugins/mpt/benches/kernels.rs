@@ -12,7 +12,7 @@ use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::Validity;
 use vtt_robot::constraints::geometric_margins;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_statics::{FrictionModel, StaticsProblem, StaticsSolver};
+use vtt_statics::{Formulation, FrictionModel, StaticsProblem, StaticsSolver};
 use vtt_terrain::{TerrainConfig, TerrainQuery};
 
 fn kernels(c: &mut Criterion) {
@@ -74,6 +74,11 @@ fn kernels(c: &mut Criterion) {
     };
     c.bench_function("statics_socp", |b| {
         b.iter(|| solver.solve(black_box(&problem)).unwrap())
+    });
+    let full = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
+        .with_formulation(Formulation::Full);
+    c.bench_function("statics_socp_full", |b| {
+        b.iter(|| full.solve(black_box(&problem)).unwrap())
     });
     let pyramid = StaticsSolver::new(
         robot.clone(),

@@ -145,7 +145,8 @@ fn receive_sequence(
     }
 }
 
-fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
+/// The wire form of a trajectory frame; `last` marks the final frame of the trajectory.
+pub fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
     let mut pose = Pose::default();
     for (i, p) in f.nodes.iter().take(pose.nodes.len()).enumerate() {
         pose.nodes[i] = p.to_array();
@@ -158,6 +159,7 @@ fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
         t: f.t,
         pose,
         last: last as u32,
+        max_friction_ratio: f.max_friction_ratio,
         ..Default::default()
     };
     for (d, s) in out.lengths.iter_mut().zip(&f.lengths) {

@@ -342,6 +342,27 @@ fn stability(
     }
 }
 
+/// Signed distance, metres, from the ground projection of the centre of mass to the nearest
+/// edge of the support polygon (the convex hull of the ground nodes' projections): positive
+/// inside. `None` with fewer than three ground nodes. The stability constraint asks for at
+/// least `stability_margin`.
+pub fn stability_distance(robot: &Robot, p: &[DVec3], ground: &[usize]) -> Option<f64> {
+    let hull = convex_hull(p, ground);
+    if hull.len() < 3 {
+        return None;
+    }
+    let c = robot.com(p).truncate();
+    (0..hull.len())
+        .map(|e| {
+            let (a, b) = (
+                p[hull[e]].truncate(),
+                p[hull[(e + 1) % hull.len()]].truncate(),
+            );
+            (b - a).perp_dot(c - a) / (b - a).length()
+        })
+        .reduce(f64::min)
+}
+
 /// Ground nodes on the convex hull of their ground projections, counter-clockwise.
 pub fn convex_hull(p: &[DVec3], nodes: &[usize]) -> Vec<usize> {
     let mut pts: Vec<usize> = nodes.to_vec();
@@ -546,6 +567,9 @@ mod tests {
         for s in st {
             assert!((s.value - (0.57735 - 0.1)).abs() < 1e-4);
         }
+        let d = stability_distance(&r, &p, &[0, 1, 2]).unwrap();
+        assert!((d - 0.57735).abs() < 1e-4, "{d}");
+        assert_eq!(stability_distance(&r, &p, &[0, 1]), None);
         // 60 and 90 degree angles only.
         for a in m.iter().filter(|m| m.kind == Kind::AngleMin) {
             let deg = (a.value + 25f64.to_radians()).to_degrees();

@@ -11,4 +11,6 @@ pub mod plugin;
 pub mod solve;
 pub mod wire;
 
-pub use solve::{FrictionModel, StaticsError, StaticsProblem, StaticsResult, StaticsSolver};
+pub use solve::{
+    Formulation, FrictionModel, StaticsError, StaticsProblem, StaticsResult, StaticsSolver,
+};

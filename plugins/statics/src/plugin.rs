@@ -8,7 +8,7 @@ use vtt_node::{Client, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortD
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, StaticsRequest, StaticsResponse};
 
-use crate::{wire, FrictionModel, StaticsSolver};
+use crate::{wire, Formulation, FrictionModel, StaticsSolver};
 
 /// The request-response port of every statics plugin (an output of the server, an input of
 /// its clients).
@@ -28,13 +28,16 @@ pub fn descriptor(pyramid: bool) -> PluginDescriptor {
         (
             "statics-pyramid",
             "statics (eq. 4) with the friction cone replaced by an inscribed pyramid: a QP, slightly conservative",
-            vec![ParamDecl::int("facets", 8, 3, 64, "faces of the inscribed friction pyramid")],
+            vec![
+                ParamDecl::int("facets", 8, 3, 64, "faces of the inscribed friction pyramid"),
+                formulation_param(),
+            ],
         )
     } else {
         (
             "statics-socp",
             "statics (eq. 4) as a second-order cone program with exact friction cones (Clarabel)",
-            vec![],
+            vec![formulation_param()],
         )
     };
     PluginDescriptor {
@@ -46,6 +49,27 @@ pub fn descriptor(pyramid: bool) -> PluginDescriptor {
         outputs: vec![port_doc()],
         params,
     }
+}
+
+fn formulation_param() -> ParamDecl {
+    ParamDecl::string(
+        "formulation",
+        "reduced",
+        &["reduced", "full"],
+        "unknowns of the program: one per member (reduced) or eq. 4's six per member (full); same answers",
+    )
+}
+
+/// The `formulation` param of a statics plugin's parameter map.
+pub fn formulation(
+    params: &std::collections::BTreeMap<String, serde_json::Value>,
+) -> Result<Formulation, vtt_node::SdkError> {
+    Ok(
+        match vtt_node::param_from::<String>(params, "formulation")?.as_str() {
+            "full" => Formulation::Full,
+            _ => Formulation::Reduced,
+        },
+    )
 }
 
 /// The declaration of the statics port on the client side (for planner descriptors).
@@ -64,7 +88,8 @@ pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::erro
     } else {
         FrictionModel::Cone
     };
-    let solver = StaticsSolver::new(robot, limits, model);
+    let solver =
+        StaticsSolver::new(robot, limits, model).with_formulation(formulation(&ctx.spec().params)?);
     let server = ctx.server::<StaticsRequest, StaticsResponse>(PORT)?;
     ctx.ready();
     let mut served = 0u64;

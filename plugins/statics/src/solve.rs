@@ -9,6 +9,13 @@
 //!   so keeping it would make A_f rank deficient);
 //! - force balance of each node: W_i - sum of F_{n,k} of its members + F_{R,i} = 0.
 //!
+//! Reduced form (the default, [`Formulation::Reduced`]): the two member equations fix a
+//! member's end forces up to one scalar s_n. With c the centre-of-mass fraction, force balance
+//! and the moment balance give F_{n,2} + c w_n = s_n u_n, so F_{n,2} = s_n u_n - c w_n and
+//! F_{n,1} = -s_n u_n - (1 - c) w_n. Substituting leaves the node balances in s and F_R, and
+//! 1/2 ||X||^2 = sum_n [s_n^2 + (1 - 2c)(u_n . w_n) s_n] + 1/2 sum_i ||F_{R,i}||^2 + constant:
+//! the same minimiser in 12 + 3g unknowns instead of 72 + 3g.
+//!
 //! Objective: min ||X||, solved as min 1/2 ||X||^2 (same minimiser, a QP objective).
 //! Cones: ||f_i|| <= mu N_i at each ground node, N_i = F_{R,i} . n_i along the terrain normal
 //! and f_i the tangential rest: a second-order cone, or, for [`FrictionModel::Pyramid`], the
@@ -125,6 +132,29 @@ pub struct StaticsSolver {
     robot: Robot,
     limits: ConstraintsConfig,
     model: FrictionModel,
+    formulation: Formulation,
+}
+
+/// Which unknowns the cone program is written in; both give the same member forces and
+/// reactions (tested), the reduced one about a quarter of the variables.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// Eq. (4) as written: 6 end-force components per member plus the reactions
+    /// (81 unknowns for 12 members and 3 ground nodes).
+    Full,
+    /// One unknown per member plus the reactions (21 unknowns for 12 members and 3 ground
+    /// nodes), the member balances solved in closed form (module docs).
+    #[default]
+    Reduced,
+}
+
+/// The cone program's equality rows and quadratic objective 1/2 x'Px + q'x (P diagonal).
+struct Program {
+    eq: Rows,
+    p_diag: Vec<f64>,
+    q: Vec<f64>,
+    /// Column of the first ground reaction's x component.
+    reaction_col: usize,
 }
 
 /// Two unit vectors perpendicular to `v` and to each other.
@@ -168,7 +198,14 @@ impl StaticsSolver {
             robot,
             limits,
             model,
+            formulation: Formulation::default(),
         }
+    }
+
+    /// The same solver writing the program in `formulation`.
+    pub fn with_formulation(mut self, formulation: Formulation) -> Self {
+        self.formulation = formulation;
+        self
     }
 
     /// The robot.
@@ -228,16 +265,24 @@ impl StaticsSolver {
     /// Solves eq. (4) for `p` and checks the member force limits.
     pub fn solve(&self, p: &StaticsProblem) -> Result<StaticsResult, StaticsError> {
         self.validate(p)?;
+        let program = match self.formulation {
+            Formulation::Full => self.full_program(p),
+            Formulation::Reduced => self.reduced_program(p),
+        };
+        self.solve_program(p, program)
+    }
+
+    /// Eq. (4) as written: six end-force unknowns per member, then the reactions.
+    fn full_program(&self, p: &StaticsProblem) -> Program {
         let robot = &self.robot;
         let cfg = &robot.config;
         let members = &robot.topology.members;
         let nm = members.len();
-        let nv = 6 * nm + 3 * p.ground.len();
         let f1 = |m: usize, k: usize| 6 * m + k;
         let f2 = |m: usize, k: usize| 6 * m + 3 + k;
         let rr = |g: usize, k: usize| 6 * nm + 3 * g + k;
-        let wm = DVec3::new(0.0, 0.0, -cfg.member_mass * cfg.gravity);
-        let wn = DVec3::new(0.0, 0.0, -cfg.node_mass * cfg.gravity);
+        let wm = self.member_weight();
+        let wn = self.node_weight();
 
         let mut eq = Rows::default();
         for (m, &[a, b]) in members.iter().enumerate() {
@@ -272,6 +317,106 @@ impl StaticsSolver {
                 eq.row(&entries, -wn[k]);
             }
         }
+        let nv = 6 * nm + 3 * p.ground.len();
+        Program {
+            eq,
+            p_diag: vec![1.0; nv],
+            q: vec![0.0; nv],
+            reaction_col: 6 * nm,
+        }
+    }
+
+    /// Eq. (4) with the member balances solved by hand (module docs): one unknown s_n per
+    /// member, then the reactions. Same minimiser as [`Self::full_program`].
+    fn reduced_program(&self, p: &StaticsProblem) -> Program {
+        let robot = &self.robot;
+        let c = robot.config.member_com_fraction;
+        let members = &robot.topology.members;
+        let nm = members.len();
+        let rr = |g: usize, k: usize| nm + 3 * g + k;
+        let wm = self.member_weight();
+        let wn = self.node_weight();
+        let units: Vec<DVec3> = members
+            .iter()
+            .map(|&[a, b]| (p.pose[b] - p.pose[a]).normalize())
+            .collect();
+        let mut eq = Rows::default();
+        for node in 0..robot.n() {
+            for k in 0..3 {
+                let mut entries = Vec::new();
+                let mut rhs = -wn[k];
+                for (m, &[a, b]) in members.iter().enumerate() {
+                    if a == node {
+                        // -F_{n,1} = s u + (1 - c) w
+                        entries.push((m, units[m][k]));
+                        rhs -= (1.0 - c) * wm[k];
+                    } else if b == node {
+                        // -F_{n,2} = -s u + c w
+                        entries.push((m, -units[m][k]));
+                        rhs -= c * wm[k];
+                    }
+                }
+                if let Some(g) = p.ground.iter().position(|&g| g == node) {
+                    entries.push((rr(g, k), 1.0));
+                }
+                eq.row(&entries, rhs);
+            }
+        }
+        let nv = nm + 3 * p.ground.len();
+        let mut p_diag = vec![1.0; nv];
+        let mut q = vec![0.0; nv];
+        for m in 0..nm {
+            // 1/2 (|F_{n,1}|^2 + |F_{n,2}|^2) = s^2 + (1 - 2c)(u . w) s + constant
+            p_diag[m] = 2.0;
+            q[m] = (1.0 - 2.0 * c) * units[m].dot(wm);
+        }
+        Program {
+            eq,
+            p_diag,
+            q,
+            reaction_col: nm,
+        }
+    }
+
+    fn member_weight(&self) -> DVec3 {
+        let cfg = &self.robot.config;
+        DVec3::new(0.0, 0.0, -cfg.member_mass * cfg.gravity)
+    }
+
+    fn node_weight(&self) -> DVec3 {
+        let cfg = &self.robot.config;
+        DVec3::new(0.0, 0.0, -cfg.node_mass * cfg.gravity)
+    }
+
+    /// Axial force of member `m` (tension positive) from the solution `x`.
+    fn axial(&self, p: &StaticsProblem, x: &[f64], m: usize) -> f64 {
+        let [a, b] = self.robot.topology.members[m];
+        let u = (p.pose[b] - p.pose[a]).normalize();
+        match self.formulation {
+            Formulation::Full => {
+                let v3 = |o: usize| DVec3::new(x[o], x[o + 1], x[o + 2]);
+                (v3(6 * m + 3) - v3(6 * m)).dot(u) / 2.0
+            }
+            Formulation::Reduced => {
+                let c = self.robot.config.member_com_fraction;
+                x[m] + (1.0 - 2.0 * c) * self.member_weight().dot(u) / 2.0
+            }
+        }
+    }
+
+    fn solve_program(
+        &self,
+        p: &StaticsProblem,
+        program: Program,
+    ) -> Result<StaticsResult, StaticsError> {
+        let Program {
+            eq,
+            p_diag,
+            q,
+            reaction_col,
+        } = program;
+        let nv = p_diag.len();
+        let rr = |g: usize, k: usize| reaction_col + 3 * g + k;
         let n_eq = eq.len();
 
         // Cone rows: s = b - A x, so A holds the negated cone coordinates.
@@ -307,8 +452,7 @@ impl StaticsSolver {
             all.j.clone(),
             all.v.clone(),
         );
-        let pm = CscMatrix::identity(nv);
-        let q = vec![0.0; nv];
+        let pm = CscMatrix::new_from_triplets(nv, nv, (0..nv).collect(), (0..nv).collect(), p_diag);
         let settings = DefaultSettingsBuilder::default()
             .verbose(false)
             .tol_feas(1e-10)
@@ -346,16 +490,12 @@ impl StaticsSolver {
             }
         }
         let residual = res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
-        let v3 = |f: &dyn Fn(usize) -> usize| DVec3::new(x[f(0)], x[f(1)], x[f(2)]);
-        let forces: Vec<f64> = members
-            .iter()
-            .enumerate()
-            .map(|(m, &[a, b])| {
-                let u = (p.pose[b] - p.pose[a]).normalize();
-                (v3(&|k| f2(m, k)) - v3(&|k| f1(m, k))).dot(u) / 2.0
-            })
+        let forces: Vec<f64> = (0..self.robot.topology.members.len())
+            .map(|m| self.axial(p, x, m))
             .collect();
-        let reactions: Vec<DVec3> = (0..p.ground.len()).map(|g| v3(&|k| rr(g, k))).collect();
+        let reactions: Vec<DVec3> = (0..p.ground.len())
+            .map(|g| DVec3::new(x[rr(g, 0)], x[rr(g, 1)], x[rr(g, 2)]))
+            .collect();
         let friction_ratio = reactions
             .iter()
             .zip(&p.normals)

@@ -215,3 +215,48 @@ fn malformed_problems_are_refused() {
     p.mu = -1.0;
     assert!(s.solve(&p).is_err());
 }
+
+/// The reduced program (one unknown per member) and eq. (4) as written give the same member
+/// forces, reactions and verdicts over tilted and distorted poses, three and four contacts.
+#[test]
+fn the_reduced_program_equals_the_full_one() {
+    use vtt_statics::Formulation;
+    let mut compared = 0;
+    for model in [FrictionModel::Cone, FrictionModel::Pyramid { facets: 8 }] {
+        let full = solver(model).with_formulation(Formulation::Full);
+        let reduced = solver(model).with_formulation(Formulation::Reduced);
+        for case in 0..40 {
+            let mut p = on_slope(-30.0 + 1.6 * case as f64);
+            for (i, q) in p.pose.iter_mut().enumerate().skip(3) {
+                let t = (case * 7 + i * 3) as f64;
+                *q += DVec3::new(0.3 * t.sin(), 0.3 * (1.3 * t).cos(), 0.2 * (0.7 * t).sin());
+            }
+            if case % 4 == 0 {
+                // the fourth node down onto the plane of the first three
+                let n = p.normals[0];
+                let d = (p.pose[3] - p.pose[0]).dot(n);
+                p.pose[3] -= n * d;
+                p.ground.push(3);
+                p.normals.push(n);
+            }
+            let a = full.solve(&p).unwrap();
+            let b = reduced.solve(&p).unwrap();
+            assert_eq!(a.infeasible, b.infeasible, "case {case}");
+            assert!(
+                b.residual.is_nan() || b.residual < 1e-7,
+                "residual {}",
+                b.residual
+            );
+            if let (Some(fa), Some(fb)) = (&a.member_forces, &b.member_forces) {
+                for (x, y) in fa.iter().zip(fb) {
+                    assert!((x - y).abs() < 1e-5, "case {case}: member force {x} vs {y}");
+                }
+                for (x, y) in a.reactions.iter().zip(&b.reactions) {
+                    assert!(x.distance(*y) < 1e-5, "case {case}: reaction {x} vs {y}");
+                }
+                compared += 1;
+            }
+        }
+    }
+    assert!(compared > 30, "only {compared} solved cases compared");
+}

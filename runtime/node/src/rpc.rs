@@ -23,6 +23,22 @@ pub const MAX_ACTIVE_REQUESTS: usize = 4;
 pub const CALL_ATTEMPTS: usize = 3;
 /// Slice of a blocking wait after which a waiting client checks for a stop request.
 const STOP_CHECK: Duration = Duration::from_millis(50);
+/// How long each side polls for the other before it sleeps on the event. A wake-up through
+/// the event costs two context switches (~100 us round trip on a 2-core VM); a statics answer
+/// or the next request of a client mid-trajectory usually comes sooner than this.
+const SPIN: Duration = Duration::from_micros(300);
+
+/// Polls `ready` until it is true or [`SPIN`] has passed; true when it became ready.
+fn spin_until(mut ready: impl FnMut() -> bool) -> bool {
+    let start = Instant::now();
+    while start.elapsed() < SPIN {
+        if ready() {
+            return true;
+        }
+        std::hint::spin_loop();
+    }
+    false
+}
 
 macro_rules! open_rr {
     ($node:expr, $name:expr, $req:ty, $resp:ty) => {
@@ -153,7 +169,9 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
                 pending = send()?;
                 continue;
             }
-            self.sleep_until_response(ctx, deadline)?;
+            if !spin_until(|| pending.has_response()) {
+                self.sleep_until_response(ctx, deadline)?;
+            }
         }
     }
 
@@ -252,6 +270,9 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
             }
             if ctx.stop_requested() {
                 return Ok(());
+            }
+            if spin_until(|| self.server.has_requests().unwrap_or(true)) {
+                continue;
             }
             match waitset.wait_and_process_once(|_| CallbackProgression::Continue) {
                 Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {

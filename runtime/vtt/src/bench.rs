@@ -113,7 +113,11 @@ pub fn case_graph(
     if opts.planner != "planner-prt" {
         set.push("node.planner.params={}".into());
     }
-    let g = Graph::load(&opts.graphs.join(name), &set).map_err(|e| e.to_string())?;
+    let mut g = Graph::load(&opts.graphs.join(name), &set).map_err(|e| e.to_string())?;
+    // The bench times planning: a viewer node is left out.
+    g.file
+        .node
+        .retain(|n| n.plugin != crate::viewer::VIZ_PLUGIN);
     check(g).map_err(|es| {
         es.iter()
             .map(|e| e.to_string())
@@ -156,7 +160,9 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
         },
         _ => FrictionModel::Cone,
     };
-    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), model);
+    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), model).with_formulation(
+        vtt_statics::plugin::formulation(&statics_node.params).map_err(|e| e.to_string())?,
+    );
     let planner = node_params(cg, "planner")?;
     let (start, goal) = (
         DVec2::from_array(f.plan.start),

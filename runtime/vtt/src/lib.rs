@@ -9,3 +9,4 @@ pub mod graph;
 pub mod launch;
 pub mod registry;
 pub mod verify;
+pub mod viewer;

@@ -49,6 +49,10 @@ enum Cmd {
         /// Do not echo node log lines.
         #[arg(long)]
         quiet: bool,
+        /// Live view in Rerun: spawn, connect[=URL], save[=FILE] or serve[=PORT]; sets the
+        /// graph's viz-rerun node (adds one, id `viz`, if there is none).
+        #[arg(long, value_name = "MODE")]
+        viewer: Option<String>,
     },
     /// Run the benchmark: every (environment, seed, TC mode) case through the process graph.
     Bench {
@@ -91,11 +95,21 @@ enum Cmd {
     },
 }
 
-fn load_checked(graph: &PathBuf, set: &[String]) -> Result<vtt::check::CheckedGraph, ExitCode> {
-    let g = Graph::load(graph, set).map_err(|e| {
+fn load_checked(
+    graph: &PathBuf,
+    set: &[String],
+    viewer: Option<&str>,
+) -> Result<vtt::check::CheckedGraph, ExitCode> {
+    let mut g = Graph::load(graph, set).map_err(|e| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     })?;
+    if let Some(v) = viewer {
+        vtt::viewer::apply(&mut g.file, v).map_err(|e| {
+            eprintln!("error: {e}");
+            ExitCode::from(2)
+        })?;
+    }
     check(g).map_err(|errors| {
         for e in &errors {
             eprintln!("error: {e}");
@@ -133,7 +147,7 @@ fn main() -> ExitCode {
                 ExitCode::FAILURE
             }
         }
-        Cmd::Check { graph, set } => match load_checked(&graph, &set) {
+        Cmd::Check { graph, set } => match load_checked(&graph, &set, None) {
             Ok(cg) => {
                 println!(
                     "{}: ok ({} nodes: {})",
@@ -215,8 +229,9 @@ fn main() -> ExitCode {
             out,
             set,
             quiet,
+            viewer,
         } => {
-            let cg = match load_checked(&graph, &set) {
+            let cg = match load_checked(&graph, &set, viewer.as_deref()) {
                 Ok(cg) => cg,
                 Err(code) => return code,
             };

@@ -16,6 +16,7 @@ pub const BUILTIN_PLUGINS: &[&str] = &[
     "planner-prt",
     "planner-astar",
     "mpt-primitive",
+    "viz-rerun",
 ];
 
 /// Environment variable that overrides where built-in plugins are looked for.

@@ -1,0 +1,257 @@
+//! The `viz-rerun` process: listens to the graph and logs to Rerun (see [`crate::scene`]).
+
+use std::net::{TcpStream, ToSocketAddrs};
+use std::time::Duration;
+
+use vtt_node::{
+    Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, Qos, SdkError,
+};
+use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
+use vtt_schemas::{wire_type_name, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_terrain::TerrainQuery;
+
+use crate::scene::Scene;
+use crate::sink::Mode;
+
+/// Default gRPC URL of a viewer (Rerun's default port).
+pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+/// Descriptor of `viz-rerun`.
+pub fn descriptor() -> PluginDescriptor {
+    PluginDescriptor {
+        name: "viz-rerun".into(),
+        kind: "viz".into(),
+        summary: format!(
+            "live view in Rerun {} of terrain, PRT tree, sequence and trajectory (listens only)",
+            crate::RERUN_VERSION
+        ),
+        lifetime: Lifetime::Task,
+        inputs: vtt_terrain::plugin::mesh_ports()
+            .into_iter()
+            .chain([
+                PortDecl::topic("tree", wire_type_name::<SupportPolygon>(), "polygons as the planner adds them"),
+                PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the chosen sequence S"),
+                PortDecl::topic("trajectory", wire_type_name::<TrajectoryFrame>(), "trajectory frames"),
+            ])
+            .collect(),
+        outputs: vec![],
+        params: vec![
+            ParamDecl::string("mode", "save", &["save", "connect", "spawn", "serve"], "where the recording goes: an .rrd file, a running viewer, a spawned viewer, or a gRPC server viewers connect to"),
+            ParamDecl::string("file", "recording.rrd", &[], "mode save: the .rrd file, relative to the out dir"),
+            ParamDecl::string("url", DEFAULT_URL, &[], "mode connect: gRPC URL of the viewer"),
+            ParamDecl::int("port", 9876, 1, 65535, "mode serve: TCP port of the gRPC server"),
+            ParamDecl::float("flush_timeout_s", 10.0, 0.0, 600.0, "how long to wait at the end for the viewer to take the data, s"),
+        ],
+    }
+}
+
+/// What was logged.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct Counts {
+    /// Tree polygons.
+    pub tree: usize,
+    /// Sequence polygons.
+    pub sequence: usize,
+    /// Trajectory frames.
+    pub frames: usize,
+    /// Messages refused (wrong schema version, non-finite numbers, bad indices).
+    pub rejected: usize,
+}
+
+fn finite(v: &[[f64; 3]]) -> bool {
+    v.iter().flatten().all(|x| x.is_finite())
+}
+
+/// Why a tree or sequence message is refused, if it is.
+pub fn check_polygon(p: &SupportPolygon) -> Option<String> {
+    if p.schema_version != SCHEMA_VERSION {
+        return Some(format!(
+            "schema version {} (expected {SCHEMA_VERSION})",
+            p.schema_version
+        ));
+    }
+    if !finite(&p.feet) || !finite(&p.pose.nodes) {
+        return Some(format!("polygon {} has non-finite coordinates", p.id));
+    }
+    if p.in_sequence == 1 && (p.sequence_len == 0 || p.sequence_index >= p.sequence_len) {
+        return Some(format!(
+            "polygon {} has sequence index {} of {}",
+            p.id, p.sequence_index, p.sequence_len
+        ));
+    }
+    None
+}
+
+/// Why a trajectory frame is refused, if it is.
+pub fn check_frame(f: &TrajectoryFrame, n: usize) -> Option<String> {
+    if f.schema_version != SCHEMA_VERSION {
+        return Some(format!(
+            "schema version {} (expected {SCHEMA_VERSION})",
+            f.schema_version
+        ));
+    }
+    if !f.t.is_finite() || !finite(&f.pose.nodes[..n]) {
+        return Some(format!("frame at t = {} has non-finite values", f.t));
+    }
+    if f.ground_mask >> n != 0 {
+        return Some(format!(
+            "frame at t = {} names ground nodes beyond {n}",
+            f.t
+        ));
+    }
+    None
+}
+
+/// Warns when nothing listens at a `connect` URL: the recording is buffered, planning goes on.
+fn probe_viewer(ctx: &NodeContext, url: &str) {
+    let host_port = url
+        .split("://")
+        .nth(1)
+        .and_then(|rest| rest.split('/').next())
+        .unwrap_or_default();
+    let reachable = host_port
+        .to_socket_addrs()
+        .ok()
+        .and_then(|mut a| a.next())
+        .is_some_and(|a| TcpStream::connect_timeout(&a, Duration::from_millis(500)).is_ok());
+    if !reachable {
+        ctx.warn(&format!(
+            "viz: no viewer answers at {url}; planning goes on, the data waits in memory for one"
+        ));
+    }
+}
+
+/// The process body.
+pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
+    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+    let cons: ConstraintsConfig = ctx.section("constraints")?;
+    let plan: PlanConfig = ctx.section("plan")?;
+    let tree_in: Input<SupportPolygon> = ctx.input("tree", Qos::STREAM)?;
+    let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
+    let traj_in: Input<TrajectoryFrame> = ctx.input("trajectory", Qos::STREAM)?;
+    let url: String = ctx.param("url")?;
+    let mode = Mode::from_params(
+        &ctx.param::<String>("mode")?,
+        &ctx.param::<String>("file")?,
+        &url,
+        ctx.param::<i64>("port")? as u16,
+        &ctx.out_dir(),
+    )?;
+    let recording_id = ctx.spec().iox_prefix.clone();
+    let rec = match mode.open(&recording_id) {
+        Ok(r) => {
+            ctx.info(&format!("viz: {}", mode.describe()));
+            r
+        }
+        Err(e) => {
+            // Planning goes on and a recording is still left behind.
+            let fallback = Mode::Save(ctx.out_dir().join("recording.rrd"));
+            ctx.warn(&format!("viz: {e}; {} instead", fallback.describe()));
+            fallback.open(&recording_id)?
+        }
+    };
+    if let Mode::Connect(u) = &mode {
+        probe_viewer(ctx, u);
+    }
+    let scene = Scene::new(rec, robot.clone(), cons);
+    ctx.ready();
+    let result = listen(ctx, &scene, &plan, &tree_in, &seq_in, &traj_in);
+    let flush = Duration::from_secs_f64(ctx.param("flush_timeout_s")?);
+    if let Err(e) = scene.recording().flush_with_timeout(flush) {
+        ctx.warn(&format!(
+            "viz: the viewer did not take all data within {flush:?}: {e}"
+        ));
+    }
+    let counts = result?;
+    ctx.info(&format!(
+        "viz: logged {} tree polygons, {} sequence polygons, {} trajectory frames ({} messages refused)",
+        counts.tree, counts.sequence, counts.frames, counts.rejected
+    ));
+    Ok(())
+}
+
+/// Logs the terrain, then everything that arrives until the last trajectory frame.
+fn listen(
+    ctx: &NodeContext,
+    scene: &Scene,
+    plan: &PlanConfig,
+    tree_in: &Input<SupportPolygon>,
+    seq_in: &Input<SupportPolygon>,
+    traj_in: &Input<TrajectoryFrame>,
+) -> Result<Counts, Box<dyn std::error::Error>> {
+    let mesh = vtt_terrain::plugin::receive(ctx, Duration::from_secs(30))?;
+    scene.terrain(&mesh)?;
+    let terrain = TerrainQuery::new(mesh)?;
+    let on_ground = |xy: [f64; 2]| {
+        terrain
+            .surface_at(xy[0], xy[1])
+            .map_or([xy[0], xy[1], 0.0], |s| s.p)
+    };
+    scene.plan_ends(on_ground(plan.start), on_ground(plan.goal))?;
+    let n = scene.robot().n();
+    let mut counts = Counts::default();
+    let mut seq: Vec<Option<SupportPolygon>> = Vec::new();
+    let mut expected_tree = None;
+    let refuse = |why: String, counts: &mut Counts| {
+        if counts.rejected == 0 {
+            ctx.warn(&format!("viz: refused a message: {why}"));
+        }
+        counts.rejected += 1;
+    };
+    loop {
+        while let Some(p) = tree_in.try_recv()? {
+            match check_polygon(&p) {
+                Some(why) => refuse(why, &mut counts),
+                None => {
+                    scene.tree_polygon(&p)?;
+                    counts.tree += 1;
+                }
+            }
+        }
+        while let Some(p) = seq_in.try_recv()? {
+            match check_polygon(&p) {
+                Some(why) => refuse(why, &mut counts),
+                None if p.in_sequence != 1 => refuse(
+                    format!("polygon {} on sequence is not in S", p.id),
+                    &mut counts,
+                ),
+                None => {
+                    let len = p.sequence_len as usize;
+                    if seq.len() != len {
+                        seq = vec![None; len];
+                    }
+                    seq[p.sequence_index as usize] = Some(p);
+                    expected_tree = Some(p.tree_size as usize);
+                    if seq.iter().all(Option::is_some) {
+                        let s: Vec<SupportPolygon> = seq.iter().flatten().copied().collect();
+                        scene.sequence(&s)?;
+                        counts.sequence = s.len();
+                    }
+                }
+            }
+        }
+        while let Some(f) = traj_in.try_recv()? {
+            match check_frame(&f, n) {
+                Some(why) => refuse(why, &mut counts),
+                None => {
+                    scene.frame(&f)?;
+                    counts.frames += 1;
+                    if f.last == 1 {
+                        if let Some(t) = expected_tree.filter(|&t| t != counts.tree) {
+                            ctx.warn(&format!(
+                                "viz: the tree has {t} polygons, {} were received",
+                                counts.tree
+                            ));
+                        }
+                        return Ok(counts);
+                    }
+                }
+            }
+        }
+        match ctx.wait(&[tree_in, seq_in, traj_in], None) {
+            Ok(_) => {}
+            Err(SdkError::StopRequested) => return Ok(counts),
+            Err(e) => return Err(e.into()),
+        }
+    }
+}

@@ -1,0 +1,99 @@
+//! `vtt launch --viewer MODE`: points the graph's `viz-rerun` nodes at a viewer, adding one
+//! (id `viz`) when the graph has none.
+//!
+//! MODE is `spawn`, `connect` or `connect=URL`, `save` or `save=FILE` (relative to the out
+//! dir), `serve` or `serve=PORT`.
+
+use crate::graph::{GraphFile, NodeEntry};
+
+/// The plugin `--viewer` configures.
+pub const VIZ_PLUGIN: &str = "viz-rerun";
+
+/// The `viz-rerun` params a `--viewer` value stands for.
+pub fn viewer_params(spec: &str) -> Result<toml::Table, String> {
+    let (mode, arg) = match spec.split_once('=') {
+        Some((m, a)) => (m, Some(a)),
+        None => (spec, None),
+    };
+    let mut t = toml::Table::new();
+    t.insert("mode".into(), mode.into());
+    match (mode, arg) {
+        ("spawn", None) => {}
+        ("connect" | "save" | "serve", None) => {}
+        ("connect", Some(url)) => {
+            t.insert("url".into(), url.into());
+        }
+        ("save", Some(file)) => {
+            t.insert("file".into(), file.into());
+        }
+        ("serve", Some(port)) => {
+            let p: u16 = port
+                .parse()
+                .ok()
+                .filter(|&p| p > 0)
+                .ok_or_else(|| format!("--viewer serve={port}: the port must be 1-65535"))?;
+            t.insert("port".into(), i64::from(p).into());
+        }
+        _ => {
+            return Err(format!(
+                "--viewer {spec:?}: expected spawn, connect[=URL], save[=FILE] or serve[=PORT]"
+            ))
+        }
+    }
+    Ok(t)
+}
+
+/// Sets the viewer of every `viz-rerun` node of `file` (adding node `viz` if there is none).
+pub fn apply(file: &mut GraphFile, spec: &str) -> Result<(), String> {
+    let params = viewer_params(spec)?;
+    if !file.node.iter().any(|n| n.plugin == VIZ_PLUGIN) {
+        if file.node.iter().any(|n| n.id == "viz") {
+            return Err("--viewer: the graph has a node `viz` that is not viz-rerun".into());
+        }
+        let entry: NodeEntry = toml::from_str(&format!("id = \"viz\"\nplugin = \"{VIZ_PLUGIN}\""))
+            .map_err(|e| e.to_string())?;
+        file.node.push(entry);
+    }
+    for n in file.node.iter_mut().filter(|n| n.plugin == VIZ_PLUGIN) {
+        n.params.extend(params.clone());
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn viewer_values() {
+        let p = viewer_params("connect=rerun+http://10.0.0.2:9876/proxy").unwrap();
+        assert_eq!(p["mode"].as_str(), Some("connect"));
+        assert_eq!(p["url"].as_str(), Some("rerun+http://10.0.0.2:9876/proxy"));
+        assert_eq!(
+            viewer_params("serve=9000").unwrap()["port"].as_integer(),
+            Some(9000)
+        );
+        assert_eq!(
+            viewer_params("save=a.rrd").unwrap()["file"].as_str(),
+            Some("a.rrd")
+        );
+        assert_eq!(viewer_params("spawn").unwrap().len(), 1);
+        assert!(viewer_params("serve=0").is_err());
+        assert!(viewer_params("serve=x").is_err());
+        assert!(viewer_params("spawn=1").is_err());
+        assert!(viewer_params("web").is_err());
+    }
+
+    #[test]
+    fn a_graph_without_viz_gets_one() {
+        let mut f: GraphFile =
+            toml::from_str("[[node]]\nid = \"a\"\nplugin = \"terrain-slope\"").unwrap();
+        apply(&mut f, "save=x.rrd").unwrap();
+        assert_eq!(f.node.len(), 2);
+        assert_eq!(f.node[1].plugin, VIZ_PLUGIN);
+        assert_eq!(f.node[1].params["file"].as_str(), Some("x.rrd"));
+        apply(&mut f, "spawn").unwrap();
+        assert_eq!(f.node.len(), 2);
+        assert_eq!(f.node[1].params["mode"].as_str(), Some("spawn"));
+    }
+}
