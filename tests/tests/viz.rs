@@ -1,0 +1,193 @@
+//! `viz-rerun` end to end: real launches whose recordings are read back and compared with the
+//! plan they show, once saved to a file and once streamed live into a headless Rerun server.
+//!
+//! The Rerun CLI (`pip install rerun-sdk==0.36.3`) is needed for the server and for the
+//! cross-check with Rerun's own `rrd verify` / `rrd stats`. Without it these parts are not
+//! run and the test says so on stderr; with `VTT_REQUIRE_RERUN=1` (set by .ci/run) a missing
+//! CLI fails the test instead.
+
+use std::net::{TcpListener, TcpStream};
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use vtt_tests::*;
+use vtt_viz::inspect::Recording;
+
+/// The `rerun` CLI of the version the SDK links, or `None` (after saying why).
+fn rerun_cli() -> Option<&'static str> {
+    let ok = Command::new("rerun")
+        .arg("--version")
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).to_string());
+    let why = match &ok {
+        Some(v) if v.contains(vtt_viz::RERUN_VERSION) => return Some("rerun"),
+        Some(v) => format!(
+            "`rerun` on PATH is {}, not {}",
+            v.trim(),
+            vtt_viz::RERUN_VERSION
+        ),
+        None => "no `rerun` on PATH".to_string(),
+    };
+    let msg = format!(
+        "{why}: the Rerun-CLI part of this test was NOT run (pip install rerun-sdk=={})",
+        vtt_viz::RERUN_VERSION
+    );
+    if std::env::var_os("VTT_REQUIRE_RERUN").is_some() {
+        panic!("{msg}");
+    }
+    eprintln!("NOTE: {msg}");
+    None
+}
+
+/// Compares a recording with the plan, sequence and terrain a launch wrote into `out`.
+fn assert_matches_plan(r: &Recording, out: &Path) {
+    let plan = read_json(&out.join("plan.json"));
+    let seq = read_json(&out.join("sequence.json"));
+    let frames = plan["trajectory"]["frames"].as_array().unwrap();
+    let triangles = std::fs::read_to_string(out.join("terrain.obj"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .count();
+    assert_eq!(r.mesh_triangles("terrain"), vec![triangles]);
+    assert!(r.is_static("terrain"));
+    assert_eq!(
+        r.entities_under("prt/tree").len() as u64,
+        seq["tree_size"].as_u64().unwrap()
+    );
+    assert_eq!(
+        r.strips("prt/sequence"),
+        vec![seq["sequence"].as_array().unwrap().len()]
+    );
+    assert_eq!(r.rows("robot/members"), frames.len());
+    assert_eq!(r.rows("robot/support"), frames.len());
+    for m in [0usize, 7] {
+        let s = r.series(&format!("plots/member_force/{m}"));
+        assert_eq!(s.len(), frames.len());
+        for ((t, v), f) in s.iter().zip(frames) {
+            assert!((t - f["t"].as_f64().unwrap()).abs() < 1e-6);
+            assert!((v - f["member_forces"][m].as_f64().unwrap()).abs() < 1e-9);
+        }
+    }
+    let margin = plan["constraints"]["stability_margin"].as_f64().unwrap();
+    let st = r.series("plots/stability_margin");
+    assert_eq!(st.len(), frames.len());
+    assert!(st.iter().all(|(_, v)| *v >= margin - 1e-6));
+}
+
+/// Rerun's own tooling reads the file, and agrees with our reader on entities and rows.
+fn rerun_reads(cli: &str, rrd: &Path, r: &Recording) {
+    let verify = Command::new(cli)
+        .args(["rrd", "verify"])
+        .arg(rrd)
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "rerun rrd verify: {}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
+    let stats = Command::new(cli)
+        .args(["rrd", "stats"])
+        .arg(rrd)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&stats.stdout).to_string();
+    let field = |name: &str| -> usize {
+        text.lines()
+            .find_map(|l| l.strip_prefix(&format!("{name} = ")))
+            .unwrap_or_else(|| panic!("no {name} in rerun rrd stats:\n{text}"))
+            .chars()
+            .filter(char::is_ascii_digit) // thousands are grouped with a (thin) space
+            .collect::<String>()
+            .parse()
+            .unwrap()
+    };
+    assert_eq!(field("num_entity_paths"), r.entities().len());
+    let rows: usize = r.entities().iter().map(|e| r.rows(e)).sum();
+    assert_eq!(field("num_rows"), rows);
+}
+
+#[test]
+fn save_mode_leaves_a_recording_of_the_plan() {
+    let dir = scratch("viz_save");
+    let out = dir.join("out");
+    let o = run_vtt(&[
+        "launch",
+        "graphs/holes.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rrd = out.join("recording.rrd");
+    let r = Recording::read_rrd(&rrd).unwrap();
+    assert_matches_plan(&r, &out);
+    if let Some(cli) = rerun_cli() {
+        rerun_reads(cli, &rrd, &r);
+    }
+}
+
+/// A `rerun` headless server that records to a file; killed when dropped.
+struct Server(Child);
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn connect_mode_streams_live_into_a_headless_server() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = scratch("viz_connect");
+    let out = dir.join("out");
+    let live = dir.join("live.rrd");
+    let port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let mut server = Server(
+        Command::new(cli)
+            .args(["--port", &port.to_string(), "--save"])
+            .arg(&live)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let t = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "rerun server did not listen"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
+    let o = run_vtt(&[
+        "launch",
+        "graphs/holes.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--viewer",
+        &url,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !out.join("recording.rrd").exists(),
+        "connect mode writes no file of its own"
+    );
+    // The viz node flushed before it exited; give the server a moment to write, then stop it.
+    std::thread::sleep(Duration::from_secs(1));
+    unsafe { libc::kill(server.0.id() as i32, libc::SIGINT) };
+    let _ = server.0.wait();
+    let r = Recording::read_rrd(&live).unwrap();
+    assert_matches_plan(&r, &out);
+}
