@@ -6,8 +6,8 @@
 //! |---|---|---|---|
 //! | `terrain` | Mesh3D | static | the mesh; usable ground grey, excluded red, kept near base amber |
 //! | `plan/start`, `plan/goal` | Points3D | static | on the terrain surface |
-//! | `prt/tree/<id>` | LineStrips3D | `prt_iteration` | each support polygon as it is added, blue |
-//! | `prt/sequence` | LineStrips3D | `prt_iteration` | the chosen polygons, green, one strip each |
+//! | `prt/tree/<id>` | LineStrips3D | `prt_iteration` (and `plan_time` 0) | each support polygon as it is added, blue |
+//! | `prt/sequence` | LineStrips3D | `prt_iteration` (and `plan_time` 0) | the chosen polygons, green, one strip each |
 //! | `robot/members` | LineStrips3D | `plan_time` | 12 strips coloured by axial force |
 //! | `robot/nodes` | Points3D | `plan_time` | ground nodes larger and dark |
 //! | `robot/com`, `robot/com_ground` | Points3D | `plan_time` | centre of mass and its projection |

@@ -117,9 +117,16 @@ impl Scene {
         s
     }
 
+    /// Search data carries both timelines: `prt_iteration` replays the search, and
+    /// `plan_time = 0` keeps the tree and sequence in view while the trajectory plays.
+    fn search_time(&self, iteration: u32) {
+        self.rec.set_time_sequence(PRT_TIMELINE, iteration as i64);
+        self.rec.set_duration_secs(PLAN_TIMELINE, 0.0);
+    }
+
     /// `prt/tree/<id>` at `prt_iteration = id`: one polygon added to the tree.
     pub fn tree_polygon(&self, p: &SupportPolygon) -> rerun::RecordingStreamResult<()> {
-        self.rec.set_time_sequence(PRT_TIMELINE, p.id as i64);
+        self.search_time(p.id);
         self.rec.log(
             format!("prt/tree/{}", p.id),
             &LineStrips3D::new([Self::strip(&p.feet)])
@@ -130,8 +137,7 @@ impl Scene {
 
     /// `prt/sequence`, at the last polygon's `prt_iteration`: every polygon of S in order.
     pub fn sequence(&self, seq: &[SupportPolygon]) -> rerun::RecordingStreamResult<()> {
-        let last = seq.iter().map(|p| p.id).max().unwrap_or(0);
-        self.rec.set_time_sequence(PRT_TIMELINE, last as i64);
+        self.search_time(seq.iter().map(|p| p.id).max().unwrap_or(0));
         self.rec.log(
             "prt/sequence",
             &LineStrips3D::new(seq.iter().map(|p| Self::strip(&p.feet)))
@@ -143,6 +149,7 @@ impl Scene {
     /// Everything under `robot/` and `plots/` for one trajectory frame, at `plan_time = t`.
     pub fn frame(&self, f: &TrajectoryFrame) -> rerun::RecordingStreamResult<()> {
         let rec = &self.rec;
+        rec.disable_timeline(PRT_TIMELINE);
         rec.set_duration_secs(PLAN_TIMELINE, f.t);
         let n = self.robot.n();
         let p: Vec<DVec3> = f.pose.nodes[..n]
