@@ -55,6 +55,19 @@ pub fn run_vtt(args: &[&str]) -> Output {
         .expect("run vtt")
 }
 
+/// `vtt launch GRAPH --out OUT --quiet EXTRA...`, run from the workspace root.
+pub fn launch(graph: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "launch",
+        graph.to_str().expect("utf-8 path"),
+        "--out",
+        out.to_str().expect("utf-8 path"),
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    run_vtt(&args)
+}
+
 /// A fresh empty directory under the target dir for one test.
 pub fn scratch(name: &str) -> PathBuf {
     let d = workspace().join("target").join("test-scratch").join(name);

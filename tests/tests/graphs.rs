@@ -2,13 +2,9 @@
 
 use vtt_tests::*;
 
-fn launch(graph: &str, out: &std::path::Path, set: &[&str]) -> std::process::Output {
-    let mut args = vec!["launch", graph, "--out", out.to_str().unwrap(), "--quiet"];
-    for s in set {
-        args.push("--set");
-        args.push(s);
-    }
-    run_vtt(&args)
+fn launch_with(graph: &str, out: &std::path::Path, set: &[&str]) -> std::process::Output {
+    let extra: Vec<&str> = set.iter().flat_map(|s| ["--set", s]).collect();
+    launch(std::path::Path::new(graph), out, &extra)
 }
 
 fn check_sequence(out: &std::path::Path, goal: [f64; 2]) -> serde_json::Value {
@@ -49,7 +45,7 @@ fn every_shipped_graph_plans_through_real_processes() {
     ] {
         let dir = scratch(&format!("graph_{g}"));
         let out = dir.join("out");
-        let o = launch(&format!("graphs/{g}.toml"), &out, &[]);
+        let o = launch_with(&format!("graphs/{g}.toml"), &out, &[]);
         assert!(
             o.status.success(),
             "{g}: {}",
@@ -98,7 +94,7 @@ fn every_shipped_graph_plans_through_real_processes() {
 fn swapping_the_planner_is_one_override() {
     let dir = scratch("graph_astar");
     let out = dir.join("out");
-    let o = launch(
+    let o = launch_with(
         "graphs/holes.toml",
         &out,
         &[
@@ -116,7 +112,7 @@ fn swapping_the_planner_is_one_override() {
 fn an_unreachable_goal_fails_the_launch_with_the_reason() {
     let dir = scratch("graph_unreachable");
     let out = dir.join("out");
-    let o = launch("graphs/holes.toml", &out, &["plan.goal=[45.0, 10.0]"]);
+    let o = launch_with("graphs/holes.toml", &out, &["plan.goal=[45.0, 10.0]"]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

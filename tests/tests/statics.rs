@@ -57,6 +57,7 @@ fn both_statics_plugins_answer_over_iceoryx2() {
         assert_eq!(r["nan"]["status"], 2);
         assert!(r["nan"]["text"].as_str().unwrap().contains("non-finite"));
         assert_eq!(r["after_nan"]["status"], 0);
+        assert_eq!(r["burst_mismatches"], 0, "{plugin}");
         let s = read_json(&out.join("summary.json"));
         assert_eq!(s["nodes"]["statics"]["msgs_in"], 504);
         assert_eq!(s["nodes"]["probe"]["msgs_in"], 504);
@@ -66,5 +67,61 @@ fn both_statics_plugins_answer_over_iceoryx2() {
             r["round_trip_p99_s"].as_f64().unwrap() * 1e6,
             r["solve_median_s"].as_f64().unwrap() * 1e6
         );
+    }
+}
+
+/// 100 000 requests from four client processes at once: every answer arrives, each for its
+/// own request (ids checked by the client) and right for its question (checked by the probe).
+#[test]
+fn a_burst_of_100000_requests_from_four_clients_loses_nothing() {
+    const CLIENTS: usize = 4;
+    const EACH: usize = 25_000;
+    let dir = scratch("statics_burst");
+    let out = dir.join("out");
+    let mut g = String::from("[terrain]\ngenerator = \"flat\"\n\n[[node]]\nid = \"statics\"\nplugin = \"statics-socp\"\n");
+    for c in 0..CLIENTS {
+        g += &format!(
+            "\n[[node]]\nid = \"probe{c}\"\nplugin = \"statics-probe\"\nexec = \"{}\"\nparams = {{ burst = {EACH} }}\n",
+            bin_dir().join("statics-probe").display()
+        );
+    }
+    let graph = dir.join("graph.toml");
+    std::fs::write(&graph, g).unwrap();
+    let clock = std::time::Instant::now();
+    let o = launch(&graph, &out, &[]);
+    let wall = clock.elapsed().as_secs_f64();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let s = read_json(&out.join("summary.json"));
+    assert_eq!(
+        s["nodes"]["statics"]["msgs_in"],
+        (CLIENTS * (EACH + 4)) as u64
+    );
+    assert_eq!(
+        s["nodes"]["statics"]["msgs_out"],
+        (CLIENTS * (EACH + 4)) as u64
+    );
+    // The probes share one out dir: each one's figures are read from its own log.
+    let mut lines = Vec::new();
+    let mut slowest = 0.0f64;
+    for c in 0..CLIENTS {
+        let s_c = &s["nodes"][format!("probe{c}")];
+        assert_eq!(s_c["msgs_in"], (EACH + 4) as u64, "probe{c}");
+        let log = std::fs::read_to_string(out.join("logs").join(format!("probe{c}.log"))).unwrap();
+        let line = log
+            .lines()
+            .find(|l| l.contains("statics round trip"))
+            .unwrap()
+            .to_string();
+        assert!(line.contains("0 mismatched"), "probe{c}: {line}");
+        lines.push(line);
+        slowest = slowest.max(s_c["wall_s"].as_f64().unwrap_or(0.0));
+    }
+    eprintln!(
+        "{} requests from {CLIENTS} clients in {slowest:.1} s ({:.0} per second; launch {wall:.1} s)",
+        CLIENTS * EACH,
+        (CLIENTS * EACH) as f64 / slowest
+    );
+    for l in lines {
+        eprintln!("  {l}");
     }
 }

@@ -115,13 +115,7 @@ fn rerun_reads(cli: &str, rrd: &Path, r: &Recording) {
 fn save_mode_leaves_a_recording_of_the_plan() {
     let dir = scratch("viz_save");
     let out = dir.join("out");
-    let o = run_vtt(&[
-        "launch",
-        "graphs/holes.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-    ]);
+    let o = launch(Path::new("graphs/holes.toml"), &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rrd = out.join("recording.rrd");
     let r = Recording::read_rrd(&rrd).unwrap();
@@ -170,15 +164,7 @@ fn connect_mode_streams_live_into_a_headless_server() {
         std::thread::sleep(Duration::from_millis(100));
     }
     let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
-    let o = run_vtt(&[
-        "launch",
-        "graphs/holes.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "--quiet",
-        "--viewer",
-        &url,
-    ]);
+    let o = launch(Path::new("graphs/holes.toml"), &out, &["--viewer", &url]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
         !out.join("recording.rrd").exists(),

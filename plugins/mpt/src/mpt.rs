@@ -269,12 +269,17 @@ impl Checker<'_> {
     /// Friction coefficients, as multiples of mu, tried to measure how far from standing a
     /// pose is whose statics has no solution.
     const MU_SCALES: [f64; 5] = [1.5, 2.0, 3.0, 5.0, 10.0];
+    /// The friction ratio below which a solution at k mu is inside its cones. At the smallest
+    /// k that merely stands, the least-norm solution sits on a cone's edge (ratio 1) and
+    /// stays there as the pose moves: its gradient is zero and shows no way out.
+    const INTERIOR_RATIO: f64 = 0.9;
 
     /// Central-difference gradient of the sum of the violated force margins in `v` over the
     /// controlled coordinates. When statics has no solution at all, the margin used instead is
-    /// 1 - k r, r the largest friction ratio at friction k mu for the smallest k in
-    /// [`Self::MU_SCALES`] that stands: how much more friction the pose would need, which is
-    /// continuous where "infeasible" is not.
+    /// 1 - k r, r the largest friction ratio at friction k mu for a k in [`Self::MU_SCALES`]
+    /// that stands: how much more friction the pose would need, which is
+    /// continuous where "infeasible" is not. The k used is the smallest whose solution is
+    /// inside its cones ([`Self::INTERIOR_RATIO`]), else the largest that stands.
     fn force_gradient(
         &mut self,
         x: &DVector<f64>,
@@ -303,7 +308,9 @@ impl Checker<'_> {
                     .map_err(MptError::Statics)?;
                 if s.member_forces.is_some() {
                     scale = Some(k);
-                    break;
+                    if s.max_friction_ratio < Self::INTERIOR_RATIO {
+                        break;
+                    }
                 }
             }
         }

@@ -63,7 +63,7 @@ fn finite(v: &[[f64; 3]]) -> bool {
 }
 
 /// Why a tree or sequence message is refused, if it is.
-pub fn check_polygon(p: &SupportPolygon) -> Option<String> {
+pub fn check_polygon(p: &SupportPolygon, n: usize) -> Option<String> {
     if p.schema_version != SCHEMA_VERSION {
         return Some(format!(
             "schema version {} (expected {SCHEMA_VERSION})",
@@ -72,6 +72,12 @@ pub fn check_polygon(p: &SupportPolygon) -> Option<String> {
     }
     if !finite(&p.feet) || !finite(&p.pose.nodes) {
         return Some(format!("polygon {} has non-finite coordinates", p.id));
+    }
+    if p.node_ids.iter().any(|&i| i as usize >= n) {
+        return Some(format!(
+            "polygon {} has node ids {:?} out of range",
+            p.id, p.node_ids
+        ));
     }
     if p.in_sequence == 1 && (p.sequence_len == 0 || p.sequence_index >= p.sequence_len) {
         return Some(format!(
@@ -200,7 +206,7 @@ fn listen(
     };
     loop {
         while let Some(p) = tree_in.try_recv()? {
-            match check_polygon(&p) {
+            match check_polygon(&p, n) {
                 Some(why) => refuse(why, &mut counts),
                 None => {
                     scene.tree_polygon(&p)?;
@@ -209,7 +215,7 @@ fn listen(
             }
         }
         while let Some(p) = seq_in.try_recv()? {
-            match check_polygon(&p) {
+            match check_polygon(&p, n) {
                 Some(why) => refuse(why, &mut counts),
                 None if p.in_sequence != 1 => refuse(
                     format!("polygon {} on sequence is not in S", p.id),

@@ -28,14 +28,15 @@ const STOP_CHECK: Duration = Duration::from_millis(50);
 /// or the next request of a client mid-trajectory usually comes sooner than this.
 const SPIN: Duration = Duration::from_micros(300);
 
-/// Polls `ready` until it is true or [`SPIN`] has passed; true when it became ready.
+/// Polls `ready` until it is true or [`SPIN`] has passed; true when it became ready. Each
+/// poll yields the CPU, so a poller never starves the process it waits for on a busy machine.
 fn spin_until(mut ready: impl FnMut() -> bool) -> bool {
     let start = Instant::now();
     while start.elapsed() < SPIN {
         if ready() {
             return true;
         }
-        std::hint::spin_loop();
+        std::thread::yield_now();
     }
     false
 }

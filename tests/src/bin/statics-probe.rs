@@ -54,15 +54,37 @@ fn main() -> std::process::ExitCode {
         let b = client.check(ctx, &steep, &ground, &[tilt * DVec3::Z; 3])?;
         let c = client.check(ctx, &nan, &ground, &[DVec3::Z; 3])?;
         let after = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
+        // The burst cycles the nominal pose through tilts of 0..=29 degrees, so every answer
+        // can be checked against its own question: below atan(0.5) = 26.6 degrees it stands
+        // with reactions summing to the weight, above it slips (the 8-face pyramid is
+        // conservative down to atan(0.5 cos 22.5) = 24.8 degrees: 24-27 are not judged).
         let burst: i64 = ctx.param("burst")?;
+        let weight = robot.weight();
         let mut times = Vec::with_capacity(burst as usize);
         let mut solve = Vec::with_capacity(burst as usize);
-        for _ in 0..burst {
+        let mut mismatches = 0u64;
+        let clock = Instant::now();
+        for k in 0..burst {
+            let deg = (k % 30) as f64;
+            let q = DQuat::from_rotation_x(deg.to_radians());
+            let pose: Vec<DVec3> = flat.iter().map(|p| q * *p).collect();
             let t = Instant::now();
-            let r = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
+            let r = client.check(ctx, &pose, &ground, &[q * DVec3::Z; 3])?;
             times.push(t.elapsed().as_secs_f64());
             solve.push(r.solve_time_s);
+            let total = r.reactions[..3]
+                .iter()
+                .fold(DVec3::ZERO, |s, f| s + DVec3::from_array(*f));
+            let right = if deg < 24.0 {
+                r.status == 0 && total.distance(DVec3::new(0.0, 0.0, weight)) < 1e-6
+            } else if deg > 27.0 {
+                r.status == 1
+            } else {
+                true
+            };
+            mismatches += u64::from(!right);
         }
+        let burst_s = clock.elapsed().as_secs_f64();
         let pct = |v: &mut Vec<f64>, q: f64| {
             v.sort_by(|a, b| a.partial_cmp(b).unwrap());
             v.get(((v.len() as f64 - 1.0) * q).round() as usize)
@@ -75,6 +97,8 @@ fn main() -> std::process::ExitCode {
             "nan": summary(&c),
             "after_nan": summary(&after),
             "burst": burst,
+            "burst_mismatches": mismatches,
+            "burst_s": burst_s,
             "round_trip_median_s": pct(&mut times, 0.5),
             "round_trip_p99_s": pct(&mut times, 0.99),
             "solve_median_s": pct(&mut solve, 0.5),
@@ -82,9 +106,10 @@ fn main() -> std::process::ExitCode {
         });
         std::fs::write(ctx.out_dir().join("statics-probe.json"), report.to_string())?;
         ctx.info(&format!(
-            "statics round trip: median {:.1} us, p99 {:.1} us over {burst}",
+            "statics round trip: median {:.1} us, p99 {:.1} us over {burst} ({mismatches} mismatched, {:.0} per second)",
             report["round_trip_median_s"].as_f64().unwrap_or(0.0) * 1e6,
-            report["round_trip_p99_s"].as_f64().unwrap_or(0.0) * 1e6
+            report["round_trip_p99_s"].as_f64().unwrap_or(0.0) * 1e6,
+            burst as f64 / burst_s.max(1e-9)
         ));
         Ok(())
     })
