@@ -1,0 +1,122 @@
+//! The terrain loaders on arbitrary and mutated files (property tests in place of a fuzzer):
+//! no input may panic or hang, and whatever loads is a valid mesh (finite vertices, indices in
+//! range). Failing inputs proptest finds are kept in `proptest-regressions/` and replayed.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use proptest::prelude::*;
+use vtt_terrain::load::load;
+
+static CASE: AtomicUsize = AtomicUsize::new(0);
+
+/// Writes `bytes` to a file of its own (tests run in parallel) with extension `ext`.
+fn write(ext: &str, bytes: &[u8]) -> PathBuf {
+    let name = format!("case{}.{ext}", CASE.fetch_add(1, Ordering::Relaxed));
+    let dir = std::env::temp_dir().join(format!("vtt-fuzz-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+const OBJ: &[u8] = b"v 0 0 0\nv 2 0 0\nv 2 2 1\nv 0 2 1\nf 1 2 3\nf 1 3 4\n";
+const ASC: &[u8] =
+    b"ncols 3\nnrows 3\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -9999\n0 0 0\n0 1 0\n0 0 0\n";
+
+fn stl() -> Vec<u8> {
+    let mut b = vec![0u8; 80];
+    b.extend_from_slice(&2u32.to_le_bytes());
+    for tri in [
+        [[0f32, 0., 0.], [1., 0., 0.], [0., 1., 0.]],
+        [[1., 0., 0.], [1., 1., 0.], [0., 1., 0.]],
+    ] {
+        b.extend_from_slice(&[0u8; 12]);
+        for v in tri {
+            for x in v {
+                b.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        b.extend_from_slice(&[0u8; 2]);
+    }
+    b
+}
+
+fn png() -> Vec<u8> {
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, 4, 4);
+        e.set_color(png::ColorType::Grayscale);
+        e.set_depth(png::BitDepth::Sixteen);
+        let mut w = e.write_header().unwrap();
+        let data: Vec<u8> = (0..16u16).flat_map(|v| (v * 1000).to_be_bytes()).collect();
+        w.write_image_data(&data).unwrap();
+    }
+    out
+}
+
+/// A valid file with bytes flipped, inserted, removed or cut off.
+fn mutated(seed: Vec<u8>) -> impl Strategy<Value = Vec<u8>> {
+    let len = seed.len();
+    proptest::collection::vec((0..len, any::<u8>(), 0..4u8), 1..8).prop_map(move |edits| {
+        let mut b = seed.clone();
+        for (at, byte, op) in edits {
+            let at = at.min(b.len().saturating_sub(1));
+            match op {
+                0 if !b.is_empty() => b[at] = byte,
+                1 => b.insert(at, byte),
+                2 if !b.is_empty() => {
+                    b.remove(at);
+                }
+                _ => b.truncate(at),
+            }
+        }
+        b
+    })
+}
+
+fn loads_or_refuses(ext: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
+    let p = write(ext, bytes);
+    if let Ok(m) = load(&p, 0.5, 2.0) {
+        prop_assert!(m.vertices.iter().flatten().all(|x| x.is_finite()));
+        let n = m.vertices.len() as u32;
+        prop_assert!(m.triangles.iter().flatten().all(|&i| i < n));
+        prop_assert_eq!(m.classes.len(), m.triangles.len());
+    }
+    Ok(())
+}
+
+#[test]
+fn the_seeds_of_the_mutations_are_valid_files() {
+    for (ext, bytes) in [
+        ("obj", OBJ.to_vec()),
+        ("stl", stl()),
+        ("asc", ASC.to_vec()),
+        ("png", png()),
+    ] {
+        let m = load(&write(ext, &bytes), 0.5, 2.0).unwrap_or_else(|e| panic!("{ext}: {e}"));
+        assert!(!m.triangles.is_empty(), "{ext}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(300))]
+
+    #[test]
+    fn arbitrary_bytes(ext in prop_oneof![Just("obj"), Just("stl"), Just("asc"), Just("png")],
+                       bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
+        loads_or_refuses(ext, &bytes)?;
+    }
+
+    #[test]
+    fn mutated_obj(bytes in mutated(OBJ.to_vec())) { loads_or_refuses("obj", &bytes)?; }
+
+    #[test]
+    fn mutated_stl(bytes in mutated(stl())) { loads_or_refuses("stl", &bytes)?; }
+
+    #[test]
+    fn mutated_asc(bytes in mutated(ASC.to_vec())) { loads_or_refuses("asc", &bytes)?; }
+
+    #[test]
+    fn mutated_png(bytes in mutated(png())) { loads_or_refuses("png", &bytes)?; }
+}
