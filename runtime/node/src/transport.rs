@@ -36,7 +36,23 @@ pub fn config(prefix: &str, root: &str) -> Result<Config, SdkError> {
 
 /// Creates an iceoryx2 node of the launch named `name`.
 pub fn create_node(prefix: &str, root: &str, name: &str) -> Result<Node<Svc>, SdkError> {
-    let cfg = config(prefix, root)?;
+    build_node(config(prefix, root)?, name)
+}
+
+/// Creates the launcher's own iceoryx2 node. It never runs iceoryx2's dead-node cleanup (on
+/// creation, on opening a service, on drop): a node SIGKILLed while it was creating a service
+/// leaves a half-initialised segment that the cleanup waits for without end (found by the
+/// kill soak, `tests/tests/soak.rs`). The launcher removes every file of its launch by prefix
+/// instead (`vtt::cleanup`), so it cannot hang on a child's death.
+pub fn create_supervisor_node(prefix: &str, root: &str, name: &str) -> Result<Node<Svc>, SdkError> {
+    let mut cfg = config(prefix, root)?;
+    cfg.global.node.cleanup_dead_nodes_on_creation = false;
+    cfg.global.node.cleanup_dead_nodes_on_destruction = false;
+    cfg.global.service.cleanup_dead_nodes_on_open = false;
+    build_node(cfg, name)
+}
+
+fn build_node(cfg: Config, name: &str) -> Result<Node<Svc>, SdkError> {
     let node_name =
         NodeName::new(name).map_err(|e| SdkError::transport(&format!("node name {name:?}"), e))?;
     NodeBuilder::new()

@@ -254,7 +254,7 @@ fn supervise(
     let out_dir = std::fs::canonicalize(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
     let graph_dir = std::fs::canonicalize(cg.graph.dir()).unwrap_or_else(|_| cg.graph.dir());
 
-    let iox = transport::create_node(&ns.prefix, &root, "vtt-launcher")?;
+    let iox = transport::create_supervisor_node(&ns.prefix, &root, "vtt-launcher")?;
     let status = transport::open_status(&iox)?
         .subscriber_builder()
         .create()

@@ -1,0 +1,254 @@
+//! Reliability under faults and load, on the real shipped graph. These take minutes, so they
+//! are `#[ignore]`d in the default suite and run by `scripts/reliability.sh`, which prints the
+//! figures the README reports.
+
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use vtt_tests::*;
+
+const GRAPH: &str = "graphs/holes.toml";
+
+fn start(out: &Path, extra: &[&str]) -> Child {
+    vtt()
+        .current_dir(workspace())
+        .args(["launch", GRAPH, "--out", out.to_str().unwrap(), "--quiet"])
+        .args(extra)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap()
+}
+
+fn assert_clean(out: &Path) {
+    let summary = read_json(&out.join("summary.json"));
+    let prefix = summary["iox_prefix"].as_str().unwrap();
+    assert_eq!(summary["leftovers"], serde_json::json!([]));
+    assert!(
+        files_of_prefix(prefix).is_empty(),
+        "{:?}",
+        files_of_prefix(prefix)
+    );
+    assert!(processes_of_prefix(prefix).is_empty());
+}
+
+/// The plan without its timings: what must not change between runs of one seed.
+fn plan_of(out: &Path) -> String {
+    let p = read_json(&out.join("plan.json"));
+    format!("{}{}", p["sequence"], p["trajectory"])
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// A deterministic spread of kill moments, milliseconds after the node is up.
+fn moment(i: u64) -> u64 {
+    (i * 7919 + 13) % 900
+}
+
+#[test]
+#[ignore]
+fn sigkill_of_each_node_kind_twenty_times() {
+    for id in ["terrain", "statics", "planner", "mpt", "viz"] {
+        let (mut hit, mut missed, mut report_s) = (0, 0, Vec::new());
+        for i in 0..20u64 {
+            let dir = scratch(&format!("soak_kill_{id}_{i}"));
+            let out = dir.join("out");
+            let mut child = start(&out, &["--set", &format!("terrain.seed={}", i + 1)]);
+            let launcher = child.id();
+            let t = Instant::now();
+            let pid = loop {
+                if let Some(p) = node_pid(launcher, id) {
+                    break Some(p);
+                }
+                if t.elapsed() > Duration::from_secs(10) || child.try_wait().unwrap().is_some() {
+                    break None;
+                }
+                std::thread::sleep(Duration::from_millis(5));
+            };
+            std::thread::sleep(Duration::from_millis(moment(i)));
+            let killed = pid.is_some_and(|p| {
+                is_alive(p) && unsafe { libc::kill(p as i32, libc::SIGKILL) } == 0
+            });
+            let k = Instant::now();
+            let o = child.wait_with_output().unwrap();
+            if !killed || o.status.success() {
+                // The node had finished its part before the kill landed.
+                missed += 1;
+                assert_clean(&out);
+                continue;
+            }
+            hit += 1;
+            report_s.push(k.elapsed().as_secs_f64());
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(err.contains(&format!("node `{id}`")), "{id} #{i}: {err}");
+            assert!(
+                k.elapsed() < Duration::from_secs(5),
+                "{id} #{i}: {:?}",
+                k.elapsed()
+            );
+            let s = read_json(&out.join("summary.json"));
+            assert_eq!(s["failed_node"], id, "{id} #{i}");
+            assert_clean(&out);
+        }
+        let max = report_s.iter().copied().fold(0.0, f64::max);
+        eprintln!(
+            "kill {id}: {hit} of 20 hit a live node ({missed} had finished), launcher exit after the kill: median {:.2} s, max {max:.2} s",
+            if report_s.is_empty() { 0.0 } else { median(&mut report_s) }
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn a_killed_statics_server_with_restart_still_plans_twenty_times() {
+    let mut restarted = 0;
+    for i in 0..20u64 {
+        let dir = scratch(&format!("soak_restart_{i}"));
+        let out = dir.join("out");
+        let child = start(&out, &["--set", "node.statics.restart=\"on-failure\""]);
+        let launcher = child.id();
+        let t = Instant::now();
+        // Kill the server once the planner or MPT is asking it questions.
+        while node_pid(launcher, "planner").is_none() && t.elapsed() < Duration::from_secs(10) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        std::thread::sleep(Duration::from_millis(moment(i)));
+        if let Some(p) = node_pid(launcher, "statics") {
+            unsafe { libc::kill(p as i32, libc::SIGKILL) };
+        }
+        let o = child.wait_with_output().unwrap();
+        assert!(
+            o.status.success(),
+            "#{i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let s = read_json(&out.join("summary.json"));
+        restarted += s["nodes"]["statics"]["restarts"].as_u64().unwrap_or(0);
+        let v = run_vtt(&["verify", out.to_str().unwrap()]);
+        assert!(
+            v.status.success(),
+            "#{i}: {}",
+            String::from_utf8_lossy(&v.stdout)
+        );
+        assert_clean(&out);
+    }
+    eprintln!("statics killed mid-plan 20 times with restart = on-failure: {restarted} restarts, 20 of 20 plans complete and verify");
+}
+
+fn open_fds() -> usize {
+    std::fs::read_dir("/proc/self/fd").unwrap().count()
+}
+
+fn shm_segments() -> usize {
+    std::fs::read_dir("/dev/shm").map_or(0, |d| d.count())
+}
+
+fn processes() -> usize {
+    std::fs::read_dir("/proc")
+        .unwrap()
+        .filter(|e| {
+            e.as_ref().is_ok_and(|e| {
+                e.file_name()
+                    .to_string_lossy()
+                    .chars()
+                    .all(|c| c.is_ascii_digit())
+            })
+        })
+        .count()
+}
+
+#[test]
+#[ignore]
+fn a_hundred_launches_back_to_back_and_four_at_once() {
+    let seeds = [1u64, 2, 3, 4];
+    let mut reference = Vec::new();
+    for s in seeds {
+        let out = scratch(&format!("soak_ref_{s}")).join("out");
+        let o = start(
+            &out,
+            &[
+                "--set",
+                &format!("terrain.seed={s}"),
+                "--set",
+                &format!("plan.seed={s}"),
+            ],
+        )
+        .wait_with_output()
+        .unwrap();
+        assert!(o.status.success());
+        reference.push(plan_of(&out));
+    }
+    let before = (open_fds(), shm_segments(), processes());
+    let mut walls = Vec::new();
+    for i in 0..100usize {
+        let s = seeds[i % 4];
+        let out = scratch(&format!("soak_seq_{i}")).join("out");
+        let t = Instant::now();
+        let o = start(
+            &out,
+            &[
+                "--set",
+                &format!("terrain.seed={s}"),
+                "--set",
+                &format!("plan.seed={s}"),
+            ],
+        )
+        .wait_with_output()
+        .unwrap();
+        walls.push(t.elapsed().as_secs_f64());
+        assert!(
+            o.status.success(),
+            "#{i}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert_eq!(
+            plan_of(&out),
+            reference[i % 4],
+            "launch {i} (seed {s}) differs from its single run"
+        );
+        assert_clean(&out);
+    }
+    for round in 0..5 {
+        let outs: Vec<_> = seeds
+            .iter()
+            .map(|s| scratch(&format!("soak_par_{round}_{s}")).join("out"))
+            .collect();
+        let children: Vec<Child> = seeds
+            .iter()
+            .zip(&outs)
+            .map(|(s, out)| {
+                start(
+                    out,
+                    &[
+                        "--set",
+                        &format!("terrain.seed={s}"),
+                        "--set",
+                        &format!("plan.seed={s}"),
+                    ],
+                )
+            })
+            .collect();
+        for ((c, out), r) in children.into_iter().zip(&outs).zip(&reference) {
+            let o = c.wait_with_output().unwrap();
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            assert_eq!(
+                &plan_of(out),
+                r,
+                "a concurrent launch differs from its single run"
+            );
+            assert_clean(out);
+        }
+    }
+    let after = (open_fds(), shm_segments(), processes());
+    eprintln!(
+        "100 launches back to back (median wall {:.2} s) and 5 rounds of 4 at once: all plans identical to single runs; open files {} -> {}, /dev/shm entries {} -> {}, processes {} -> {}",
+        median(&mut walls), before.0, after.0, before.1, after.1, before.2, after.2
+    );
+    // Per launch, no process or file of it is left (assert_clean); machine-wide counts are
+    // reported only, since other work on the machine moves them.
+    assert_eq!(before.0, after.0, "open files of this process");
+}
