@@ -159,3 +159,19 @@ pub fn is_alive(pid: u32) -> bool {
         })
         .unwrap_or(false)
 }
+
+/// Asserts that the launch whose `summary.json` is in `out` left nothing behind: no leftovers
+/// reported, no file of its iceoryx2 prefix, no process of it alive.
+pub fn assert_clean(out: &Path) {
+    let summary = read_json(&out.join("summary.json"));
+    let prefix = summary["iox_prefix"]
+        .as_str()
+        .expect("iox_prefix in summary");
+    assert_eq!(summary["leftovers"], serde_json::json!([]));
+    assert!(
+        files_of_prefix(prefix).is_empty(),
+        "{:?}",
+        files_of_prefix(prefix)
+    );
+    assert!(processes_of_prefix(prefix).is_empty());
+}

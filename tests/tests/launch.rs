@@ -67,18 +67,6 @@ fn wait_for(what: &str, limit: Duration, mut f: impl FnMut() -> bool) {
     }
 }
 
-fn assert_clean(out: &Path) {
-    let summary = read_json(&out.join("summary.json"));
-    let prefix = summary["iox_prefix"].as_str().unwrap();
-    assert_eq!(summary["leftovers"], serde_json::json!([]));
-    assert!(
-        files_of_prefix(prefix).is_empty(),
-        "{:?}",
-        files_of_prefix(prefix)
-    );
-    assert!(processes_of_prefix(prefix).is_empty());
-}
-
 #[test]
 fn terrain_reaches_a_consumer_process_over_iceoryx2() {
     let dir = scratch("launch_e2e");

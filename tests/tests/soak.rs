@@ -21,16 +21,17 @@ fn start(out: &Path, extra: &[&str]) -> Child {
         .unwrap()
 }
 
-fn assert_clean(out: &Path) {
-    let summary = read_json(&out.join("summary.json"));
-    let prefix = summary["iox_prefix"].as_str().unwrap();
-    assert_eq!(summary["leftovers"], serde_json::json!([]));
-    assert!(
-        files_of_prefix(prefix).is_empty(),
-        "{:?}",
-        files_of_prefix(prefix)
-    );
-    assert!(processes_of_prefix(prefix).is_empty());
+/// A launch with terrain and plan seed `s`.
+fn start_seed(out: &Path, s: u64) -> Child {
+    start(
+        out,
+        &[
+            "--set",
+            &format!("terrain.seed={s}"),
+            "--set",
+            &format!("plan.seed={s}"),
+        ],
+    )
 }
 
 /// The plan without its timings: what must not change between runs of one seed.
@@ -168,17 +169,7 @@ fn a_hundred_launches_back_to_back_and_four_at_once() {
     let mut reference = Vec::new();
     for s in seeds {
         let out = scratch(&format!("soak_ref_{s}")).join("out");
-        let o = start(
-            &out,
-            &[
-                "--set",
-                &format!("terrain.seed={s}"),
-                "--set",
-                &format!("plan.seed={s}"),
-            ],
-        )
-        .wait_with_output()
-        .unwrap();
+        let o = start_seed(&out, s).wait_with_output().unwrap();
         assert!(o.status.success());
         reference.push(plan_of(&out));
     }
@@ -188,17 +179,7 @@ fn a_hundred_launches_back_to_back_and_four_at_once() {
         let s = seeds[i % 4];
         let out = scratch(&format!("soak_seq_{i}")).join("out");
         let t = Instant::now();
-        let o = start(
-            &out,
-            &[
-                "--set",
-                &format!("terrain.seed={s}"),
-                "--set",
-                &format!("plan.seed={s}"),
-            ],
-        )
-        .wait_with_output()
-        .unwrap();
+        let o = start_seed(&out, s).wait_with_output().unwrap();
         walls.push(t.elapsed().as_secs_f64());
         assert!(
             o.status.success(),
@@ -220,17 +201,7 @@ fn a_hundred_launches_back_to_back_and_four_at_once() {
         let children: Vec<Child> = seeds
             .iter()
             .zip(&outs)
-            .map(|(s, out)| {
-                start(
-                    out,
-                    &[
-                        "--set",
-                        &format!("terrain.seed={s}"),
-                        "--set",
-                        &format!("plan.seed={s}"),
-                    ],
-                )
-            })
+            .map(|(&s, out)| start_seed(out, s))
             .collect();
         for ((c, out), r) in children.into_iter().zip(&outs).zip(&reference) {
             let o = c.wait_with_output().unwrap();
