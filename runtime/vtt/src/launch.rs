@@ -14,7 +14,9 @@
 //!   takes every child down through the parent-death signal (children run in their own process
 //!   groups, so a terminal's Ctrl-C reaches only the launcher, which then stops them in order);
 //! - afterwards nothing of the launch remains in /dev/shm or its iceoryx2 root, and stale files
-//!   of earlier launches whose launcher died are removed at start.
+//!   of earlier launches whose launcher died are removed at start (by prefix: the launcher's
+//!   own iceoryx2 node never runs iceoryx2's blocking dead-node cleanup, which can wait
+//!   forever on a service a killed node was half-way through creating).
 
 use std::collections::BTreeMap;
 use std::fs::File;
