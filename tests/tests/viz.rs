@@ -177,3 +177,56 @@ fn connect_mode_streams_live_into_a_headless_server() {
     let r = Recording::read_rrd(&live).unwrap();
     assert_matches_plan(&r, &out);
 }
+
+/// No viewer at the `connect` URL: the plan is made all the same and the viz node says so.
+#[test]
+fn a_missing_viewer_never_holds_up_planning() {
+    let dir = scratch("viz_no_viewer");
+    let out = dir.join("out");
+    let port = TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
+    let o = launch(
+        Path::new("graphs/holes.toml"),
+        &out,
+        &[
+            "--viewer",
+            &url,
+            "--set",
+            "node.viz.params.flush_timeout_s=1.0",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.join("plan.json").exists());
+    let log = std::fs::read_to_string(out.join("logs/viz.log")).unwrap();
+    assert!(log.contains("no viewer answers"), "{log}");
+    assert_clean(&out);
+}
+
+/// `spawn` with no `rerun` on PATH: a clear warning, and a recording is saved instead.
+#[test]
+fn spawn_without_a_viewer_falls_back_to_a_file() {
+    let dir = scratch("viz_spawn_fallback");
+    let out = dir.join("out");
+    let o = vtt()
+        .current_dir(workspace())
+        .env("PATH", "/usr/bin:/bin")
+        .args([
+            "launch",
+            "graphs/holes.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .args(["--viewer", "spawn"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let log = std::fs::read_to_string(out.join("logs/viz.log")).unwrap();
+    assert!(log.contains("no `rerun` viewer on PATH"), "{log}");
+    let r = Recording::read_rrd(&out.join("recording.rrd")).unwrap();
+    assert_matches_plan(&r, &out);
+}

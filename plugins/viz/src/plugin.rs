@@ -165,8 +165,11 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let flush = Duration::from_secs_f64(ctx.param("flush_timeout_s")?);
     if let Err(e) = scene.recording().flush_with_timeout(flush) {
         ctx.warn(&format!(
-            "viz: the viewer did not take all data within {flush:?}: {e}"
+            "viz: the viewer did not take all data within {flush:?} ({e}); the rest is dropped"
         ));
+        // Dropping a recording stream waits for its sink without a deadline; with no viewer
+        // that is forever. The process ends right after this, which ends the stream's threads.
+        std::mem::forget(scene);
     }
     let counts = result?;
     ctx.info(&format!(
