@@ -42,6 +42,15 @@ fn rerun_cli() -> Option<&'static str> {
     None
 }
 
+/// A TCP port nothing listens on (the OS's pick, released at once).
+fn free_port() -> u16 {
+    TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
 /// Compares a recording with the plan, sequence and terrain a launch wrote into `out`.
 fn assert_matches_plan(r: &Recording, out: &Path) {
     let plan = read_json(&out.join("plan.json"));
@@ -141,11 +150,7 @@ fn connect_mode_streams_live_into_a_headless_server() {
     let dir = scratch("viz_connect");
     let out = dir.join("out");
     let live = dir.join("live.rrd");
-    let port = TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = free_port();
     let mut server = Server(
         Command::new(cli)
             .args(["--port", &port.to_string(), "--save"])
@@ -183,11 +188,7 @@ fn connect_mode_streams_live_into_a_headless_server() {
 fn a_missing_viewer_never_holds_up_planning() {
     let dir = scratch("viz_no_viewer");
     let out = dir.join("out");
-    let port = TcpListener::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-        .port();
+    let port = free_port();
     let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
     let o = launch(
         Path::new("graphs/holes.toml"),
