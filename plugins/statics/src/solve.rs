@@ -33,6 +33,14 @@ use glam::DVec3;
 use thiserror::Error;
 use vtt_robot::{ConstraintsConfig, Robot};
 
+/// Largest coordinate accepted, metres: beyond it the program is too badly scaled to solve
+/// (found by fuzzing: a node 7e9 m away gave a "solution" out of equilibrium).
+pub const MAX_COORDINATE: f64 = 1e6;
+
+/// Largest equilibrium residual accepted, as a fraction of (1 N + the robot's weight); a
+/// solution further out of balance is reported as a solver failure, not as standing.
+pub const RESIDUAL_LIMIT: f64 = 1e-6;
+
 /// How the friction cone is modelled.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FrictionModel {
@@ -224,6 +232,16 @@ impl StaticsSolver {
         if let Some(i) = p.pose.iter().position(|q| !q.is_finite()) {
             return Err(StaticsError::NonFinite(format!(
                 "node {i} at {}",
+                p.pose[i]
+            )));
+        }
+        if let Some(i) = p
+            .pose
+            .iter()
+            .position(|q| q.abs().max_element() > MAX_COORDINATE)
+        {
+            return Err(StaticsError::NonFinite(format!(
+                "node {i} at {} is beyond {MAX_COORDINATE} m",
                 p.pose[i]
             )));
         }
@@ -490,6 +508,10 @@ impl StaticsSolver {
             }
         }
         let residual = res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        if residual > RESIDUAL_LIMIT * (1.0 + self.robot.weight()) {
+            // The interior-point method stopped short of equilibrium (badly scaled poses).
+            return Ok(failed(Infeasibility::Solver));
+        }
         let forces: Vec<f64> = (0..self.robot.topology.members.len())
             .map(|m| self.axial(p, x, m))
             .collect();

@@ -76,3 +76,26 @@ proptest! {
         }
     }
 }
+
+/// The crash `cargo fuzz` found (scripts/fuzz.sh, target statics_request): a node 7e9 m below
+/// the others was "solved" out of equilibrium. Such a pose is now refused with the reason.
+#[test]
+fn regression_a_node_far_away_is_refused() {
+    let bytes = include_bytes!("regressions/far_node.bin");
+    let mut req = StaticsRequest::default();
+    assert!(bytes.len() >= std::mem::size_of::<StaticsRequest>());
+    // SAFETY: StaticsRequest is repr(C) of u32, u64 and f64 fields only (every bit pattern is
+    // valid), and exactly its size is copied.
+    unsafe {
+        std::ptr::copy_nonoverlapping(
+            bytes.as_ptr(),
+            (&mut req as *mut StaticsRequest).cast::<u8>(),
+            std::mem::size_of::<StaticsRequest>(),
+        );
+    }
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let solver = StaticsSolver::new(robot, ConstraintsConfig::default(), FrictionModel::Cone);
+    let r = wire::answer(&solver, &req);
+    assert_eq!(r.status, 2, "{}", r.text());
+    assert!(r.text().contains("beyond"), "{}", r.text());
+}
