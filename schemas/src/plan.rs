@@ -74,6 +74,37 @@ pub enum Phase {
     Returning = 3,
 }
 
+impl SupportPolygon {
+    /// Why this message cannot be used for a robot of `nodes` nodes (another schema version,
+    /// a node id out of range, a non-finite coordinate), or `None`. Sequence fields are the
+    /// reader's to check.
+    pub fn problem(&self, nodes: usize) -> Option<String> {
+        if self.schema_version != crate::SCHEMA_VERSION {
+            return Some(format!(
+                "schema version {} (expected {})",
+                self.schema_version,
+                crate::SCHEMA_VERSION
+            ));
+        }
+        if self.node_ids.iter().any(|&i| i as usize >= nodes) {
+            return Some(format!(
+                "polygon {} has node ids {:?} out of range",
+                self.id, self.node_ids
+            ));
+        }
+        let finite = self
+            .feet
+            .iter()
+            .chain(self.pose.nodes.iter())
+            .flatten()
+            .all(|v| v.is_finite());
+        if !finite {
+            return Some(format!("polygon {} has non-finite coordinates", self.id));
+        }
+        None
+    }
+}
+
 impl Phase {
     /// Decodes the wire value; `None` for an unknown code.
     pub fn from_u32(v: u32) -> Option<Self> {

@@ -82,20 +82,8 @@ fn bad(reason: String) -> SdkError {
 
 /// Decodes one sequence polygon for a robot of `n` nodes, refusing malformed messages.
 pub fn from_wire(m: &SupportPolygon, n: usize) -> Result<Polygon, SdkError> {
-    if m.schema_version != SCHEMA_VERSION {
-        return Err(bad(format!("schema version {}", m.schema_version)));
-    }
-    if m.node_ids.iter().any(|&i| i as usize >= n) {
-        return Err(bad(format!("node ids {:?} out of range", m.node_ids)));
-    }
-    let finite = m
-        .feet
-        .iter()
-        .chain(m.pose.nodes.iter())
-        .flatten()
-        .all(|v| v.is_finite());
-    if !finite {
-        return Err(bad(format!("polygon {} has non-finite coordinates", m.id)));
+    if let Some(why) = m.problem(n) {
+        return Err(bad(why));
     }
     Ok(Polygon {
         id: m.id,

@@ -64,20 +64,8 @@ fn finite(v: &[[f64; 3]]) -> bool {
 
 /// Why a tree or sequence message is refused, if it is.
 pub fn check_polygon(p: &SupportPolygon, n: usize) -> Option<String> {
-    if p.schema_version != SCHEMA_VERSION {
-        return Some(format!(
-            "schema version {} (expected {SCHEMA_VERSION})",
-            p.schema_version
-        ));
-    }
-    if !finite(&p.feet) || !finite(&p.pose.nodes) {
-        return Some(format!("polygon {} has non-finite coordinates", p.id));
-    }
-    if p.node_ids.iter().any(|&i| i as usize >= n) {
-        return Some(format!(
-            "polygon {} has node ids {:?} out of range",
-            p.id, p.node_ids
-        ));
+    if let Some(why) = p.problem(n) {
+        return Some(why);
     }
     if p.in_sequence == 1 && (p.sequence_len == 0 || p.sequence_index >= p.sequence_len) {
         return Some(format!(
