@@ -57,15 +57,20 @@ pub fn run_vtt(args: &[&str]) -> Output {
 
 /// `vtt launch GRAPH --out OUT --quiet EXTRA...`, run from the workspace root.
 pub fn launch(graph: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "launch",
-        graph.to_str().expect("utf-8 path"),
-        "--out",
-        out.to_str().expect("utf-8 path"),
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    run_vtt(&args)
+    launch_command(graph, out, extra).output().expect("run vtt")
+}
+
+/// The command of [`launch`], for callers that spawn it or change its environment.
+pub fn launch_command(graph: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut cmd = vtt();
+    cmd.current_dir(workspace())
+        .arg("launch")
+        .arg(graph)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .args(extra);
+    cmd
 }
 
 /// A fresh empty directory under the target dir for one test.

@@ -11,10 +11,7 @@ use vtt_tests::*;
 const GRAPH: &str = "graphs/holes.toml";
 
 fn start(out: &Path, extra: &[&str]) -> Child {
-    vtt()
-        .current_dir(workspace())
-        .args(["launch", GRAPH, "--out", out.to_str().unwrap(), "--quiet"])
-        .args(extra)
+    launch_command(Path::new(GRAPH), out, extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()

@@ -212,17 +212,8 @@ fn a_missing_viewer_never_holds_up_planning() {
 fn spawn_without_a_viewer_falls_back_to_a_file() {
     let dir = scratch("viz_spawn_fallback");
     let out = dir.join("out");
-    let o = vtt()
-        .current_dir(workspace())
+    let o = launch_command(Path::new("graphs/holes.toml"), &out, &["--viewer", "spawn"])
         .env("PATH", "/usr/bin:/bin")
-        .args([
-            "launch",
-            "graphs/holes.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .args(["--viewer", "spawn"])
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
