@@ -5,6 +5,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::OnceLock;
 
+use vtt_node::transport::ROOT_PARENT;
+
 /// The workspace root.
 pub fn workspace() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -90,11 +92,14 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 /// Entries of /dev/shm and of the iceoryx2 root parent that belong to vtt launches.
 pub fn vtt_files() -> Vec<String> {
     let mut out = Vec::new();
-    for dir in ["/dev/shm", "/tmp/vtt-iox2"] {
+    for dir in ["/dev/shm", ROOT_PARENT] {
         if let Ok(rd) = std::fs::read_dir(dir) {
             for e in rd.flatten() {
+                let path = e.path();
                 let n = e.file_name().to_string_lossy().to_string();
-                if dir != "/dev/shm" || n.starts_with("vtt") {
+                if path != std::path::Path::new(ROOT_PARENT)
+                    && (dir != "/dev/shm" || n.starts_with("vtt"))
+                {
                     out.push(format!("{dir}/{n}"));
                 }
             }
@@ -140,12 +145,12 @@ fn pids_with_env(needle: &str) -> Vec<u32> {
 /// that launch's root directory).
 pub fn processes_of_prefix(prefix: &str) -> Vec<u32> {
     let pid_nonce = prefix.trim_start_matches("vtt").trim_end_matches('_');
-    pids_with_env(&format!("/tmp/vtt-iox2/{pid_nonce}/"))
+    pids_with_env(&format!("{ROOT_PARENT}/{pid_nonce}/"))
 }
 
 /// The pid of node `id` of the launch run by launcher `launcher`, if it is alive.
 pub fn node_pid(launcher: u32, id: &str) -> Option<u32> {
-    pids_with_env(&format!("/tmp/vtt-iox2/{launcher}_"))
+    pids_with_env(&format!("{ROOT_PARENT}/{launcher}_"))
         .into_iter()
         .find(|&p| {
             std::fs::read(format!("/proc/{p}/environ"))

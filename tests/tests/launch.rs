@@ -237,6 +237,35 @@ fn ctrl_c_stops_the_whole_graph() {
 }
 
 #[test]
+fn a_signal_outside_any_wait_is_a_clean_stop() {
+    // A node busy computing before its first wait (here: asleep for 3 s) must take SIGINT as
+    // a stop request, not die of it: the SDK installs the handler when the node starts.
+    let dir = scratch("launch_sigint_busy");
+    let out = dir.join("out");
+    let g = probe_graph(&dir, 1, 0.0, false, "");
+    let text = std::fs::read_to_string(&g).unwrap();
+    std::fs::write(
+        &g,
+        text.replace("fail = false }", "fail = false, busy_seconds = 3.0 }"),
+    )
+    .unwrap();
+    let child = start_launch(&g, &out);
+    let mut pid = None;
+    wait_for("the probe to start", Duration::from_secs(10), || {
+        pid = node_pid(child.id(), "probe");
+        pid.is_some()
+    });
+    // Past the SDK's start-up (well inside the 3 s of work).
+    std::thread::sleep(Duration::from_millis(800));
+    unsafe { libc::kill(pid.unwrap() as i32, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["nodes"]["probe"]["status"], "exited 0");
+    assert_clean(&out);
+}
+
+#[test]
 fn sigkill_of_the_launcher_takes_the_children_and_the_next_launch_cleans_up() {
     let dir = scratch("launch_sigkill");
     let out = dir.join("out");

@@ -159,20 +159,22 @@ pub fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
     out
 }
 
-/// The process body.
+/// The process body. Every port is opened first, so that connections are made while the
+/// terrain and the sequence are being made.
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
-    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
+    let mesh_in = vtt_terrain::plugin::MeshInputs::open(ctx)?;
+    let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
+    let traj_out: Output<TrajectoryFrame> = ctx.output(TRAJECTORY_PORT, Qos::STREAM)?;
+    let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
+    let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
+    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let pp = primitive_params(&ctx.spec().params)?;
     let params = mpt_params(&ctx.spec().params)?;
     let prim = Primitive::generate(&robot, &cons, &pp)?;
-    let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
-    let traj_out: Output<TrajectoryFrame> = ctx.output(TRAJECTORY_PORT, Qos::STREAM)?;
-    let terrain = TerrainQuery::new(vtt_terrain::plugin::receive(ctx, Duration::from_secs(30))?)?;
+    let terrain = TerrainQuery::new(mesh_in.receive(ctx, Duration::from_secs(30))?)?;
     let (seq, tree_size, prt_s) = receive_sequence(ctx, &seq_in, robot.n())?;
-    let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
-    let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
     let ctx_ref: &NodeContext = ctx;
     let mut oracle = RemoteStatics {
         client: &mut client,

@@ -170,17 +170,18 @@ pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> Sup
     }
 }
 
-/// The process body.
+/// The process body. Every port is opened first, so that connections are made while the
+/// terrain is being built.
 pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error::Error>> {
-    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
-    let plan_cfg: PlanConfig = ctx.section("plan")?;
-    let mesh = vtt_terrain::plugin::receive(ctx, Duration::from_secs(30))?;
-    let terrain = TerrainQuery::new(mesh)?;
+    let mesh_in = vtt_terrain::plugin::MeshInputs::open(ctx)?;
     let tree_out: Output<SupportPolygon> = ctx.output(TREE_PORT, Qos::STREAM)?;
     let seq_out: Output<SupportPolygon> = ctx.output(SEQUENCE_PORT, Qos::STREAM)?;
     let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
     let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
+    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+    let plan_cfg: PlanConfig = ctx.section("plan")?;
+    let terrain = TerrainQuery::new(mesh_in.receive(ctx, Duration::from_secs(30))?)?;
     let ctx_ref: &NodeContext = ctx;
     let mut oracle = RemoteStatics {
         client: &mut client,

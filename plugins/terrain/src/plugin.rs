@@ -103,8 +103,13 @@ pub fn slope_rule(
     })
 }
 
-/// The process body of both terrain plugins.
+/// The process body of both terrain plugins. The ports are opened first, so that the
+/// readers' connections are made while the mesh is built; the OBJ copy is written after the
+/// mesh is sent, off the planner's critical path.
 pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std::error::Error>> {
+    let v_out = ctx.slice_output::<TerrainVertex, TerrainMeshHeader>(VERTICES_PORT, Qos::LATEST)?;
+    let t_out =
+        ctx.slice_output::<TerrainTriangle, TerrainMeshHeader>(TRIANGLES_PORT, Qos::LATEST)?;
     let cfg: TerrainConfig = ctx.section("terrain")?;
     let plan: PlanConfig = ctx.section("plan")?;
     let robot: RobotConfig = ctx.section("robot")?;
@@ -113,6 +118,9 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     if characterized {
         characterize(&mut mesh, &slope_rule(&ctx.spec().params, &robot, &cons)?);
     }
+    let (header, verts, tris) = mesh.to_wire(1, cons.mu, characterized);
+    v_out.send(&header, &verts)?;
+    t_out.send(&header, &tris)?;
     let (usable, excluded, kept) = mesh.class_counts();
     ctx.info(&format!(
         "terrain: {} vertices, {} triangles ({usable} usable, {excluded} excluded, {kept} kept near base)",
@@ -120,49 +128,62 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
         mesh.triangles.len()
     ));
     mesh.write_obj(&ctx.out_dir().join("terrain.obj"))?;
-    let (header, verts, tris) = mesh.to_wire(1, cons.mu, characterized);
-    let v_out = ctx.slice_output::<TerrainVertex, TerrainMeshHeader>(VERTICES_PORT, Qos::LATEST)?;
-    let t_out =
-        ctx.slice_output::<TerrainTriangle, TerrainMeshHeader>(TRIANGLES_PORT, Qos::LATEST)?;
-    v_out.send(&header, &verts)?;
-    t_out.send(&header, &tris)?;
     ctx.ready();
     // History holds the mesh for late joiners only while the publishers live.
     ctx.serve_history(&[&v_out, &t_out])?;
     Ok(())
 }
 
-/// Receives the terrain mesh on a consumer's `vertices` and `triangles` inputs, waiting up to
-/// `timeout` for both halves of one mesh.
-pub fn receive(ctx: &NodeContext, timeout: Duration) -> Result<TerrainMesh, SdkError> {
-    let v_in: SliceInput<TerrainVertex, TerrainMeshHeader> =
-        ctx.slice_input(VERTICES_PORT, Qos::LATEST)?;
-    let t_in: SliceInput<TerrainTriangle, TerrainMeshHeader> =
-        ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?;
-    let deadline = std::time::Instant::now() + timeout;
-    let (mut verts, mut tris) = (None, None);
-    loop {
-        while let Some(v) = v_in.try_recv()? {
-            verts = Some(v);
-        }
-        while let Some(t) = t_in.try_recv()? {
-            tris = Some(t);
-        }
-        if let (Some((hv, v)), Some((ht, t))) = (&verts, &tris) {
-            if hv.mesh_id == ht.mesh_id {
-                return TerrainMesh::from_wire(hv, v, t).map_err(|e| SdkError::BadMessage {
-                    port: "terrain".into(),
-                    reason: e.to_string(),
+/// The consumer side of the terrain mesh: its `vertices` and `triangles` inputs. Open it
+/// before other start-up work, so that the terrain node's first send finds its readers
+/// connected.
+pub struct MeshInputs {
+    vertices: SliceInput<TerrainVertex, TerrainMeshHeader>,
+    triangles: SliceInput<TerrainTriangle, TerrainMeshHeader>,
+}
+
+impl MeshInputs {
+    /// Opens both inputs of `ctx`.
+    pub fn open(ctx: &NodeContext) -> Result<Self, SdkError> {
+        Ok(Self {
+            vertices: ctx.slice_input(VERTICES_PORT, Qos::LATEST)?,
+            triangles: ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?,
+        })
+    }
+
+    /// Waits up to `timeout` for both halves of one mesh.
+    pub fn receive(&self, ctx: &NodeContext, timeout: Duration) -> Result<TerrainMesh, SdkError> {
+        let deadline = std::time::Instant::now() + timeout;
+        let (mut verts, mut tris) = (None, None);
+        loop {
+            while let Some(v) = self.vertices.try_recv()? {
+                verts = Some(v);
+            }
+            while let Some(t) = self.triangles.try_recv()? {
+                tris = Some(t);
+            }
+            if let (Some((hv, v)), Some((ht, t))) = (&verts, &tris) {
+                if hv.mesh_id == ht.mesh_id {
+                    return TerrainMesh::from_wire(hv, v, t).map_err(|e| SdkError::BadMessage {
+                        port: "terrain".into(),
+                        reason: e.to_string(),
+                    });
+                }
+            }
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return Err(SdkError::Timeout {
+                    port: "vertices/triangles".into(),
+                    seconds: timeout.as_secs_f64(),
                 });
             }
+            ctx.wait(&[&self.vertices, &self.triangles], Some(left))?;
         }
-        let left = deadline.saturating_duration_since(std::time::Instant::now());
-        if left.is_zero() {
-            return Err(SdkError::Timeout {
-                port: "vertices/triangles".into(),
-                seconds: timeout.as_secs_f64(),
-            });
-        }
-        ctx.wait(&[&v_in, &t_in], Some(left))?;
     }
+}
+
+/// Opens the mesh inputs of `ctx` and waits up to `timeout` for one mesh
+/// ([`MeshInputs::open`] then [`MeshInputs::receive`]).
+pub fn receive(ctx: &NodeContext, timeout: Duration) -> Result<TerrainMesh, SdkError> {
+    MeshInputs::open(ctx)?.receive(ctx, timeout)
 }

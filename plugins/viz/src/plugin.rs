@@ -8,6 +8,7 @@ use vtt_node::{
 };
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_terrain::plugin::MeshInputs;
 use vtt_terrain::TerrainQuery;
 
 use crate::scene::Scene;
@@ -115,8 +116,10 @@ fn probe_viewer(ctx: &NodeContext, url: &str) {
     }
 }
 
-/// The process body.
+/// The process body. The inputs are opened before the recording, so that the terrain node's
+/// first send does not wait for a viewer to start.
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
+    let mesh_in = MeshInputs::open(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let plan: PlanConfig = ctx.section("plan")?;
@@ -149,7 +152,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     }
     let scene = Scene::new(rec, robot.clone(), cons);
     ctx.ready();
-    let result = listen(ctx, &scene, &plan, &tree_in, &seq_in, &traj_in);
+    let result = listen(ctx, &scene, &plan, &mesh_in, &tree_in, &seq_in, &traj_in);
     let flush = Duration::from_secs_f64(ctx.param("flush_timeout_s")?);
     if let Err(e) = scene.recording().flush_with_timeout(flush) {
         ctx.warn(&format!(
@@ -172,11 +175,12 @@ fn listen(
     ctx: &NodeContext,
     scene: &Scene,
     plan: &PlanConfig,
+    mesh_in: &MeshInputs,
     tree_in: &Input<SupportPolygon>,
     seq_in: &Input<SupportPolygon>,
     traj_in: &Input<TrajectoryFrame>,
 ) -> Result<Counts, Box<dyn std::error::Error>> {
-    let mesh = vtt_terrain::plugin::receive(ctx, Duration::from_secs(30))?;
+    let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
     scene.terrain(&mesh)?;
     let terrain = TerrainQuery::new(mesh)?;
     let on_ground = |xy: [f64; 2]| {

@@ -83,6 +83,10 @@ impl NodeContext {
     /// Builds the context from a spec (used by [`Self::from_env`] and by in-process tests).
     pub fn new(spec: NodeSpec) -> Result<Self, SdkError> {
         set_log_level(LogLevel::Warn.into_iox());
+        // iceoryx2 installs its SIGINT/SIGTERM handler on first use; use it now, so that a
+        // stop during any part of the body (not only inside a wait) is a clean stop rather
+        // than the signal's default action.
+        let signalled = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
         let node = transport::create_node(&spec.iox_prefix, &spec.iox_root, &spec.id)?;
         let status = transport::open_status(&node)?
             .publisher_builder()
@@ -103,7 +107,7 @@ impl NodeContext {
             status_notifier,
             control,
             counters: Rc::new(Counters::default()),
-            stopped: std::cell::Cell::new(false),
+            stopped: std::cell::Cell::new(signalled),
         })
     }
 

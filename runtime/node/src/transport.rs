@@ -1,9 +1,9 @@
 //! The launch's private iceoryx2 namespace and the services every graph has.
 //!
 //! Each launch gets its own file prefix (`vtt<pid>_<nonce>_`, shared memory in /dev/shm) and its
-//! own root directory (`/tmp/vtt-iox2/<pid>_<nonce>`), so two launches on one machine never see
-//! each other's services, and the launcher can remove everything of a launch, including what a
-//! SIGKILLed node left, by prefix.
+//! own root directory (`/dev/shm/vtt-iox2/<pid>_<nonce>`), so two launches on one machine never
+//! see each other's services, and the launcher can remove everything of a launch, including what
+//! a SIGKILLed node left, by prefix.
 
 use iceoryx2::prelude::*;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
@@ -20,6 +20,10 @@ pub const STATUS_SERVICE: &str = "vtt/status";
 pub const CONTROL_SERVICE: &str = "vtt/control";
 /// Event id of a stop request on [`CONTROL_SERVICE`].
 pub const STOP_EVENT: usize = 1;
+/// Parent of every launch's iceoryx2 root directory (node and service files, event sockets).
+/// It is on tmpfs: iceoryx2 fsyncs each file it writes there, which on a disk file system
+/// costs about a millisecond each and made start-up of a graph 40 ms slower.
+pub const ROOT_PARENT: &str = "/dev/shm/vtt-iox2";
 /// Upper bound of nodes (processes, the launcher included) in one launch.
 pub const MAX_GRAPH_NODES: usize = 64;
 

@@ -6,15 +6,14 @@ use std::path::{Path, PathBuf};
 
 /// Where POSIX shared memory lives.
 pub const SHM_DIR: &str = "/dev/shm";
-/// Parent of every launch's iceoryx2 root directory.
-pub const ROOT_PARENT: &str = "/tmp/vtt-iox2";
+pub use vtt_node::transport::ROOT_PARENT;
 
 /// The private namespace of one launch.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct LaunchNamespace {
     /// iceoryx2 file prefix, `vtt<pid>_<nonce>_`.
     pub prefix: String,
-    /// iceoryx2 root directory, `/tmp/vtt-iox2/<pid>_<nonce>/`.
+    /// iceoryx2 root directory, `<ROOT_PARENT>/<pid>_<nonce>/`.
     pub root: PathBuf,
 }
 

@@ -23,13 +23,28 @@ fn descriptor() -> PluginDescriptor {
                 "time to stay alive after receiving, s",
             ),
             ParamDecl::bool("fail", false, "fail (exit non-zero) after holding"),
+            ParamDecl::float(
+                "busy_seconds",
+                0.0,
+                0.0,
+                3600.0,
+                "after opening its inputs, stay busy this long as a computation would (asleep outside any wait), then honour a stop that came meanwhile",
+            ),
         ],
     }
 }
 
 fn main() -> std::process::ExitCode {
     vtt_node::run(descriptor(), |ctx| {
-        let mesh = vtt_terrain::plugin::receive(ctx, Duration::from_secs(20))?;
+        let inputs = vtt_terrain::plugin::MeshInputs::open(ctx)?;
+        let busy: f64 = ctx.param("busy_seconds")?;
+        if busy > 0.0 {
+            std::thread::sleep(Duration::from_secs_f64(busy));
+            if ctx.stop_requested() {
+                return Err(vtt_node::SdkError::StopRequested.into());
+            }
+        }
+        let mesh = inputs.receive(ctx, Duration::from_secs(20))?;
         let (usable, excluded, kept) = mesh.class_counts();
         let report = serde_json::json!({
             "vertices": mesh.vertices.len(),
