@@ -32,6 +32,7 @@ fn kernels(c: &mut Criterion) {
                 robot: &robot,
                 cons: &cons,
                 terrain: &terrain,
+                friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
             },
             &mut solver,
             0.25,

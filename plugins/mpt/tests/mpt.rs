@@ -47,6 +47,7 @@ fn trajectories_on_every_environment_satisfy_every_constraint() {
                         robot: &robot,
                         cons: &cons,
                         terrain: &t,
+                        friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
                     },
                     &mut statics,
                     0.25,

@@ -15,7 +15,7 @@ pub mod prt;
 pub mod validity;
 
 pub use polygon::Polygon;
-pub use validity::Validity;
+pub use validity::{Validity, DEFAULT_FRICTION_LIMIT};
 
 use thiserror::Error;
 

@@ -58,6 +58,13 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
             "polygons with centroids closer than this to one in the tree are not added, m",
         ),
         ParamDecl::float(
+            "friction_limit",
+            crate::DEFAULT_FRICTION_LIMIT,
+            0.05,
+            1.0,
+            "largest friction ratio |f|/(mu N) a polygon's nominal pose may use; the rest is kept for the rolling step into it",
+        ),
+        ParamDecl::float(
             "statics_timeout_s",
             5.0,
             0.01,
@@ -191,6 +198,7 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
         robot: &robot,
         cons: &cons,
         terrain: &terrain,
+        friction_limit: ctx_ref.param("friction_limit")?,
     };
     let mut ex = Expander::new(validity, &mut oracle, ctx_ref.param("duplicate_radius")?);
     let (start, goal) = (

@@ -8,6 +8,9 @@ use vtt_terrain::TerrainQuery;
 
 use crate::PlanError;
 
+/// Default of [`Validity::friction_limit`] (the planners' `friction_limit` param).
+pub const DEFAULT_FRICTION_LIMIT: f64 = 0.9;
+
 /// Everything a validity check needs.
 pub struct Validity<'a> {
     /// The robot.
@@ -16,6 +19,12 @@ pub struct Validity<'a> {
     pub cons: &'a ConstraintsConfig,
     /// The terrain.
     pub terrain: &'a TerrainQuery,
+    /// Largest friction ratio ||f|| / (mu N) a planned pose may use (1 = the friction cone
+    /// itself). Only a polygon's nominal pose is checked, not the rolling step into it, whose
+    /// centre of mass travels across the polygon and loads each foot differently: a pose at
+    /// the cone's edge (a foot on a flank steeper than atan(mu)) leaves that step no room,
+    /// so planning keeps some friction in reserve.
+    pub friction_limit: f64,
 }
 
 impl Validity<'_> {
@@ -48,10 +57,18 @@ impl Validity<'_> {
         let state = statics
             .forces(pose, ground, &normals)
             .map_err(PlanError::Statics)?;
-        let forces = force_margins(self.cons, self.robot.n(), &state)
+        let mut forces: Vec<Margin> = force_margins(self.cons, self.robot.n(), &state)
             .into_iter()
             .filter(Margin::violated)
             .collect();
+        if forces.is_empty() && state.max_friction_ratio > self.friction_limit {
+            forces.push(Margin {
+                kind: vtt_robot::constraints::Kind::Friction,
+                index: 0,
+                value: self.friction_limit - state.max_friction_ratio,
+                grad: nalgebra::DVector::zeros(3 * self.robot.n()),
+            });
+        }
         Ok((forces, true))
     }
 }

@@ -57,6 +57,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
                 robot: &robot,
                 cons: &cons,
                 terrain: &terrain,
+                friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
             },
             &mut statics,
             0.25,

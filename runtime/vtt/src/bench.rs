@@ -176,6 +176,8 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
                 robot: &robot,
                 cons,
                 terrain: &terrain,
+                friction_limit: vtt_node::param_from(&planner.params, "friction_limit")
+                    .map_err(|e| e.to_string())?,
             },
             &mut statics,
             radius,

@@ -61,6 +61,7 @@ impl Setup {
                 robot: &self.robot,
                 cons: &self.cons,
                 terrain: &self.terrain,
+                friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
             },
             statics,
             0.25,
