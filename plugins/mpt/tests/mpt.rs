@@ -6,15 +6,21 @@ use vtt_mpt::{Primitive, PrimitiveParams};
 use vtt_planner::expand::Expander;
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::Validity;
+use vtt_robot::constraints::StaticsOracle;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_statics::{FrictionModel, StaticsSolver};
 use vtt_terrain::classify::{characterize, SlopeRule};
 use vtt_terrain::{TerrainConfig, TerrainQuery};
 
 fn terrain(env: &str, tc: bool) -> TerrainQuery {
+    seeded_terrain(env, 1, tc)
+}
+
+fn seeded_terrain(env: &str, seed: u64, tc: bool) -> TerrainQuery {
     let plan = PlanConfig::default();
     let cfg = TerrainConfig {
         generator: Some(env.into()),
+        seed,
         ..TerrainConfig::default()
     };
     let mut mesh = vtt_terrain::plugin::build(&cfg, &plan, std::path::Path::new(".")).unwrap();
@@ -155,4 +161,60 @@ fn revision_fixes_a_planted_violation() {
     for g in &f.ground {
         assert_eq!(fixed[*g], f.nodes[*g], "ground nodes stay");
     }
+}
+
+/// Spikes, terrain and planner seed 8, terrain characterization on (a bench case): the tree
+/// reaches a foot on a 50-degree flank kept near a spike's base whose nominal pose uses its
+/// whole friction cone. Planned with the default friction reserve, every frame of every raw
+/// (unrevised) step stands; planned without one (limit 1), a step has frames no reaction can
+/// hold.
+#[test]
+fn the_friction_reserve_keeps_every_step_standing() {
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let cons = ConstraintsConfig::default();
+    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let t = seeded_terrain("spikes", 8, true);
+    let infeasible_frames = |friction_limit: f64| {
+        let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+        let seq = {
+            let mut ex = Expander::new(
+                Validity {
+                    robot: &robot,
+                    cons: &cons,
+                    terrain: &t,
+                    friction_limit,
+                },
+                &mut statics,
+                0.25,
+            );
+            let p = plan(
+                &mut ex,
+                DVec2::new(3.0, 10.0),
+                DVec2::new(27.0, 10.0),
+                8,
+                &PrtParams::default(),
+                &mut |_| {},
+                &|| false,
+            )
+            .unwrap();
+            p.sequence_polygons()
+                .into_iter()
+                .cloned()
+                .collect::<Vec<_>>()
+        };
+        let mut count = 0;
+        for w in seq.windows(2) {
+            for f in vtt_mpt::transform::transform(&robot, &prim, &w[0], &w[1]).unwrap() {
+                let normals = t.normals_under(&f.nodes, &f.ground).unwrap();
+                let s = statics.forces(&f.nodes, &f.ground, &normals).unwrap();
+                count += s.member_forces.is_none() as usize;
+            }
+        }
+        count
+    };
+    assert_eq!(infeasible_frames(vtt_planner::DEFAULT_FRICTION_LIMIT), 0);
+    assert!(
+        infeasible_frames(1.0) > 0,
+        "the case no longer exercises the reserve"
+    );
 }

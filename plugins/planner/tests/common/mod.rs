@@ -141,5 +141,11 @@ impl Setup {
             "polygon {}: {state:?}",
             p.id
         );
+        assert!(
+            state.max_friction_ratio <= vtt_planner::DEFAULT_FRICTION_LIMIT,
+            "polygon {} uses {:.3} of its friction, above the planner's reserve",
+            p.id,
+            state.max_friction_ratio
+        );
     }
 }
