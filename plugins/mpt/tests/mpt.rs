@@ -38,6 +38,38 @@ fn seeded_terrain(env: &str, seed: u64, tc: bool) -> TerrainQuery {
     TerrainQuery::new(mesh).unwrap()
 }
 
+/// S planned in-process by PRT from (3, 10) to (27, 10) with planner seed `seed`.
+fn plan_sequence(
+    robot: &Robot,
+    cons: &ConstraintsConfig,
+    t: &TerrainQuery,
+    statics: &mut StaticsSolver,
+    seed: u64,
+    friction_limit: f64,
+) -> Vec<vtt_planner::Polygon> {
+    let mut ex = Expander::new(
+        Validity {
+            robot,
+            cons,
+            terrain: t,
+            friction_limit,
+        },
+        statics,
+        0.25,
+    );
+    let p = plan(
+        &mut ex,
+        DVec2::new(3.0, 10.0),
+        DVec2::new(27.0, 10.0),
+        seed,
+        &PrtParams::default(),
+        &mut |_| {},
+        &|| false,
+    )
+    .unwrap();
+    p.sequence_polygons().into_iter().cloned().collect()
+}
+
 #[test]
 fn trajectories_on_every_environment_satisfy_every_constraint() {
     let robot = Robot::new(&RobotConfig::default()).unwrap();
@@ -47,32 +79,14 @@ fn trajectories_on_every_environment_satisfy_every_constraint() {
         for tc in [true, false] {
             let t = terrain(env, tc);
             let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
-            let seq = {
-                let mut ex = Expander::new(
-                    Validity {
-                        robot: &robot,
-                        cons: &cons,
-                        terrain: &t,
-                        friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
-                    },
-                    &mut statics,
-                    0.25,
-                );
-                let p = plan(
-                    &mut ex,
-                    DVec2::new(3.0, 10.0),
-                    DVec2::new(27.0, 10.0),
-                    1,
-                    &PrtParams::default(),
-                    &mut |_| {},
-                    &|| false,
-                )
-                .unwrap();
-                p.sequence_polygons()
-                    .into_iter()
-                    .cloned()
-                    .collect::<Vec<_>>()
-            };
+            let seq = plan_sequence(
+                &robot,
+                &cons,
+                &t,
+                &mut statics,
+                1,
+                vtt_planner::DEFAULT_FRICTION_LIMIT,
+            );
             let mut checker = Checker {
                 robot: &robot,
                 cons: &cons,
@@ -176,32 +190,7 @@ fn the_friction_reserve_keeps_every_step_standing() {
     let t = seeded_terrain("spikes", 8, true);
     let infeasible_frames = |friction_limit: f64| {
         let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
-        let seq = {
-            let mut ex = Expander::new(
-                Validity {
-                    robot: &robot,
-                    cons: &cons,
-                    terrain: &t,
-                    friction_limit,
-                },
-                &mut statics,
-                0.25,
-            );
-            let p = plan(
-                &mut ex,
-                DVec2::new(3.0, 10.0),
-                DVec2::new(27.0, 10.0),
-                8,
-                &PrtParams::default(),
-                &mut |_| {},
-                &|| false,
-            )
-            .unwrap();
-            p.sequence_polygons()
-                .into_iter()
-                .cloned()
-                .collect::<Vec<_>>()
-        };
+        let seq = plan_sequence(&robot, &cons, &t, &mut statics, 8, friction_limit);
         let mut count = 0;
         for w in seq.windows(2) {
             for f in vtt_mpt::transform::transform(&robot, &prim, &w[0], &w[1]).unwrap() {
