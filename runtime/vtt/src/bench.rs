@@ -50,6 +50,9 @@ pub struct CaseResult {
     pub steps: usize,
     /// MPT revisions.
     pub revisions: usize,
+    /// Statics questions the planner asked (its work in units that do not depend on the
+    /// machine: what terrain characterization saves).
+    pub prt_statics_calls: u64,
     /// The same terrain, planner and MPT run in one process, seconds.
     pub inprocess_s: f64,
     /// Why it failed, if it did.
@@ -237,6 +240,7 @@ pub fn run_case(
         tree_size: 0,
         steps: 0,
         revisions: 0,
+        prt_statics_calls: 0,
         inprocess_s: f64::NAN,
         error: None,
     };
@@ -289,6 +293,10 @@ pub fn run_case(
         }
         Err(e) => r.error = Some(e),
     }
+    match planner_statics_calls(&out.join("sequence.json")) {
+        Ok(n) => r.prt_statics_calls = n,
+        Err(e) => r.error = Some(e),
+    }
     match crate::verify::verify(&out) {
         Ok(v) => r.violations = v.total(),
         Err(e) => {
@@ -301,6 +309,16 @@ pub fn run_case(
         Err(e) => r.error = Some(format!("in-process run: {e}")),
     }
     Ok(r)
+}
+
+/// The planner's `statics_calls` from the `sequence.json` it wrote.
+fn planner_statics_calls(path: &Path) -> Result<u64, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let doc: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    doc["statics_calls"]
+        .as_u64()
+        .ok_or_else(|| format!("{}: no statics_calls", path.display()))
 }
 
 /// Median and 90th percentile of the finite values.
@@ -323,6 +341,30 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
     }
 }
 
+/// One row per TC mode present: `cell` formats the successful cases of each environment.
+fn tc_rows(
+    cases: &[CaseResult],
+    envs: &[String],
+    cell: impl Fn(&[&CaseResult]) -> String,
+) -> String {
+    let mut s = String::new();
+    for tc in [true, false] {
+        if !cases.iter().any(|c| c.tc == tc) {
+            continue;
+        }
+        s += if tc { "w/ TC        " } else { "w/o TC       " };
+        for e in envs {
+            let sel: Vec<&CaseResult> = cases
+                .iter()
+                .filter(|c| c.tc == tc && &c.env == e && c.success)
+                .collect();
+            s += &cell(&sel);
+        }
+        s += "\n";
+    }
+    s
+}
+
 /// The table shaped like the paper's Table II, plus success, medians, p90 and the overhead.
 pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
     let mut s = String::from("Time (s, mean)");
@@ -330,25 +372,18 @@ pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
         s += &format!(" | {e:>8} PRT {e:>8} MPT");
     }
     s += "\n";
-    for tc in [true, false] {
-        if !cases.iter().any(|c| c.tc == tc) {
-            continue;
-        }
-        s += if tc { "w/ TC        " } else { "w/o TC       " };
-        for e in envs {
-            let sel = || {
-                cases
-                    .iter()
-                    .filter(|c| c.tc == tc && &c.env == e && c.success)
-            };
-            s += &format!(
-                " | {:>12.3} {:>12.3}",
-                mean(sel().map(|c| c.prt_s)),
-                mean(sel().map(|c| c.mpt_s))
-            );
-        }
-        s += "\n";
-    }
+    s += &tc_rows(cases, envs, |sel| {
+        format!(
+            " | {:>12.3} {:>12.3}",
+            mean(sel.iter().map(|c| c.prt_s)),
+            mean(sel.iter().map(|c| c.mpt_s))
+        )
+    });
+    s += "PRT statics calls (mean, machine-independent work)\n";
+    s += &tc_rows(cases, envs, |sel| {
+        let calls = mean(sel.iter().map(|c| c.prt_statics_calls as f64));
+        format!(" | {calls:>12.1} {:>12}", "")
+    });
     let ok = cases.iter().filter(|c| c.success).count();
     let clean = cases
         .iter()
@@ -418,6 +453,7 @@ pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String 
                 "graph states INTEGER",
                 "steps INTEGER",
                 "revisions INTEGER",
+                "prt statics calls INTEGER",
                 "seed INTEGER",
             ];
             out += &format!("{} properties for each run\n", props.len());
@@ -434,7 +470,7 @@ pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String 
                     }
                 };
                 out += &format!(
-                    "{}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; \n",
+                    "{}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; \n",
                     num(c.prt_s + c.mpt_s),
                     c.success as u8,
                     c.violations,
@@ -445,6 +481,7 @@ pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String 
                     c.tree_size,
                     c.steps,
                     c.revisions,
+                    c.prt_statics_calls,
                     c.seed
                 );
             }

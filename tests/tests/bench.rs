@@ -1,0 +1,130 @@
+//! `vtt bench` end to end on two real cases (holes, seed 1, TC on and off): the JSON fields and
+//! the OMPL benchmark log are contracts that scripts and Planner Arena read.
+
+use serde_json::Value;
+use vtt_tests::*;
+
+#[test]
+fn bench_writes_the_json_and_ompl_log_contracts() {
+    let dir = scratch("bench_contract");
+    let (json, log) = (dir.join("bench.json"), dir.join("bench.log"));
+    let o = run_vtt(&[
+        "bench",
+        "--envs",
+        "holes",
+        "--seeds",
+        "1",
+        "--tc",
+        "both",
+        "--json",
+        json.to_str().unwrap(),
+        "--ompl-log",
+        log.to_str().unwrap(),
+        "--out",
+        dir.join("cases").to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        stdout.contains("success 2/2 (100%), zero violations 2/2"),
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("process graph / in-process: median"),
+        "{stdout}"
+    );
+
+    let doc = read_json(&json);
+    assert!(doc["machine"].as_str().is_some_and(|m| m.contains("cores")));
+    let cases = doc["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 2);
+    for c in cases {
+        assert_eq!(c["env"], "holes");
+        assert_eq!(c["seed"], 1);
+        assert!(c["tc"].is_boolean());
+        assert_eq!(c["planner"], "planner-prt");
+        assert_eq!(c["success"], true);
+        assert_eq!(c["violations"], 0);
+        for f in ["prt_s", "mpt_s", "wall_s", "inprocess_s"] {
+            let s = c[f].as_f64().unwrap_or_else(|| panic!("{f}: {c}"));
+            assert!(s > 0.0 && s < 60.0, "{f} = {s}");
+        }
+        // The end-to-end wall time holds both stages.
+        assert!(
+            c["wall_s"].as_f64()
+                > Some(c["prt_s"].as_f64().unwrap() + c["mpt_s"].as_f64().unwrap())
+        );
+        for f in ["tree_size", "steps", "revisions", "prt_statics_calls"] {
+            assert!(c[f].is_u64(), "{f}: {c}");
+        }
+        assert!(
+            c["steps"].as_u64().unwrap() >= 10,
+            "24 m at about 1 m a step"
+        );
+        assert!(c["tree_size"].as_u64() > c["steps"].as_u64());
+        // The case's own outputs agree with its row.
+        let out = dir.join("cases").join(format!(
+            "holes-{}-1",
+            if c["tc"] == true { "tc" } else { "no-tc" }
+        ));
+        let plan = read_json(&out.join("plan.json"));
+        assert_eq!(plan["stats"]["steps"], c["steps"]);
+        let seq = read_json(&out.join("sequence.json"));
+        assert_eq!(seq["statics_calls"], c["prt_statics_calls"]);
+    }
+    assert_ompl_log(&std::fs::read_to_string(&log).unwrap(), cases);
+}
+
+/// The log follows OMPL's benchmark format (what `ompl_benchmark_statistics.py` parses): one
+/// experiment, then per planner its properties and one `;`-separated value per property on
+/// each run line, closed by `.`.
+fn assert_ompl_log(text: &str, cases: &[Value]) {
+    let mut lines = text.lines();
+    let mut next = || lines.next().expect("log ends early");
+    assert_eq!(next(), "Experiment vtt-holes");
+    assert!(next().starts_with("Running on "));
+    assert!(next().starts_with("Starting at "));
+    assert_eq!(next(), "<<<|");
+    assert!(next().contains("cores"));
+    assert_eq!(next(), "|>>>");
+    assert_eq!(next(), "0 is the random seed");
+    assert_eq!(next(), "0 seconds per run");
+    assert_eq!(next(), "0 MB per run");
+    assert_eq!(next(), "1 runs per planner");
+    assert!(next().ends_with(" seconds spent to collect the data"));
+    assert_eq!(next(), "0 enum types");
+    assert_eq!(next(), "2 planners");
+    let mut configs = Vec::new();
+    for _ in 0..2 {
+        configs.push(next().to_string());
+        assert_eq!(next(), "0 common properties");
+        let n: usize = next()
+            .strip_suffix(" properties for each run")
+            .unwrap()
+            .parse()
+            .unwrap();
+        let props: Vec<String> = (0..n).map(|_| next().to_string()).collect();
+        assert!(props
+            .iter()
+            .all(|p| p.ends_with(" REAL") || p.ends_with(" INTEGER") || p.ends_with(" BOOLEAN")));
+        assert_eq!(props[0], "time REAL");
+        assert_eq!(next(), "1 runs");
+        let values: Vec<&str> = next().split(';').map(str::trim).collect();
+        // n values, then the empty field after the closing `;`.
+        assert_eq!(values.len(), n + 1, "{values:?}");
+        assert_eq!(values[n], "");
+        let solved = props.iter().position(|p| p == "solved BOOLEAN").unwrap();
+        assert_eq!(values[solved], "1");
+        let seed = props.iter().position(|p| p == "seed INTEGER").unwrap();
+        assert_eq!(values[seed], "1");
+        assert_eq!(next(), ".");
+    }
+    configs.sort();
+    assert_eq!(configs, ["planner-prt", "planner-prt-no-tc"]);
+    assert!(lines.next().is_none(), "one experiment only");
+    assert_eq!(cases.len(), 2);
+}
