@@ -56,6 +56,9 @@ pub struct NodeContext {
     stopped: std::cell::Cell<bool>,
 }
 
+/// How long an ending node waits for the launcher to confirm its final status event.
+const ACK_WAIT: Duration = Duration::from_secs(1);
+
 impl NodeContext {
     /// Builds the context from the spec file named by [`crate::NODE_SPEC_ENV`].
     pub fn from_env(descriptor: &PluginDescriptor) -> Result<Self, SdkError> {
@@ -394,9 +397,45 @@ impl NodeContext {
         self.event(NodeEventKind::Done, LogLevel::Info, "done");
     }
 
-    pub(crate) fn failed(&self, why: &str) {
-        eprintln!("[ERROR] {why}");
-        self.event(NodeEventKind::Failed, LogLevel::Error, why);
+    /// The last event of a node that ends: `done`, or `failed` with the reason.
+    pub(crate) fn finish(&self, failure: Option<&str>) {
+        self.acknowledged(|| match failure {
+            None => self.done(),
+            Some(why) => {
+                eprintln!("[ERROR] {why}");
+                self.event(NodeEventKind::Failed, LogLevel::Error, why);
+            }
+        });
+    }
+
+    /// Sends an event with `send` and waits, up to [`ACK_WAIT`], until the launcher says it
+    /// has read it. A status publisher that goes away before the launcher's subscriber has
+    /// connected to it takes its samples with it: a node that ends within milliseconds of its
+    /// start lost its final event (and with it the failure reason and message counts).
+    fn acknowledged(&self, send: impl FnOnce()) {
+        let ack = transport::open_event(&self.node, transport::ACK_SERVICE)
+            .and_then(|s| {
+                s.listener_builder()
+                    .create()
+                    .map_err(|e| SdkError::transport("create ack listener", e))
+            })
+            .ok();
+        send();
+        let Some(ack) = ack else { return };
+        let deadline = std::time::Instant::now() + ACK_WAIT;
+        let mut confirmed = false;
+        while !confirmed {
+            let left = deadline.saturating_duration_since(std::time::Instant::now());
+            if left.is_zero() {
+                return;
+            }
+            if ack
+                .timed_wait(|a| confirmed |= a.id.as_value() == self.spec.index, left)
+                .is_err()
+            {
+                return;
+            }
+        }
     }
 }
 

@@ -54,16 +54,16 @@ where
     };
     match body(&mut ctx) {
         Ok(()) => {
-            ctx.done();
+            ctx.finish(None);
             ExitCode::SUCCESS
         }
         Err(e) => match e.downcast_ref::<SdkError>() {
             Some(SdkError::StopRequested) => {
-                ctx.done();
+                ctx.finish(None);
                 ExitCode::SUCCESS
             }
             _ => {
-                ctx.failed(&e.to_string());
+                ctx.finish(Some(&e.to_string()));
                 ExitCode::FAILURE
             }
         },

@@ -34,4 +34,8 @@ pub struct NodeSpec {
     pub readers: BTreeMap<String, usize>,
     /// Directory that relative file paths in the graph are resolved against.
     pub graph_dir: String,
+    /// Position of the node in the graph (below [`crate::transport::MAX_GRAPH_NODES`]): the
+    /// event id with which the launcher acknowledges the node's final status event.
+    #[serde(default)]
+    pub index: usize,
 }

@@ -20,6 +20,9 @@ pub const STATUS_SERVICE: &str = "vtt/status";
 pub const CONTROL_SERVICE: &str = "vtt/control";
 /// Event id of a stop request on [`CONTROL_SERVICE`].
 pub const STOP_EVENT: usize = 1;
+/// Event service on which the launcher confirms that it has read a node's final status event
+/// (event id = the node's [`crate::NodeSpec::index`]).
+pub const ACK_SERVICE: &str = "vtt/ack";
 /// Parent of every launch's iceoryx2 root directory (node and service files, event sockets).
 /// It is on tmpfs: iceoryx2 fsyncs each file it writes there, which on a disk file system
 /// costs about a millisecond each and made start-up of a graph 40 ms slower.

@@ -270,8 +270,13 @@ fn supervise(
         .create()
         .map_err(|e| vtt_node::SdkError::transport("control notifier", e))?;
 
+    let ack = transport::open_event(&iox, transport::ACK_SERVICE)?
+        .notifier_builder()
+        .create()
+        .map_err(|e| vtt_node::SdkError::transport("ack notifier", e))?;
+
     let mut procs = Vec::with_capacity(cg.nodes.len());
-    for n in &cg.nodes {
+    for (index, n) in cg.nodes.iter().enumerate() {
         let spec = NodeSpec {
             id: n.entry.id.clone(),
             plugin: n.descriptor.name.clone(),
@@ -288,6 +293,7 @@ fn supervise(
                 .map(|(port, svc)| (port.clone(), cg.readers_of(svc)))
                 .collect(),
             graph_dir: graph_dir.display().to_string(),
+            index,
         };
         let spec_path = specs.join(format!("{}.json", n.entry.id));
         let json = serde_json::to_vec_pretty(&spec).expect("spec serialises");
@@ -334,7 +340,9 @@ fn supervise(
     let read_status = |procs: &mut Vec<Proc>| {
         let _ = status_listener.try_wait(|_| {});
         while let Ok(Some(s)) = status.receive() {
-            handle_event(procs, s.payload(), opts.echo);
+            if let Some(index) = handle_event(procs, s.payload(), opts.echo) {
+                let _ = ack.notify_with_custom_event_id(EventId::new(index));
+            }
         }
     };
 
@@ -517,11 +525,13 @@ fn supervise(
     })
 }
 
-fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) {
+/// Applies one status event; returns the sender's index in the graph when the event is one a
+/// node may end with (`done`, `failed`), which the launcher then acknowledges.
+fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) -> Option<usize> {
     let id = e.node_id();
-    let Some(p) = procs.iter_mut().find(|p| p.node.entry.id == id) else {
+    let Some(index) = procs.iter().position(|p| p.node.entry.id == id) else {
         eprintln!("vtt: status event from unknown node {id:?} ignored");
-        return;
+        return None;
     };
     if e.schema_version != vtt_schemas::SCHEMA_VERSION {
         eprintln!(
@@ -529,20 +539,28 @@ fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) {
             e.schema_version,
             vtt_schemas::SCHEMA_VERSION
         );
-        return;
+        return None;
     }
+    let p = &mut procs[index];
     p.msgs_in = p.msgs_in.max(e.msgs_in);
     p.msgs_out = p.msgs_out.max(e.msgs_out);
     match NodeEventKind::from_u32(e.kind) {
         Some(NodeEventKind::Ready) => p.ready = true,
-        Some(NodeEventKind::Failed) => p.failure = Some(e.text()),
+        Some(NodeEventKind::Failed) => {
+            p.failure = Some(e.text());
+            return Some(index);
+        }
         Some(NodeEventKind::Log) => {
             let level = LogLevel::from_u32(e.level);
             if echo && level >= LogLevel::Info {
                 println!("[{id}] {}", e.text());
             }
         }
-        Some(NodeEventKind::Done) => p.done = true,
+        Some(NodeEventKind::Done) => {
+            p.done = true;
+            return Some(index);
+        }
         None => {}
     }
+    None
 }
