@@ -56,6 +56,18 @@ pub struct NodeContext {
     stopped: std::cell::Cell<bool>,
 }
 
+/// True once SIGINT or SIGTERM has reached this process. iceoryx2's flag is consumed when
+/// read; it is latched here so that every part of the SDK that asks (the context, a writer
+/// waiting for its readers) sees it.
+pub(crate) fn termination_signalled() -> bool {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static SEEN: AtomicBool = AtomicBool::new(false);
+    if iceoryx2_bb_posix::signal::SignalHandler::termination_requested() {
+        SEEN.store(true, Ordering::Relaxed);
+    }
+    SEEN.load(Ordering::Relaxed)
+}
+
 /// How long an ending node waits for the launcher to confirm its final status event.
 const ACK_WAIT: Duration = Duration::from_secs(1);
 
@@ -89,7 +101,7 @@ impl NodeContext {
         // iceoryx2 installs its SIGINT/SIGTERM handler on first use; use it now, so that a
         // stop during any part of the body (not only inside a wait) is a clean stop rather
         // than the signal's default action.
-        let signalled = iceoryx2_bb_posix::signal::SignalHandler::termination_requested();
+        let signalled = termination_signalled();
         let node = transport::create_node(&spec.iox_prefix, &spec.iox_root, &spec.id)?;
         let status = transport::open_status(&node)?
             .publisher_builder()
@@ -320,10 +332,7 @@ impl NodeContext {
     /// between iterations).
     pub fn stop_requested(&self) -> bool {
         // No syscall: the control listener is drained and iceoryx2's signal flag read.
-        if !self.stopped.get()
-            && (drain(&self.control)
-                || iceoryx2_bb_posix::signal::SignalHandler::termination_requested())
-        {
+        if !self.stopped.get() && (drain(&self.control) || termination_signalled()) {
             self.stopped.set(true);
         }
         self.stopped.get()

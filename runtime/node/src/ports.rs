@@ -125,7 +125,8 @@ impl WriterLink {
     }
 
     /// Before the first message: waits (bounded by [`READER_WAIT`]) until the readers the
-    /// graph connects to this port are there, so none misses it.
+    /// graph connects to this port are there, so none misses it. A termination signal ends
+    /// the wait (a reader that was killed never comes; the node is being stopped).
     fn await_readers(&self, count: &dyn Fn() -> usize, update: &dyn Fn()) {
         if self.waited.replace(true) {
             return;
@@ -133,7 +134,7 @@ impl WriterLink {
         let deadline = Instant::now() + READER_WAIT;
         while count() < self.expected_readers {
             let left = deadline.saturating_duration_since(Instant::now());
-            if left.is_zero() {
+            if left.is_zero() || crate::context::termination_signalled() {
                 break;
             }
             let _ = self
