@@ -9,20 +9,9 @@ use vtt_statics::solve::RESIDUAL_LIMIT;
 use vtt_statics::{wire, FrictionModel, StaticsSolver};
 
 fuzz_target!(|data: &[u8]| {
-    let size = std::mem::size_of::<StaticsRequest>();
-    if data.len() < size {
+    let Some(req) = StaticsRequest::from_bytes(data) else {
         return;
-    }
-    let mut req = StaticsRequest::default();
-    // SAFETY: StaticsRequest is repr(C) of u32, u64 and f64 fields only, for which every bit
-    // pattern is valid; exactly size_of bytes are copied into it.
-    unsafe {
-        std::ptr::copy_nonoverlapping(
-            data.as_ptr(),
-            (&mut req as *mut StaticsRequest).cast::<u8>(),
-            size,
-        );
-    }
+    };
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let weight = robot.weight();
     let solver = StaticsSolver::new(robot, ConstraintsConfig::default(), FrictionModel::Cone);

@@ -31,6 +31,28 @@ pub struct StaticsRequest {
     pub normals: [[f64; 3]; MAX_NODES],
 }
 
+impl StaticsRequest {
+    /// The request held in the first `size_of::<StaticsRequest>()` bytes of `bytes` (a fuzzer's
+    /// input, a recorded regression case), or `None` when there are fewer.
+    pub fn from_bytes(bytes: &[u8]) -> Option<Self> {
+        let size = std::mem::size_of::<Self>();
+        if bytes.len() < size {
+            return None;
+        }
+        let mut req = Self::default();
+        // SAFETY: the type is repr(C) of u32, u64 and f64 fields only (no padding, every bit
+        // pattern valid), and exactly its size is copied into it.
+        unsafe {
+            std::ptr::copy_nonoverlapping(
+                bytes.as_ptr(),
+                (&mut req as *mut Self).cast::<u8>(),
+                size,
+            );
+        }
+        Some(req)
+    }
+}
+
 /// Outcome code of a [`StaticsResponse`].
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -151,5 +173,32 @@ impl StaticsResponse {
     pub fn text(&self) -> String {
         let n = (self.text_len as usize).min(STATICS_TEXT_CAPACITY);
         String::from_utf8_lossy(&self.text[..n]).into_owned()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_request_reads_back_from_its_bytes() {
+        let mut req = StaticsRequest {
+            schema_version: crate::SCHEMA_VERSION,
+            ground_mask: 0b111,
+            request_id: 42,
+            mu: 0.5,
+            ..StaticsRequest::default()
+        };
+        req.pose.nodes[3] = [1.0, -2.0, 3.5];
+        req.normals[0] = [0.0, 0.0, 1.0];
+        // SAFETY: reading the bytes of a plain repr(C) value of integers and floats.
+        let bytes = unsafe {
+            std::slice::from_raw_parts(
+                (&req as *const StaticsRequest).cast::<u8>(),
+                std::mem::size_of::<StaticsRequest>(),
+            )
+        };
+        assert_eq!(StaticsRequest::from_bytes(bytes), Some(req));
+        assert_eq!(StaticsRequest::from_bytes(&bytes[1..]), None);
     }
 }

@@ -81,18 +81,8 @@ proptest! {
 /// the others was "solved" out of equilibrium. Such a pose is now refused with the reason.
 #[test]
 fn regression_a_node_far_away_is_refused() {
-    let bytes = include_bytes!("regressions/far_node.bin");
-    let mut req = StaticsRequest::default();
-    assert!(bytes.len() >= std::mem::size_of::<StaticsRequest>());
-    // SAFETY: StaticsRequest is repr(C) of u32, u64 and f64 fields only (every bit pattern is
-    // valid), and exactly its size is copied.
-    unsafe {
-        std::ptr::copy_nonoverlapping(
-            bytes.as_ptr(),
-            (&mut req as *mut StaticsRequest).cast::<u8>(),
-            std::mem::size_of::<StaticsRequest>(),
-        );
-    }
+    let req = StaticsRequest::from_bytes(include_bytes!("regressions/far_node.bin"))
+        .expect("a whole request");
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let solver = StaticsSolver::new(robot, ConstraintsConfig::default(), FrictionModel::Cone);
     let r = wire::answer(&solver, &req);
