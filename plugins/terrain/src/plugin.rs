@@ -181,9 +181,3 @@ impl MeshInputs {
         }
     }
 }
-
-/// Opens the mesh inputs of `ctx` and waits up to `timeout` for one mesh
-/// ([`MeshInputs::open`] then [`MeshInputs::receive`]).
-pub fn receive(ctx: &NodeContext, timeout: Duration) -> Result<TerrainMesh, SdkError> {
-    MeshInputs::open(ctx)?.receive(ctx, timeout)
-}
