@@ -16,7 +16,10 @@
 //!
 //! Ground clearance: free nodes must be above the terrain; ground nodes within
 //! `contact_tolerance` of it; a member's axis may dip at most its radius below the surface
-//! (a member resting on a bump is in contact, not in collision), checked at 7 interior points.
+//! (a member resting on a bump is in contact, not in collision). A member's clearance is the
+//! signed distance of its whole axis segment from the surface ([`Ground::segment_clearance`]:
+//! exact closest points against the terrain mesh when it is clear, the deepest point when it
+//! dips), its gradient the contact normal.
 
 use glam::{DVec2, DVec3};
 use nalgebra::DVector;
@@ -44,8 +47,8 @@ pub enum Kind {
     NodeClearance,
     /// contact_tolerance - |height| of a ground node, metres (index: node).
     GroundContact,
-    /// Height of a member's axis point above the terrain plus its radius, metres (index:
-    /// member * 7 + sample).
+    /// Signed distance of a member's axis from the terrain plus its radius, metres (index:
+    /// member).
     MemberClearance,
     /// Distance from the centre of mass's ground projection into the support polygon past one
     /// edge, minus the stability margin, metres (index: edge).
@@ -108,10 +111,78 @@ pub trait Ground {
     /// The top surface under (x, y): height z in metres and unit normal (pointing up);
     /// `None` outside the terrain.
     fn surface(&self, x: f64, y: f64) -> Option<(f64, DVec3)>;
+
+    /// Signed clearance of the segment `a`-`b` from the surface: its distance when it is
+    /// clear, minus the depth of its deepest point when it dips below. `None` when part of
+    /// it is outside the terrain. The default takes the vertical height (exact gradient on any
+    /// smooth surface, the distance itself on level ground) at [`CLEARANCE_SAMPLES`] points
+    /// and refines the lowest by golden-section search; the terrain mesh overrides it with
+    /// the true distance.
+    fn segment_clearance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
+        let at = |s: f64| {
+            let q = a.lerp(b, s);
+            let (z, n) = self.surface(q.x, q.y)?;
+            let nz = n.z.max(1e-6);
+            Some((q.z - z, DVec3::new(n.x / nz, n.y / nz, 1.0)))
+        };
+        let k = CLEARANCE_SAMPLES - 1;
+        let mut best = (f64::INFINITY, DVec3::Z, 0.0);
+        for i in 0..=k {
+            let s = i as f64 / k as f64;
+            let (d, n) = at(s)?;
+            if d < best.0 {
+                best = (d, n, s);
+            }
+        }
+        let step = 1.0 / k as f64;
+        let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);
+        let s = golden_min(&depth, best.2 - step, best.2 + step, 1e-6);
+        let (d, n) = at(s)?;
+        let (distance, normal, s) = if d < best.0 { (d, n, s) } else { best };
+        Some(Clearance {
+            distance,
+            normal,
+            s,
+        })
+    }
 }
 
-/// Points along a member at which its clearance is checked.
-pub const MEMBER_SAMPLES: usize = 7;
+/// How far a segment is from the terrain surface ([`Ground::segment_clearance`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Clearance {
+    /// Signed distance, metres: > 0 clear, < 0 the depth of the deepest point below.
+    pub distance: f64,
+    /// d distance / d (the segment point at `s`): where the distance is exact, the unit
+    /// contact normal.
+    pub normal: DVec3,
+    /// Where along the segment it is measured, 0 at `a`, 1 at `b`.
+    pub s: f64,
+}
+
+/// Samples of the default [`Ground::segment_clearance`].
+pub const CLEARANCE_SAMPLES: usize = 17;
+
+/// The minimiser of `f` over [lo, hi] (clamped to [0, 1]) by golden-section search, to `tol`.
+pub fn golden_min(f: &dyn Fn(f64) -> f64, lo: f64, hi: f64, tol: f64) -> f64 {
+    let g = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut lo, mut hi) = (lo.max(0.0), hi.min(1.0));
+    let (mut x1, mut x2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    while hi - lo > tol {
+        if f1 < f2 {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - g * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + g * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    0.5 * (lo + hi)
+}
 
 struct Acc<'a> {
     n: usize,
@@ -236,19 +307,14 @@ pub fn geometric_margins(
         }
         let radius = robot.config.member_diameter / 2.0;
         for (m, &[a, b]) in topo.members.iter().enumerate() {
-            for k in 0..MEMBER_SAMPLES {
-                let s = (k + 1) as f64 / (MEMBER_SAMPLES + 1) as f64;
-                let q = p[a].lerp(p[b], s);
-                let idx = m * MEMBER_SAMPLES + k;
-                match height(t, q) {
-                    Some((h, g)) => acc.push(
-                        Kind::MemberClearance,
-                        idx,
-                        h + radius,
-                        &[(a, g * (1.0 - s)), (b, g * s)],
-                    ),
-                    None => acc.push(Kind::MemberClearance, idx, -1.0, &[]),
-                }
+            match t.segment_clearance(p[a], p[b]) {
+                Some(c) => acc.push(
+                    Kind::MemberClearance,
+                    m,
+                    c.distance + radius,
+                    &[(a, c.normal * (1.0 - c.s)), (b, c.normal * c.s)],
+                ),
+                None => acc.push(Kind::MemberClearance, m, -1.0, &[]),
             }
         }
     }

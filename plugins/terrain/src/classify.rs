@@ -6,15 +6,17 @@
 //! others are on level ground (Fig. 4b). We define that band as follows, and make both sizes
 //! parameters of `terrain-slope`:
 //!
-//! - The *base ground* of a steep triangle is the lowest usable (not steep) triangle centroid
-//!   within horizontal distance `keep_radius_fraction * h` of its centroid, with
-//!   h = sqrt(3)/2 L_nom the height of a nominal support triangle (default fraction 1.0: one
-//!   rolling step away).
+//! - The *base ground* of a steep triangle is the highest usable (not steep) triangle centroid
+//!   *below* it (no higher than its lowest vertex) within horizontal distance
+//!   `keep_radius_fraction * h` of its centroid, with h = sqrt(3)/2 L_nom the height of a
+//!   nominal support triangle (default fraction 1.0: one rolling step away). Usable ground
+//!   above the triangle (the flat top of a hill just over its flank) is not a base: the foot
+//!   would hang below the other feet on the steep face.
 //! - The steep triangle is kept (`KeptNearBase`) when its highest vertex is at most
 //!   `keep_band_fraction * h` above that base ground (default 0.25, i.e. 0.43 m for
 //!   L_nom = 2 m: the lowest quarter of a step's height, where a foot rests against the bottom
 //!   of a wall or hill flank and the reactions of the other feet can take the tangential load).
-//! - With no usable ground within reach, a steep triangle is excluded.
+//! - With no usable ground below it within reach, a steep triangle is excluded.
 
 use vtt_schemas::TriangleClass;
 
@@ -65,13 +67,11 @@ pub fn characterize(mesh: &mut TerrainMesh, rule: &SlopeRule) {
             continue;
         }
         let c = centroid(t);
-        let top = mesh
-            .corners(t)
-            .iter()
-            .map(|v| v[2])
-            .fold(f64::MIN, f64::max);
+        let z = mesh.corners(t).map(|v| v[2]);
+        let top = z.iter().copied().fold(f64::MIN, f64::max);
+        let bottom = z.iter().copied().fold(f64::MAX, f64::min);
         let kept = grid
-            .lowest_within(&usable, c[0], c[1], radius)
+            .highest_below(&usable, [c[0], c[1], bottom], radius)
             .is_some_and(|base| top - base <= band);
         classes.push(if kept {
             TriangleClass::KeptNearBase
@@ -101,16 +101,17 @@ impl Buckets {
         ((x / cell).floor() as i64, (y / cell).floor() as i64)
     }
 
-    /// Lowest z of the points within horizontal distance `r` of (x, y).
-    fn lowest_within(&self, points: &[[f64; 3]], x: f64, y: f64, r: f64) -> Option<f64> {
+    /// Highest z, at most `q`'s, of the points within horizontal distance `r` of `q`'s (x, y).
+    fn highest_below(&self, points: &[[f64; 3]], q: [f64; 3], r: f64) -> Option<f64> {
+        let [x, y, z] = q;
         let (kx, ky) = Self::key(x, y, self.cell);
         let mut best: Option<f64> = None;
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for &i in self.map.get(&(kx + dx, ky + dy)).into_iter().flatten() {
                     let p = points[i];
-                    if (p[0] - x).powi(2) + (p[1] - y).powi(2) <= r * r {
-                        best = Some(best.map_or(p[2], |b| b.min(p[2])));
+                    if p[2] <= z && (p[0] - x).powi(2) + (p[1] - y).powi(2) <= r * r {
+                        best = Some(best.map_or(p[2], |b| b.max(p[2])));
                     }
                 }
             }
@@ -171,6 +172,58 @@ mod tests {
                 TriangleClass::ExcludedSteep => assert!(steep && top > band - 1e-12),
             }
         }
+    }
+
+    /// A flat-topped hill (mesa): flat base at z = 0, 35 degree flanks, flat top at 1.5 m.
+    fn mesa() -> TerrainMesh {
+        let (n, res) = (81, 0.25);
+        let slope = 35f64.to_radians().tan();
+        let h: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (x, y) = ((k % n) as f64 * res - 10.0, (k / n) as f64 * res - 10.0);
+                let r = x.hypot(y);
+                ((6.0 - r) * slope).clamp(0.0, 1.5)
+            })
+            .collect();
+        TerrainMesh::from_heightmap(n, n, res, [-10.0, -10.0], &h).unwrap()
+    }
+
+    #[test]
+    fn on_a_flat_topped_hill_only_the_flank_foot_is_kept() {
+        let mut m = mesa();
+        characterize(&mut m, &RULE);
+        let band = RULE.keep_band_fraction * RULE.h;
+        // The usable ground at the foot: the flat, and the cells where the flank starts.
+        let centroid_z = |t: usize| m.corners(t).iter().map(|v| v[2]).sum::<f64>() / 3.0;
+        let foot = (0..m.triangles.len())
+            .filter(|&t| m.classes[t] == TriangleClass::Usable && centroid_z(t) < 0.75)
+            .map(centroid_z)
+            .fold(0.0, f64::max);
+        assert!(foot < 0.1, "{foot}");
+        let (mut kept_low, mut excluded_high) = (0, 0);
+        for t in 0..m.triangles.len() {
+            let c = m.corners(t);
+            let top = c.iter().map(|v| v[2]).fold(f64::MIN, f64::max);
+            if m.classes[t] == TriangleClass::KeptNearBase {
+                // Kept flank lies within the band above the base ground at the foot, never
+                // under the summit (z = 1.5).
+                assert!(top <= foot + band + 1e-9, "kept at top {top}");
+                kept_low += 1;
+            }
+            let bottom = c.iter().map(|v| v[2]).fold(f64::MAX, f64::min);
+            if m.incline(t) > 0.5f64.atan() && bottom > 1.5 - band {
+                assert_eq!(
+                    m.classes[t],
+                    TriangleClass::ExcludedSteep,
+                    "under the summit"
+                );
+                excluded_high += 1;
+            }
+        }
+        assert!(
+            kept_low > 0 && excluded_high > 0,
+            "{kept_low} {excluded_high}"
+        );
     }
 
     #[test]

@@ -6,7 +6,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct TerrainConfig {
-    /// `holes`, `spikes`, `hills`, `flat` or `ramp`; exclusive with `file`.
+    /// `holes`, `spikes`, `hills`, `flat`, `ramp`, `fbm`, `stairs`, `rubble`, `wall_gap` or
+    /// `trench`; exclusive with `file`.
     pub generator: Option<String>,
     /// Path of an `.obj`, `.stl`, `.asc` or `.png` terrain (relative to the graph file);
     /// exclusive with `generator`.
@@ -39,6 +40,30 @@ pub struct TerrainConfig {
     pub ramp_start_x: f64,
     /// `png`: height of the brightest pixel (65535), metres.
     pub z_scale: f64,
+    /// `fbm`: Hurst exponent, octave amplitude ~ wavelength^H (1 smooth, 0.5 rough).
+    pub fbm_hurst: f64,
+    /// `fbm`: incline of the steepest triangle, degrees.
+    pub fbm_max_slope_deg: f64,
+    /// `stairs`, `wall_gap`, `trench`: x where the feature starts, metres.
+    pub feature_x: f64,
+    /// `stairs`: height of one rise, metres.
+    pub stair_rise: f64,
+    /// `stairs`: length of one tread along x, metres.
+    pub stair_tread: f64,
+    /// `stairs`: rises up (and as many down).
+    pub stair_count: u32,
+    /// `rubble`: boxes and rocks (alternating).
+    pub rubble_count: u32,
+    /// `wall_gap`: wall height, metres.
+    pub wall_height: f64,
+    /// `wall_gap`: width of the gap, metres.
+    pub gap_width: f64,
+    /// `wall_gap`: y of the gap's centre, metres.
+    pub gap_y: f64,
+    /// `trench`: width along x, metres.
+    pub trench_width: f64,
+    /// `trench`: depth, metres.
+    pub trench_depth: f64,
 }
 
 impl Default for TerrainConfig {
@@ -60,6 +85,18 @@ impl Default for TerrainConfig {
             ramp_angle_deg: 20.0,
             ramp_start_x: 10.0,
             z_scale: 1.0,
+            fbm_hurst: 0.75,
+            fbm_max_slope_deg: 20.0,
+            feature_x: 12.0,
+            stair_rise: 0.25,
+            stair_tread: 2.5,
+            stair_count: 3,
+            rubble_count: 40,
+            wall_height: 1.5,
+            gap_width: 3.0,
+            gap_y: 4.0,
+            trench_width: 5.0,
+            trench_depth: 1.5,
         }
     }
 }
@@ -102,6 +139,11 @@ impl TerrainConfig {
         for (name, v) in [
             ("roughness", self.roughness),
             ("clear_radius", self.clear_radius),
+            ("stair_rise", self.stair_rise),
+            ("wall_height", self.wall_height),
+            ("gap_width", self.gap_width),
+            ("trench_width", self.trench_width),
+            ("trench_depth", self.trench_depth),
         ] {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("`{name}` must be >= 0, got {v}"));
@@ -109,6 +151,26 @@ impl TerrainConfig {
         }
         if !(0.0..=80.0).contains(&self.ramp_angle_deg) {
             return Err("`ramp_angle_deg` must be in [0, 80]".into());
+        }
+        if !(0.0..=60.0).contains(&self.fbm_max_slope_deg) {
+            return Err("`fbm_max_slope_deg` must be in [0, 60]".into());
+        }
+        if !(0.0..=2.0).contains(&self.fbm_hurst) {
+            return Err("`fbm_hurst` must be in [0, 2]".into());
+        }
+        if !(self.stair_tread.is_finite() && self.stair_tread > 0.01) {
+            return Err("`stair_tread` must be more than 0.01 m".into());
+        }
+        if self.stair_count > 1000 {
+            return Err("`stair_count` must be at most 1000".into());
+        }
+        if self.rubble_count > 100_000 {
+            return Err("`rubble_count` must be at most 100000".into());
+        }
+        for (name, v) in [("feature_x", self.feature_x), ("gap_y", self.gap_y)] {
+            if !v.is_finite() {
+                return Err(format!("`{name}` must be a finite number, got {v}"));
+            }
         }
         if !(0.0..=80.0).contains(&self.hill_max_incline_deg) {
             return Err("`hill_max_incline_deg` must be in [0, 80]".into());

@@ -11,6 +11,9 @@
 //! - `flat`: z = 0 plus rough ground; `ramp`: flat up to `ramp_start_x`, then a plane rising
 //!   along +x at `ramp_angle_deg` (no rough ground, so inclines are exact).
 //!
+//! The generators of ground that resembles real sites (`fbm`, `stairs`, `rubble`, `wall_gap`,
+//! `trench`) are in [`crate::suite`].
+//!
 //! Features are kept `clear_radius` (plus their own size) away from the given clear points
 //! (the plan's start and goal) so the robot can stand there.
 
@@ -18,14 +21,17 @@ use crate::rng::Rand;
 use crate::{TerrainConfig, TerrainError, TerrainMesh};
 
 /// Names accepted by `[terrain] generator`.
-pub const GENERATORS: [&str; 5] = ["holes", "spikes", "hills", "flat", "ramp"];
+/// The suite generators of [`crate::suite`] are accepted too.
+pub const GENERATORS: [&str; 10] = [
+    "holes", "spikes", "hills", "flat", "ramp", "fbm", "stairs", "rubble", "wall_gap", "trench",
+];
 
 /// Spacing of the rough-ground noise lattice, metres.
-const ROUGH_CELL_M: f64 = 1.0;
+pub(crate) const ROUGH_CELL_M: f64 = 1.0;
 /// Width of a hole's wall, metres.
 const HOLE_WALL_M: f64 = 0.35;
 /// Attempts to place one feature away from the clear points before it is dropped.
-const PLACEMENT_ATTEMPTS: usize = 64;
+pub(crate) const PLACEMENT_ATTEMPTS: usize = 64;
 
 #[derive(Debug, Clone, Copy)]
 enum Feature {
@@ -95,6 +101,9 @@ pub fn generate(cfg: &TerrainConfig, clear: &[[f64; 2]]) -> Result<TerrainMesh, 
         .generator
         .as_deref()
         .ok_or_else(|| TerrainError::Config("no `generator`".into()))?;
+    if crate::suite::SUITE.contains(&name) {
+        return crate::suite::generate(name, cfg, clear);
+    }
     let nx = (cfg.size_x / cfg.resolution).round() as usize + 1;
     let ny = (cfg.size_y / cfg.resolution).round() as usize + 1;
     let mut rng = Rand::new(cfg.seed);
@@ -102,7 +111,7 @@ pub fn generate(cfg: &TerrainConfig, clear: &[[f64; 2]]) -> Result<TerrainMesh, 
     let rough = if matches!(name, "ramp") {
         None
     } else {
-        Some(RoughGround::new(cfg, &mut rng))
+        Some(RoughGround::new(cfg, ROUGH_CELL_M, cfg.roughness, &mut rng))
     };
     let ramp_slope = cfg.ramp_angle_deg.to_radians().tan();
     let mut heights = Vec::with_capacity(nx * ny);
@@ -200,24 +209,26 @@ fn place_features(
     out
 }
 
-/// Smooth value noise: random heights on a lattice, blended with a smoothstep.
-struct RoughGround {
+/// Smooth value noise: random heights in [-amplitude, amplitude] on a lattice of spacing
+/// `cell` metres, blended with a smoothstep.
+pub(crate) struct RoughGround {
     nx: usize,
+    cell: f64,
     values: Vec<f64>,
 }
 
 impl RoughGround {
-    fn new(cfg: &TerrainConfig, rng: &mut Rand) -> Self {
-        let nx = (cfg.size_x / ROUGH_CELL_M).ceil() as usize + 2;
-        let ny = (cfg.size_y / ROUGH_CELL_M).ceil() as usize + 2;
+    pub(crate) fn new(cfg: &TerrainConfig, cell: f64, amplitude: f64, rng: &mut Rand) -> Self {
+        let nx = (cfg.size_x / cell).ceil() as usize + 2;
+        let ny = (cfg.size_y / cell).ceil() as usize + 2;
         let values = (0..nx * ny)
-            .map(|_| rng.range(-1.0, 1.0) * cfg.roughness)
+            .map(|_| rng.range(-1.0, 1.0) * amplitude)
             .collect();
-        Self { nx, values }
+        Self { nx, cell, values }
     }
 
-    fn at(&self, x: f64, y: f64) -> f64 {
-        let (fx, fy) = (x / ROUGH_CELL_M, y / ROUGH_CELL_M);
+    pub(crate) fn at(&self, x: f64, y: f64) -> f64 {
+        let (fx, fy) = (x / self.cell, y / self.cell);
         let (i, j) = (fx.floor() as usize, fy.floor() as usize);
         let s = |t: f64| t * t * (3.0 - 2.0 * t);
         let (u, v) = (s(fx - i as f64), s(fy - j as f64));

@@ -2,7 +2,8 @@
 //!
 //! - [`config::TerrainConfig`] is the graph's `[terrain]` section.
 //! - [`generate`] builds the paper's three environments (holes, spikes, hills) and `flat` and
-//!   `ramp` from a seed; [`load`] reads OBJ, STL, ESRI ASCII grids and 16-bit PNG heightmaps.
+//!   `ramp` from a seed, [`suite`] ground like users bring (fBm landscapes, stairs, rubble, a
+//!   wall with a gap, a trench); [`load`] reads OBJ, STL, ESRI ASCII grids and 16-bit PNG heightmaps.
 //! - [`classify`] marks each triangle usable, excluded-steep or kept-near-base (paper
 //!   Sec. III-B, Fig. 4).
 //! - [`mesh::TerrainMesh`] holds the result; [`query::TerrainQuery`] answers height, normal and
@@ -20,6 +21,7 @@ pub mod mesh;
 pub mod plugin;
 pub mod query;
 mod rng;
+pub mod suite;
 
 pub use config::TerrainConfig;
 pub use error::TerrainError;

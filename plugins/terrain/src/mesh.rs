@@ -101,6 +101,16 @@ impl TerrainMesh {
         origin: [f64; 2],
         heights: &[f64],
     ) -> Result<Self, TerrainError> {
+        let xs: Vec<f64> = (0..nx).map(|i| origin[0] + i as f64 * res).collect();
+        let ys: Vec<f64> = (0..ny).map(|j| origin[1] + j as f64 * res).collect();
+        Self::from_grid(&xs, &ys, heights)
+    }
+
+    /// A mesh over a rectilinear grid (increasing `xs` and `ys`, metres): `heights[j * nx + i]`
+    /// is z at (xs[i], ys[j]). Each cell becomes two triangles. Two grid lines a millimetre
+    /// apart make a near-vertical step (a stair riser, a wall) that is still a heightfield.
+    pub fn from_grid(xs: &[f64], ys: &[f64], heights: &[f64]) -> Result<Self, TerrainError> {
+        let (nx, ny) = (xs.len(), ys.len());
         if nx < 2 || ny < 2 || heights.len() != nx * ny {
             return Err(TerrainError::Mesh(format!(
                 "a heightmap needs at least 2 x 2 samples and nx * ny heights (nx {nx}, ny {ny}, {} heights)",
@@ -113,13 +123,9 @@ impl TerrainMesh {
             )));
         }
         let mut vertices = Vec::with_capacity(nx * ny);
-        for j in 0..ny {
-            for i in 0..nx {
-                vertices.push([
-                    origin[0] + i as f64 * res,
-                    origin[1] + j as f64 * res,
-                    heights[j * nx + i],
-                ]);
+        for (j, &y) in ys.iter().enumerate() {
+            for (i, &x) in xs.iter().enumerate() {
+                vertices.push([x, y, heights[j * nx + i]]);
             }
         }
         let mut triangles = Vec::with_capacity((nx - 1) * (ny - 1) * 2);

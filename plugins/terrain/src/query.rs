@@ -1,8 +1,10 @@
 //! Geometric questions about a terrain, answered with a parry3d TriMesh and its BVH.
 
-use parry3d::math::Vector;
-use parry3d::query::{Ray, RayCast};
-use parry3d::shape::TriMesh;
+use glam::DVec3;
+use parry3d::math::{Pose, Vector};
+use parry3d::query::{closest_points, ClosestPoints, Ray, RayCast};
+use parry3d::shape::{Segment, TriMesh};
+use vtt_robot::constraints::{golden_min, Clearance};
 use vtt_schemas::TriangleClass;
 
 use crate::{TerrainError, TerrainMesh};
@@ -95,16 +97,221 @@ impl TerrainQuery {
     }
 }
 
+/// Most surface crossings followed along one segment.
+const MAX_CROSSINGS: usize = 16;
+/// Distance from the terrain within which a clear segment's distance is exact, metres.
+pub const EXACT_WITHIN_M: f64 = 0.2;
+/// Samples of the vertical height of a segment farther than [`EXACT_WITHIN_M`].
+const FAR_SAMPLES: usize = 9;
+/// Precision of the deepest point along a segment, as a fraction of its length.
+const GOLDEN_TOLERANCE: f64 = 1e-4;
+
+fn vector(p: DVec3) -> Vector {
+    Vector::new(p.x, p.y, p.z)
+}
+
+fn dvec(v: Vector) -> DVec3 {
+    DVec3::new(v.x, v.y, v.z)
+}
+
+impl TerrainQuery {
+    /// Normal distance of `q` from the surface under it (height x n_z, exact on the facet
+    /// below) and that facet's normal; `None` outside.
+    fn normal_height(&self, q: DVec3) -> Option<(f64, DVec3)> {
+        let s = self.surface_at(q.x, q.y)?;
+        let n = DVec3::from_array(s.normal);
+        Some(((q.z - s.p[2]) * n.z, n))
+    }
+
+    /// Segment parameters in (0, 1) where `a`-`b` crosses the surface, in order.
+    fn crossings(&self, a: DVec3, b: DVec3) -> Vec<f64> {
+        let d = b - a;
+        let mut out = Vec::new();
+        let mut from = 0.0;
+        while out.len() < MAX_CROSSINGS {
+            let ray = Ray::new(vector(a + d * from), vector(d));
+            match self.shape.cast_local_ray(&ray, 1.0 - from, false) {
+                Some(t) if from + t < 1.0 => {
+                    out.push(from + t);
+                    from += t + 1e-9;
+                }
+                _ => break,
+            }
+        }
+        out
+    }
+
+    /// The distance of a segment that lies wholly above the surface, with the unit normal
+    /// from the terrain's closest point to the segment's: exact (parry3d's closest points)
+    /// within [`EXACT_WITHIN_M`] of the terrain; beyond it, the smallest vertical height at
+    /// [`FAR_SAMPLES`] points, which is at least the true distance and so also beyond it.
+    fn clear_distance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
+        let seg = Segment::new(vector(a), vector(b));
+        let id = Pose::identity();
+        match closest_points(&id, &self.shape, &id, &seg, EXACT_WITHIN_M).ok()? {
+            ClosestPoints::WithinMargin(on_terrain, on_segment) => {
+                let (pt, ps) = (dvec(on_terrain), dvec(on_segment));
+                let gap = ps - pt;
+                let len2 = (b - a).length_squared().max(1e-24);
+                let s = ((ps - a).dot(b - a) / len2).clamp(0.0, 1.0);
+                let normal = if gap.length() > 1e-12 {
+                    gap.normalize()
+                } else {
+                    self.normal_height(ps)?.1
+                };
+                Some(Clearance {
+                    distance: gap.length(),
+                    normal,
+                    s,
+                })
+            }
+            ClosestPoints::Disjoint => self.lowest_sample(a, b),
+            ClosestPoints::Intersecting => None,
+        }
+    }
+}
+
+impl TerrainQuery {
+    /// The lowest vertical height of `a`-`b` at [`FAR_SAMPLES`] points, with its gradient.
+    fn lowest_sample(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
+        let mut best: Option<Clearance> = None;
+        for k in 0..FAR_SAMPLES {
+            let s = k as f64 / (FAR_SAMPLES - 1) as f64;
+            let q = a.lerp(b, s);
+            let surf = self.surface_at(q.x, q.y)?;
+            let n = DVec3::from_array(surf.normal);
+            let nz = n.z.max(1e-6);
+            let distance = q.z - surf.p[2];
+            if best.is_none_or(|c| distance < c.distance) {
+                best = Some(Clearance {
+                    distance,
+                    normal: DVec3::new(n.x / nz, n.y / nz, 1.0),
+                    s,
+                });
+            }
+        }
+        best
+    }
+}
+
 impl vtt_robot::constraints::Ground for TerrainQuery {
-    fn surface(&self, x: f64, y: f64) -> Option<(f64, glam::DVec3)> {
+    fn surface(&self, x: f64, y: f64) -> Option<(f64, DVec3)> {
         self.surface_at(x, y)
-            .map(|s| (s.p[2], glam::DVec3::from_array(s.normal)))
+            .map(|s| (s.p[2], DVec3::from_array(s.normal)))
+    }
+
+    /// Exact on the mesh: a segment that never crosses the surface and starts above it gets
+    /// parry's closest points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height
+    /// that is farther too); otherwise the surface crossings (ray casts along it) split it
+    /// into pieces, and the deepest point of each piece below the surface is found by
+    /// golden-section search on the normal distance to the facet under it (to 1e-4 of the
+    /// length; the depth is piecewise linear along the segment, so this is within a few
+    /// tenths of a millimetre of exact).
+    fn segment_clearance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
+        let (ha, _) = self.normal_height(a)?;
+        self.normal_height(b)?;
+        let cuts = self.crossings(a, b);
+        if cuts.is_empty() && ha >= 0.0 {
+            if let Some(c) = self.clear_distance(a, b) {
+                return Some(c);
+            }
+        }
+        let at = |s: f64| self.normal_height(a.lerp(b, s));
+        let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);
+        let bounds: Vec<f64> = std::iter::once(0.0)
+            .chain(cuts.iter().copied())
+            .chain(std::iter::once(1.0))
+            .collect();
+        let mut best: Option<Clearance> = None;
+        for w in bounds.windows(2) {
+            if depth(0.5 * (w[0] + w[1])) >= 0.0 {
+                continue;
+            }
+            let s = golden_min(&depth, w[0], w[1], GOLDEN_TOLERANCE);
+            let (distance, normal) = at(s)?;
+            if best.is_none_or(|c| distance < c.distance) {
+                best = Some(Clearance {
+                    distance,
+                    normal,
+                    s,
+                });
+            }
+        }
+        // Only touching: the clearance is zero where it first meets the surface.
+        if best.is_none() {
+            let s = cuts.first().copied().unwrap_or(0.0);
+            best = Some(Clearance {
+                distance: 0.0,
+                normal: at(s)?.1,
+                s,
+            });
+        }
+        best
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use vtt_robot::constraints::Ground;
+
+    /// A cone 1 m high with a 0.5 m base radius at (2, 2) on flat ground, 5 cm grid.
+    fn spike() -> TerrainQuery {
+        let (n, res) = (81, 0.05);
+        let h: Vec<f64> = (0..n * n)
+            .map(|k| {
+                let (x, y) = ((k % n) as f64 * res - 2.0, (k / n) as f64 * res - 2.0);
+                (1.0 - x.hypot(y) / 0.5).max(0.0)
+            })
+            .collect();
+        TerrainQuery::new(TerrainMesh::from_heightmap(n, n, res, [0.0, 0.0], &h).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_spike_tip_between_samples_is_found() {
+        let t = spike();
+        // A member 0.9 m up over the tip: the tip pierces it by 0.1 m over 0.1 m of its
+        // length, between two of 7 samples 0.225 m apart. The axis point under the tip is
+        // 0.1 m below it vertically and 0.1 cos(63.4 deg) = 0.045 m from the 63 degree flanks.
+        let (a, b) = (DVec3::new(1.1, 2.0, 0.9), DVec3::new(2.9, 2.0, 0.9));
+        let c = t.segment_clearance(a, b).unwrap();
+        assert!(c.distance < -0.025 && c.distance > -0.05, "{c:?}");
+        assert!((a.lerp(b, c.s).x - 2.0).abs() < 0.1, "{c:?}");
+        // Raised to 1.2 m, it clears the tip by 0.2 m straight above it.
+        let up = DVec3::Z * 0.3;
+        let c = t.segment_clearance(a + up, b + up).unwrap();
+        assert!((c.distance - 0.2).abs() < 1e-3, "{c:?}");
+        assert!(c.normal.z > 0.99 && (c.s - 0.5).abs() < 0.05, "{c:?}");
+    }
+
+    #[test]
+    fn clearance_on_a_slope_is_normal_distance_and_its_gradient_is_the_normal() {
+        // z = 0.5 x: a member 1 m above it vertically is cos(atan 0.5) = 0.894 m away.
+        let n = 9;
+        let h: Vec<f64> = (0..n * n).map(|k| 0.5 * (k % n) as f64).collect();
+        let t = TerrainQuery::new(TerrainMesh::from_heightmap(n, n, 1.0, [0.0, 0.0], &h).unwrap())
+            .unwrap();
+        let lift = |x: f64| DVec3::new(x, 4.0, 0.5 * x + 1.0);
+        let rising = (lift(2.0), lift(5.0) + DVec3::Z * 0.3);
+        for (a, b) in [rising, (lift(3.0) - DVec3::Z * 1.5, lift(5.0))] {
+            let c = t.segment_clearance(a, b).unwrap();
+            // Finite differences of the distance in each coordinate of the point at s.
+            let f = |da: DVec3, db: DVec3| t.segment_clearance(a + da, b + db).unwrap().distance;
+            for k in 0..3 {
+                let e = DVec3::from_array(std::array::from_fn(|i| if i == k { 1e-6 } else { 0.0 }));
+                let fd_a = (f(e, DVec3::ZERO) - f(-e, DVec3::ZERO)) / 2e-6;
+                let fd_b = (f(DVec3::ZERO, e) - f(DVec3::ZERO, -e)) / 2e-6;
+                assert!(
+                    (fd_a - c.normal[k] * (1.0 - c.s)).abs() < 1e-3,
+                    "{k}: {fd_a} {c:?}"
+                );
+                assert!((fd_b - c.normal[k] * c.s).abs() < 1e-3, "{k}: {fd_b} {c:?}");
+            }
+        }
+        let c = t.segment_clearance(rising.0, rising.1).unwrap();
+        assert!((c.distance - 1.0 / 1.25f64.sqrt()).abs() < 1e-9, "{c:?}");
+    }
 
     #[test]
     fn surface_of_a_plane_is_exact() {
