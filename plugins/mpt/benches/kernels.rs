@@ -36,6 +36,7 @@ fn kernels(c: &mut Criterion) {
             },
             &mut solver,
             0.25,
+            vtt_planner::expand::Adapt::default_for(&robot, &cons),
         );
         let p = plan(
             &mut ex,

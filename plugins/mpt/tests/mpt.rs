@@ -56,6 +56,7 @@ fn plan_sequence(
         },
         statics,
         0.25,
+        vtt_planner::expand::Adapt::default_for(robot, cons),
     );
     let p = plan(
         &mut ex,

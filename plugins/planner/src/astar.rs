@@ -2,7 +2,9 @@
 //!
 //! A successor of a polygon rolls over one of its edges (not the one toward its parent) onto
 //! the FootGen foot moved by each of a few distortion offsets: none, toward the goal, and
-//! sideways either way, each `distortion_margin` long. Cost g is the number of steps;
+//! sideways either way, each `distortion_margin` long; when no offset at L_nom gives a new
+//! polygon, the other reaches of FootGen are tried in turn. The search is exhausted when the
+//! open list runs empty. Cost g is the number of steps;
 //! the heuristic is the remaining ground distance from the polygon's centroid to the goal
 //! divided by the nominal step length L_nom / sqrt(3) (the distance between the centroids of
 //! two adjacent nominal faces), scaled by `heuristic_weight` (1 keeps it admissible on flat
@@ -14,7 +16,7 @@ use std::collections::BinaryHeap;
 
 use glam::DVec2;
 
-use crate::expand::{extract_sequence, Expander};
+use crate::expand::{extract_sequence, Candidate, Expander};
 use crate::{Plan, PlanError, Polygon};
 
 /// A* parameters.
@@ -98,44 +100,66 @@ pub fn plan(
             });
         }
         if iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds {
-            break;
+            let t = ex.elapsed();
+            return Err(PlanError::unreached(false, &tree, goal, iterations, t));
         }
         if stop() {
             return Err(PlanError::Stopped);
         }
         iterations += 1;
         for c in ex.candidates(&cur) {
-            let to_goal = (goal - c.foot.truncate()).normalize_or_zero();
-            let side = to_goal.perp();
-            let d = params.distortion_margin;
-            for off in [DVec2::ZERO, to_goal * d, side * d, -side * d] {
-                let target = c.foot.truncate() + off;
-                let Some(foot) = ex.distort(c.foot, target, d) else {
-                    continue;
-                };
-                if let Ok(p) = ex.make(&cur, c.edge, foot, c.node, tree.len() as u32)? {
-                    ex.record(&p);
-                    on_add(&p);
-                    order += 1;
-                    open.push(Entry {
-                        f: (e.g + 1) as f64 + h(&p),
-                        order,
-                        id: p.id,
-                        g: e.g + 1,
-                    });
-                    tree.push(p);
-                }
+            for p in successors(ex, &cur, c, goal, params.distortion_margin, tree.len())? {
+                on_add(&p);
+                order += 1;
+                open.push(Entry {
+                    f: (e.g + 1) as f64 + h(&p),
+                    order,
+                    id: p.id,
+                    g: e.g + 1,
+                });
+                tree.push(p);
             }
         }
     }
-    let nearest_m = tree
-        .iter()
-        .map(|p| p.centroid().truncate().distance(goal))
-        .fold(f64::INFINITY, f64::min);
-    Err(PlanError::Budget {
+    Err(PlanError::unreached(
+        true,
+        &tree,
+        goal,
         iterations,
-        seconds: ex.elapsed(),
-        tree: tree.len(),
-        nearest_m,
-    })
+        ex.elapsed(),
+    ))
+}
+
+/// The new polygons rolling from `cur` over the edge of `c`: the four offsets at each reach
+/// in turn, stopping at the first reach that gives one. Ids count up from `next_id`.
+fn successors(
+    ex: &mut Expander,
+    cur: &Polygon,
+    mut c: Candidate,
+    goal: DVec2,
+    d: f64,
+    next_id: usize,
+) -> Result<Vec<Polygon>, PlanError> {
+    let mut out = Vec::new();
+    for r in 0..ex.adapt.reaches.len() {
+        let Some(foot) = ex.reach_foot(&mut c, cur, r) else {
+            continue;
+        };
+        let to_goal = (goal - foot.truncate()).normalize_or_zero();
+        let side = to_goal.perp();
+        for off in [DVec2::ZERO, to_goal * d, side * d, -side * d] {
+            let Some(f) = ex.distort(foot, foot.truncate() + off, d) else {
+                continue;
+            };
+            let id = (next_id + out.len()) as u32;
+            if let Ok(p) = ex.make(cur, c.edge, f, c.node, id)? {
+                ex.record(&p);
+                out.push(p);
+            }
+        }
+        if !out.is_empty() {
+            break;
+        }
+    }
+    Ok(out)
 }

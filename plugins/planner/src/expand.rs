@@ -1,30 +1,88 @@
-//! What both planners share: the start polygon, FootGen over a polygon's edges, and
-//! MakePolygon + FindPose + ConsViolation for one new foot.
+//! What both planners share: FootGen over a polygon's edges (at L_nom first, then at the
+//! other reaches of [`Adapt`]), the finite list of variants of each candidate foot, and
+//! MakePolygon + FindPose + ConsViolation for one new foot. The start and goal polygons are
+//! searched in [`crate::stand`].
 
 use std::collections::HashMap;
 use std::time::Instant;
 
 use glam::{DVec2, DVec3};
 use vtt_robot::constraints::StaticsOracle;
-use vtt_schemas::TriangleClass;
 
-use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node, start_feet};
-use crate::validity::describe;
+use crate::fit::fit_margins;
+use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
 use crate::{PlanError, Polygon, Validity};
 
-/// A foot FootGen found for one edge of one polygon.
+/// Distortion directions of a candidate's variants besides no distortion: this many, evenly
+/// spaced, the first pointing away from the rolled edge.
+pub const OFFSET_DIRECTIONS: usize = 6;
+/// Variants of one reach: no distortion, then each direction.
+const VARIANTS_PER_REACH: usize = OFFSET_DIRECTIONS + 1;
+
+/// How polygons adapt to the ground (the planners' `adaptive`, `reach_step`, `reach_count`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Adapt {
+    /// Off: the paper's FootGen at L_nom only and FindPose to L_nom only, one start pose.
+    pub enabled: bool,
+    /// FootGen reaches tried, metres: L_nom first, then L_nom -/+ k step.
+    pub reaches: Vec<f64>,
+}
+
+/// Default spacing of the reaches besides L_nom, metres (`reach_step`).
+pub const DEFAULT_REACH_STEP: f64 = 0.3;
+/// Default number of reaches on each side of L_nom (`reach_count`).
+pub const DEFAULT_REACH_COUNT: u32 = 2;
+
+impl Adapt {
+    /// Adaptation on with the default reaches, for `robot` within `cons`.
+    pub fn default_for(robot: &vtt_robot::Robot, cons: &vtt_robot::ConstraintsConfig) -> Self {
+        let l = robot.config.l_nom;
+        Self::new(
+            true,
+            l,
+            DEFAULT_REACH_STEP,
+            DEFAULT_REACH_COUNT,
+            cons.l_min,
+            cons.l_max,
+        )
+    }
+
+    /// Reaches L_nom, L_nom - step, L_nom + step, ... (`count` each side) kept 0.05 m inside
+    /// [l_min, l_max]; just L_nom when `enabled` is false.
+    pub fn new(enabled: bool, l_nom: f64, step: f64, count: u32, l_min: f64, l_max: f64) -> Self {
+        let mut reaches = vec![l_nom];
+        if enabled {
+            for k in 1..=count {
+                for sign in [-1.0, 1.0] {
+                    let r = l_nom + sign * step * k as f64;
+                    if r >= l_min + 0.05 && r <= l_max - 0.05 {
+                        reaches.push(r);
+                    }
+                }
+            }
+        }
+        Self { enabled, reaches }
+    }
+}
+
+/// A foot FootGen found for one edge of one polygon, with the finite list of variants still
+/// to try there (every reach, each undistorted and distorted in every direction).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Candidate {
     /// Polygon it grows from.
     pub parent: u32,
     /// Edge of the parent it rolls over.
     pub edge: usize,
-    /// The foot at L_nom from both edge feet.
+    /// The foot at the first reach that meets the terrain (L_nom where it does).
     pub foot: DVec3,
     /// The node that lands on it.
     pub node: usize,
-    /// Failed attempts so far.
+    /// Distortions toward objective points tried so far (PRT).
     pub attempts: u32,
+    /// Next variant: reach index * (1 + [`OFFSET_DIRECTIONS`]) + offset index.
+    pub next_variant: usize,
+    /// FootGen foot per reach, `None` until computed.
+    reach_feet: Vec<Option<Option<DVec3>>>,
 }
 
 /// Why one expansion produced no polygon (counted, not fatal).
@@ -48,6 +106,8 @@ pub struct Expander<'a> {
     pub statics_calls: u64,
     /// Polygons whose centroids lie closer than this to an existing one are duplicates, m.
     pub duplicate_radius: f64,
+    /// How polygons adapt to the ground.
+    pub adapt: Adapt,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
     started: Instant,
 }
@@ -58,12 +118,14 @@ impl<'a> Expander<'a> {
         validity: Validity<'a>,
         statics: &'a mut dyn StaticsOracle,
         duplicate_radius: f64,
+        adapt: Adapt,
     ) -> Self {
         Self {
             validity,
             statics,
             statics_calls: 0,
             duplicate_radius: duplicate_radius.max(1e-6),
+            adapt,
             cells: HashMap::new(),
             started: Instant::now(),
         }
@@ -98,56 +160,79 @@ impl<'a> Expander<'a> {
         self.cells.entry(key).or_default().push(c);
     }
 
-    /// Checks the goal and builds the start polygon: the nominal pose around `start`.
-    pub fn start(&mut self, start: DVec2, goal: DVec2) -> Result<Polygon, PlanError> {
-        let t = self.validity.terrain;
-        match t.surface_at(goal.x, goal.y) {
-            None => return Err(PlanError::GoalOutside(goal.to_array())),
-            Some(s) if s.class == TriangleClass::ExcludedSteep => {
-                return Err(PlanError::GoalExcluded(goal.to_array()))
-            }
-            _ => {}
+    /// FindPose: the pose fitted to L_nom, then (when adapting) moved until the geometric
+    /// margins the free nodes can change are positive.
+    pub fn pose_on(&self, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DVec3> {
+        let v = &self.validity;
+        let pose = find_pose(v.robot, feet, nodes);
+        if self.adapt.enabled {
+            fit_margins(v.robot, v.cons, v.terrain, &pose, nodes)
+        } else {
+            pose
         }
-        let robot = self.validity.robot;
-        let (feet, nodes) =
-            start_feet(robot, t, start, goal).ok_or(PlanError::StartOutside(start.to_array()))?;
-        let pose = find_pose(robot, &feet, &nodes);
-        let (v, asked) = self.validity.violations(&pose, &nodes, self.statics)?;
-        self.statics_calls += asked as u64;
-        if !v.is_empty() {
-            return Err(PlanError::StartInfeasible(describe(&v)));
-        }
-        let p = Polygon {
-            id: 0,
-            parent: None,
-            feet,
-            nodes,
-            parent_edge: None,
-            pose,
-        };
-        self.record(&p);
-        Ok(p)
     }
 
     /// FootGen: the candidate feet of every edge of `p` except the one toward its parent.
     pub fn candidates(&self, p: &Polygon) -> Vec<Candidate> {
-        let l = self.validity.robot.config.l_nom;
         (0..3)
             .filter(|&k| Some(k) != p.parent_edge)
             .filter_map(|k| {
                 let (a, b, c) = (k, (k + 1) % 3, (k + 2) % 3);
                 let node = rolling_node(self.validity.robot, p.nodes[a], p.nodes[b], p.nodes[c])?;
-                let foot =
-                    foot_candidate(self.validity.terrain, p.feet[a], p.feet[b], p.feet[c], l)?;
-                Some(Candidate {
+                let mut cand = Candidate {
                     parent: p.id,
                     edge: k,
-                    foot,
+                    foot: DVec3::ZERO,
                     node,
                     attempts: 0,
-                })
+                    next_variant: 0,
+                    reach_feet: vec![None; self.adapt.reaches.len()],
+                };
+                cand.foot =
+                    (0..self.adapt.reaches.len()).find_map(|r| self.reach_foot(&mut cand, p, r))?;
+                Some(cand)
             })
             .collect()
+    }
+
+    /// The FootGen foot of `c` at reach index `r` (computed once).
+    pub fn reach_foot(&self, c: &mut Candidate, parent: &Polygon, r: usize) -> Option<DVec3> {
+        if c.reach_feet[r].is_none() {
+            let (a, b, o) = (c.edge, (c.edge + 1) % 3, (c.edge + 2) % 3);
+            let f = &parent.feet;
+            let l = self.adapt.reaches[r];
+            c.reach_feet[r] = Some(foot_candidate(self.validity.terrain, f[a], f[b], f[o], l));
+        }
+        c.reach_feet[r].flatten()
+    }
+
+    /// The next untried variant of `c` that lands on standable ground, or `None` when every
+    /// variant has been tried. Offsets are `margin` long.
+    pub fn next_variant(&self, c: &mut Candidate, parent: &Polygon, margin: f64) -> Option<DVec3> {
+        let total = self.adapt.reaches.len() * VARIANTS_PER_REACH;
+        while c.next_variant < total {
+            let (r, o) = (
+                c.next_variant / VARIANTS_PER_REACH,
+                c.next_variant % VARIANTS_PER_REACH,
+            );
+            c.next_variant += 1;
+            let Some(foot) = self.reach_foot(c, parent, r) else {
+                c.next_variant = (r + 1) * VARIANTS_PER_REACH;
+                continue;
+            };
+            let target = if o == 0 {
+                foot.truncate()
+            } else {
+                let (a, b) = (parent.feet[c.edge], parent.feet[(c.edge + 1) % 3]);
+                let out = (foot - (a + b) / 2.0).truncate().normalize_or_zero();
+                let turn = std::f64::consts::TAU * (o - 1) as f64 / OFFSET_DIRECTIONS as f64;
+                foot.truncate() + DVec2::from_angle(turn).rotate(out) * margin
+            };
+            if let Some(f) = self.distort(foot, target, margin) {
+                return Some(f);
+            }
+        }
+        None
     }
 
     /// `foot` moved `margin` metres toward `target` in the ground plane and put back on the
@@ -188,7 +273,7 @@ impl<'a> Expander<'a> {
         if self.is_duplicate(centroid) {
             return Ok(Err(Rejection::Duplicate));
         }
-        let pose = find_pose(self.validity.robot, &feet, &nodes);
+        let pose = self.pose_on(&feet, &nodes);
         let (v, asked) = self.validity.violations(&pose, &nodes, self.statics)?;
         self.statics_calls += asked as u64;
         if !v.is_empty() {

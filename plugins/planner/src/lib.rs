@@ -1,7 +1,10 @@
 //! Support polygon planners for the truss robot.
 //!
 //! - [`polygon`]: Polygons (three feet, their nodes, a nominal pose), FootGen (the foot reached
-//!   by rolling over an edge) and FindPose (paper Sec. III-C).
+//!   by rolling over an edge) and FindPose (paper Sec. III-C); [`fit`] FindPose's second stage
+//!   on curved ground.
+//! - [`expand`]: what both searches share: candidates at several reaches and their variants;
+//!   [`stand`]: the start polygon and the goal test as searches.
 //! - [`validity`]: ConsViolation, every constraint of the robot model plus statics.
 //! - [`prt`]: the Polygon-based Random Tree search (paper Algorithm 1).
 //! - [`astar`]: a deterministic best-first search over the same successors, as a baseline.
@@ -9,9 +12,11 @@
 
 pub mod astar;
 pub mod expand;
+pub mod fit;
 pub mod plugin;
 pub mod polygon;
 pub mod prt;
+pub mod stand;
 pub mod validity;
 
 pub use polygon::Polygon;
@@ -31,11 +36,26 @@ pub enum PlanError {
     /// The start is not above the terrain.
     #[error("the start {0:?} is outside the terrain")]
     StartOutside([f64; 2]),
-    /// The nominal pose around the start violates constraints.
+    /// No polygon around the start stands (the best try in the message).
     #[error("the start pose cannot stand: {0}")]
     StartInfeasible(String),
-    /// The budget ran out before a polygon contained the goal.
-    #[error("no polygon reached the goal within the budget ({iterations} iterations, {seconds:.2} s, tree of {tree} polygons; nearest polygon {nearest_m:.2} m from the goal)")]
+    /// No polygon around the goal stands (the best try in the message).
+    #[error("no pose containing the goal can stand: {0}")]
+    GoalInfeasible(String),
+    /// Every successor of every polygon in the tree was tried and none contains the goal.
+    #[error("exhausted: every polygon reachable from the start was tried ({tree} polygons, nearest {nearest_m:.2} m from the goal; {iterations} iterations, {seconds:.2} s)")]
+    Exhausted {
+        /// Iterations run.
+        iterations: u64,
+        /// Seconds spent.
+        seconds: f64,
+        /// Polygons in the tree.
+        tree: usize,
+        /// Distance from the goal to the nearest polygon centroid, metres.
+        nearest_m: f64,
+    },
+    /// The budget (iterations or seconds) ran out before a polygon contained the goal.
+    #[error("budget spent: no polygon reached the goal within the budget ({iterations} iterations, {seconds:.2} s, tree of {tree} polygons; nearest polygon {nearest_m:.2} m from the goal)")]
     Budget {
         /// Iterations run.
         iterations: u64,
@@ -65,6 +85,39 @@ pub struct Plan {
     pub iterations: u64,
     /// Statics questions asked.
     pub statics_calls: u64,
+}
+
+impl PlanError {
+    /// The end of a search that did not reach `goal`: [`PlanError::Exhausted`] when every
+    /// successor was tried, else [`PlanError::Budget`].
+    pub fn unreached(
+        exhausted: bool,
+        tree: &[Polygon],
+        goal: glam::DVec2,
+        iterations: u64,
+        seconds: f64,
+    ) -> Self {
+        let nearest_m = tree
+            .iter()
+            .map(|p| p.centroid().truncate().distance(goal))
+            .fold(f64::INFINITY, f64::min);
+        let tree = tree.len();
+        if exhausted {
+            PlanError::Exhausted {
+                iterations,
+                seconds,
+                tree,
+                nearest_m,
+            }
+        } else {
+            PlanError::Budget {
+                iterations,
+                seconds,
+                tree,
+                nearest_m,
+            }
+        }
+    }
 }
 
 impl Plan {

@@ -14,7 +14,7 @@ use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
 use vtt_terrain::TerrainQuery;
 
 use crate::astar::AstarParams;
-use crate::expand::Expander;
+use crate::expand::{Adapt, Expander};
 use crate::prt::PrtParams;
 use crate::{Plan, Polygon, Validity};
 
@@ -64,6 +64,25 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
             1.0,
             "largest friction ratio |f|/(mu N) a polygon's nominal pose may use; the rest is kept for the rolling step into it",
         ),
+        ParamDecl::bool(
+            "adaptive",
+            true,
+            "polygons adapt to the ground: FootGen tries other reaches, FindPose moves the free nodes off violated margins, start and goal polygons are searched; false keeps the paper's L_nom-only behaviour",
+        ),
+        ParamDecl::float(
+            "reach_step",
+            crate::expand::DEFAULT_REACH_STEP,
+            0.01,
+            2.0,
+            "spacing of the FootGen reaches tried besides L_nom, m",
+        ),
+        ParamDecl::int(
+            "reach_count",
+            crate::expand::DEFAULT_REACH_COUNT as i64,
+            0,
+            10,
+            "reaches tried on each side of L_nom (L_nom -/+ k reach_step, inside [l_min, l_max])",
+        ),
         ParamDecl::float(
             "statics_timeout_s",
             5.0,
@@ -89,7 +108,7 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
                     3,
                     1,
                     1000,
-                    "failures after which a candidate foot is pruned",
+                    "distortions toward objective points a candidate foot gets before its fixed variants (other reaches and directions)",
                 ),
             ],
         ),
@@ -155,6 +174,22 @@ pub fn astar_params(p: &Params) -> Result<AstarParams, vtt_node::SdkError> {
     })
 }
 
+/// How polygons adapt, from a planner's parameter map and the graph's robot and limits.
+pub fn adapt_params(
+    p: &Params,
+    robot: &RobotConfig,
+    cons: &ConstraintsConfig,
+) -> Result<Adapt, vtt_node::SdkError> {
+    Ok(Adapt::new(
+        param_from(p, "adaptive")?,
+        robot.l_nom,
+        param_from(p, "reach_step")?,
+        param_from(p, "reach_count")?,
+        cons.l_min,
+        cons.l_max,
+    ))
+}
+
 /// The wire form of a polygon; `sequence` = (index in S, length of S, tree size, planner
 /// seconds) for the polygons of S.
 pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> SupportPolygon {
@@ -186,7 +221,8 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
     let seq_out: Output<SupportPolygon> = ctx.output(SEQUENCE_PORT, Qos::STREAM)?;
     let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
     let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
-    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+    let robot_cfg: RobotConfig = ctx.section("robot")?;
+    let robot = Robot::new(&robot_cfg)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let terrain = TerrainQuery::new(mesh_in.receive(ctx, Duration::from_secs(30))?)?;
     let ctx_ref: &NodeContext = ctx;
@@ -200,7 +236,13 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
         terrain: &terrain,
         friction_limit: ctx_ref.param("friction_limit")?,
     };
-    let mut ex = Expander::new(validity, &mut oracle, ctx_ref.param("duplicate_radius")?);
+    let adapt = adapt_params(&ctx_ref.spec().params, &robot_cfg, &cons)?;
+    let mut ex = Expander::new(
+        validity,
+        &mut oracle,
+        ctx_ref.param("duplicate_radius")?,
+        adapt,
+    );
     let (start, goal) = (
         DVec2::from_array(plan_cfg.start),
         DVec2::from_array(plan_cfg.goal),

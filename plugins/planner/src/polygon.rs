@@ -136,14 +136,26 @@ pub fn start_feet(
     start: DVec2,
     goal: DVec2,
 ) -> Option<([DVec3; 3], [usize; 3])> {
-    let nominal = robot.nominal_octahedron().ok()?;
     let dir = goal - start;
+    feet_around(robot, terrain, start, dir.y.atan2(dir.x), 1.0)
+}
+
+/// The nominal octahedron's bottom face scaled by `scale` about its centroid, centred at
+/// `centre` with its edge (1, 2) facing `heading` (radians from +x), each foot dropped onto
+/// the terrain; `None` when a foot is off the terrain.
+pub fn feet_around(
+    robot: &Robot,
+    terrain: &TerrainQuery,
+    centre: DVec2,
+    heading: f64,
+    scale: f64,
+) -> Option<([DVec3; 3], [usize; 3])> {
+    let nominal = robot.nominal_octahedron().ok()?;
     // In the nominal pose edge (1, 2) faces -y (270 degrees).
-    let turn = dir.y.atan2(dir.x) - 270f64.to_radians();
-    let q = DQuat::from_rotation_z(turn);
+    let q = DQuat::from_rotation_z(heading - 270f64.to_radians());
     let mut feet = [DVec3::ZERO; 3];
     for (k, f) in feet.iter_mut().enumerate() {
-        let p = q * nominal[k] + start.extend(0.0);
+        let p = q * (nominal[k] * scale) + centre.extend(0.0);
         let s = terrain.surface_at(p.x, p.y)?;
         *f = DVec3::from_array(s.p);
     }
@@ -206,24 +218,13 @@ pub fn find_pose(robot: &Robot, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DV
                 }
             }
         }
-        let jt = j.transpose();
-        let g = &jt * &r;
-        if g.amax() < 1e-12 {
+        if (j.transpose() * &r).amax() < 1e-12 {
             break;
         }
-        let mut h = &jt * &j;
-        for d in 0..h.nrows() {
-            h[(d, d)] *= 1.0 + lambda;
-            h[(d, d)] += 1e-12;
-        }
-        let Some(step) = h.cholesky().map(|ch| ch.solve(&(-g))) else {
+        let Some(trial) = lm_trial(&j, &r, lambda, &free, &p) else {
             lambda *= 10.0;
             continue;
         };
-        let mut trial = p.clone();
-        for (i, &f) in free.iter().enumerate() {
-            trial[f] += DVec3::new(step[3 * i], step[3 * i + 1], step[3 * i + 2]);
-        }
         let ct = cost(&trial);
         if ct < c {
             p = trial;
@@ -244,6 +245,30 @@ pub fn find_pose(robot: &Robot, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DV
         p[g] = feet[k];
     }
     p
+}
+
+/// A Levenberg-Marquardt trial: `p` with its `free` nodes moved by the step that solves
+/// (J^T J + lambda diag(J^T J)) step = -J^T r (columns 3i..3i+2: free node i's x, y, z);
+/// `None` when that system is singular.
+pub fn lm_trial(
+    j: &DMatrix<f64>,
+    r: &DVector<f64>,
+    lambda: f64,
+    free: &[usize],
+    p: &[DVec3],
+) -> Option<Vec<DVec3>> {
+    let jt = j.transpose();
+    let mut h = &jt * j;
+    for d in 0..h.nrows() {
+        h[(d, d)] *= 1.0 + lambda;
+        h[(d, d)] += 1e-12;
+    }
+    let step = h.cholesky()?.solve(&(-(&jt * r)));
+    let mut trial = p.to_vec();
+    for (i, &f) in free.iter().enumerate() {
+        trial[f] += DVec3::new(step[3 * i], step[3 * i + 1], step[3 * i + 2]);
+    }
+    Some(trial)
 }
 
 #[cfg(test)]

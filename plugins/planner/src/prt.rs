@@ -5,15 +5,20 @@
 //! distortion margin toward Obj_Point and back onto the terrain, skips it on excluded ground,
 //! and adds the polygon it makes (MakePolygon, FindPose) if its nominal pose violates no
 //! constraint (ConsViolation). The search ends when a polygon contains the goal
-//! (ExtractSequence) or the budget runs out.
+//! (ExtractSequence), when the budget runs out ([`PlanError::Budget`]), or when every
+//! successor of every polygon in the tree has been tried ([`PlanError::Exhausted`]).
 //!
 //! How this differs from the literal loop, giving the same kind of tree:
 //! - FootGen runs once per polygon, when it is added, not over the whole tree every
 //!   iteration: a polygon's candidate feet never change, so the candidate set is kept and
 //!   updated incrementally (its new edges added, the used edge removed).
-//! - A candidate that produced a polygon is removed (that edge now has a child, whose own
-//!   candidates take over); one that failed is retried with other Obj_Points (other
-//!   distortions) at most `max_candidate_attempts` times, then pruned.
+//! - A candidate that produced a polygon is set aside (that edge now has a child, whose own
+//!   candidates take over). One that failed is retried with other Obj_Points (other
+//!   distortions) `max_candidate_attempts` times, then works through its finite list of
+//!   variants (every reach of FootGen, undistorted and distorted in six directions) one per
+//!   selection, and is dropped when none is left. When no live candidate is left, the set-aside
+//!   ones come back with their remaining variants; when those are spent too, the search is
+//!   exhausted.
 //! - A polygon whose centroid lies within `duplicate_radius` of one already in the tree is
 //!   not added (rolling around a node comes back to the same place).
 
@@ -35,7 +40,7 @@ pub struct PrtParams {
     pub max_iterations: u64,
     /// Wall-clock budget, seconds.
     pub max_seconds: f64,
-    /// Failures after which a candidate is pruned.
+    /// Distortions toward objective points a candidate gets before its fixed variants.
     pub max_candidate_attempts: u32,
 }
 
@@ -71,32 +76,32 @@ pub fn plan(
     on_add(&root);
     let (lo, hi) = ex.validity.terrain.mesh().bounds();
     let mut cands: Vec<Candidate> = ex.candidates(&root);
+    let mut used: Vec<Candidate> = Vec::new();
     let mut tree = vec![root];
     let mut iterations = 0u64;
-    let done = |tree: &Vec<Polygon>, last: &Polygon, iterations, ex: &Expander| Plan {
-        sequence: extract_sequence(tree, last.id),
+    let done = |tree: &Vec<Polygon>, last: u32, iterations, ex: &Expander| Plan {
+        sequence: extract_sequence(tree, last),
         tree: tree.clone(),
         iterations,
         statics_calls: ex.statics_calls,
     };
     if tree[0].contains_xy(goal) {
-        return Ok(done(&tree, &tree[0], 0, ex));
+        return Ok(done(&tree, 0, 0, ex));
     }
     loop {
-        if iterations >= params.max_iterations
-            || ex.elapsed() >= params.max_seconds
-            || cands.is_empty()
-        {
-            let nearest_m = tree
-                .iter()
-                .map(|p| p.centroid().truncate().distance(goal))
-                .fold(f64::INFINITY, f64::min);
-            return Err(PlanError::Budget {
+        if cands.is_empty() {
+            cands = std::mem::take(&mut used);
+        }
+        let spent = iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds;
+        if spent || cands.is_empty() {
+            let exhausted = !spent;
+            return Err(PlanError::unreached(
+                exhausted,
+                &tree,
+                goal,
                 iterations,
-                seconds: ex.elapsed(),
-                tree: tree.len(),
-                nearest_m,
-            });
+                ex.elapsed(),
+            ));
         }
         if stop() {
             return Err(PlanError::Stopped);
@@ -110,37 +115,45 @@ pub fn plan(
         } else {
             goal
         };
-        // FindNextFoot: the nearest candidate (the first of equals, for determinism).
-        let (ci, _) = cands
-            .iter()
-            .enumerate()
-            .map(|(i, c)| (i, c.foot.truncate().distance_squared(obj)))
-            .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
-        let c = cands[ci].clone();
-        let parent = tree[c.parent as usize].clone();
-        let made = match ex.distort(c.foot, obj, params.distortion_margin) {
-            Some(foot) => ex.make(&parent, c.edge, foot, c.node, tree.len() as u32)?,
-            None => Err(crate::expand::Rejection::Ground),
-        };
-        match made {
-            Ok(p) => {
-                cands.remove(ci);
-                ex.record(&p);
-                on_add(&p);
-                cands.extend(ex.candidates(&p));
-                let reached = p.contains_xy(goal);
-                tree.push(p);
-                if reached {
-                    let last = tree.last().expect("just pushed").clone();
-                    return Ok(done(&tree, &last, iterations, ex));
+        let ci = nearest(&cands, obj);
+        let parent = tree[cands[ci].parent as usize].clone();
+        let foot = if cands[ci].attempts < params.max_candidate_attempts {
+            cands[ci].attempts += 1;
+            ex.distort(cands[ci].foot, obj, params.distortion_margin)
+        } else {
+            match ex.next_variant(&mut cands[ci], &parent, params.distortion_margin) {
+                Some(f) => Some(f),
+                None => {
+                    cands.remove(ci);
+                    continue;
                 }
             }
-            Err(_) => {
-                cands[ci].attempts += 1;
-                if cands[ci].attempts >= params.max_candidate_attempts {
-                    cands.remove(ci);
-                }
+        };
+        let (edge, node) = (cands[ci].edge, cands[ci].node);
+        let made = match foot {
+            Some(foot) => ex.make(&parent, edge, foot, node, tree.len() as u32)?,
+            None => Err(crate::expand::Rejection::Ground),
+        };
+        if let Ok(p) = made {
+            used.push(cands.remove(ci));
+            ex.record(&p);
+            on_add(&p);
+            cands.extend(ex.candidates(&p));
+            let reached = p.contains_xy(goal);
+            tree.push(p);
+            if reached {
+                return Ok(done(&tree, tree.len() as u32 - 1, iterations, ex));
             }
         }
     }
+}
+
+/// FindNextFoot: the candidate nearest `obj` (the first of equals, for determinism).
+fn nearest(cands: &[Candidate], obj: DVec2) -> usize {
+    cands
+        .iter()
+        .enumerate()
+        .map(|(i, c)| (i, c.foot.truncate().distance_squared(obj)))
+        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
+        .0
 }

@@ -126,22 +126,38 @@ fn failures_are_named() {
         run(&s, 1, &PrtParams::default()).unwrap_err(),
         PlanError::GoalExcluded([12.9, 10.0])
     );
-    // A start pose straddling the trench edge cannot stand.
+    // A start straddling the trench edge: the nominal face there cannot stand, so the start
+    // polygon is searched; without adaptation (the paper's behaviour) it is refused, naming
+    // the best try.
     let s = setup_mesh(
         trench(),
         true,
         PlanConfig {
             start: [12.5, 10.0],
-            goal: [25.0, 10.0],
+            goal: [5.0, 10.0],
             seed: 1,
         },
     );
-    let e = run(&s, 1, &PrtParams::default()).unwrap_err();
+    let (start, goal) = s.start_goal();
+    let mut statics = s.statics.clone();
+    let mut fixed = s.expander(&mut statics);
+    fixed.adapt = vtt_planner::expand::Adapt::new(false, 2.0, 0.3, 2, 1.1, 3.25);
+    let e = fixed.start(start, goal).unwrap_err();
     assert!(matches!(e, PlanError::StartInfeasible(_)), "{e}");
+    assert!(
+        e.to_string()
+            .contains("tried 1 polygons around (12.50, 10.00); the best"),
+        "{e}"
+    );
+    let mut statics = s.statics.clone();
+    let root = s.expander(&mut statics).start(start, goal).unwrap();
+    assert!(root.contains_xy(start));
+    s.assert_pose_valid(&root, &mut s.statics.clone());
+    assert!(root.feet.iter().all(|f| f.x < 12.75), "{:?}", root.feet);
 }
 
 #[test]
-fn an_unreachable_goal_fails_within_the_budget() {
+fn an_unreachable_goal_is_refused_as_exhausted() {
     let s = setup_mesh(
         trench(),
         true,
@@ -151,61 +167,37 @@ fn an_unreachable_goal_fails_within_the_budget() {
             seed: 1,
         },
     );
-    let params = PrtParams {
-        max_seconds: 10.0,
-        ..PrtParams::default()
-    };
-    let t = std::time::Instant::now();
-    let e = run(&s, 1, &params).unwrap_err();
-    assert!(t.elapsed().as_secs_f64() < 12.0);
+    let e = run(&s, 1, &PrtParams::default()).unwrap_err();
     match e {
-        PlanError::Budget {
+        PlanError::Exhausted {
             tree, nearest_m, ..
         } => {
-            assert!(tree > 10, "the tree grew on the near side");
+            assert!(tree > 50, "the tree covered the near side: {tree}");
             assert!(nearest_m > 8.0, "nothing crossed the trench: {nearest_m}");
         }
-        e => panic!("{e}"),
+        ref e => panic!("{e}"),
     }
     assert!(e
         .to_string()
-        .contains("no polygon reached the goal within the budget"));
+        .starts_with("exhausted: every polygon reachable from the start was tried"));
+    // A budget that runs out first is reported as the budget, not as exhaustion.
+    let small = PrtParams {
+        max_iterations: 50,
+        ..PrtParams::default()
+    };
+    let e = run(&s, 1, &small).unwrap_err();
+    assert!(matches!(e, PlanError::Budget { iterations: 50, .. }), "{e}");
+    assert!(e.to_string().starts_with("budget spent"), "{e}");
 }
 
 #[test]
 fn astar_reaches_the_goal_on_every_environment() {
-    use vtt_planner::astar::{plan as astar, AstarParams};
     for env in ["flat", "holes", "spikes", "hills"] {
         let s = setup(env, 1, true, PlanConfig::default());
-        let mut statics = s.statics.clone();
-        let mut ex = s.expander(&mut statics);
-        let (start, goal) = s.start_goal();
-        let t = std::time::Instant::now();
-        let p = astar(
-            &mut ex,
-            start,
-            goal,
-            &AstarParams::default(),
-            &mut |_| {},
-            &|| false,
-        )
-        .unwrap_or_else(|e| panic!("{env}: {e}"));
-        eprintln!(
-            "astar {env}: tree {}, S {}, {:.2} s",
-            p.tree.len(),
-            p.sequence.len(),
-            t.elapsed().as_secs_f64()
-        );
+        let p = s.astar().unwrap_or_else(|e| panic!("{env}: {e}"));
+        eprintln!("astar {env}: tree {}, S {}", p.tree.len(), p.sequence.len());
         s.assert_valid(&p);
-        let again = astar(
-            &mut s.expander(&mut s.statics.clone()),
-            start,
-            goal,
-            &AstarParams::default(),
-            &mut |_| {},
-            &|| false,
-        )
-        .unwrap();
+        let again = s.astar().unwrap();
         assert_eq!(p, again, "deterministic");
     }
 }

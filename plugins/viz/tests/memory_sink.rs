@@ -61,6 +61,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
             },
             &mut statics,
             0.25,
+            vtt_planner::expand::Adapt::default_for(&robot, &cons),
         );
         plan(
             &mut ex,

@@ -12,7 +12,7 @@ use vtt_mpt::mpt::{run as mpt, Checker};
 use vtt_mpt::plan_file::PlanFile;
 use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
-use vtt_planner::plugin::{astar_params, prt_params};
+use vtt_planner::plugin::{adapt_params, astar_params, prt_params};
 use vtt_planner::Validity;
 use vtt_robot::Robot;
 use vtt_statics::{FrictionModel, StaticsSolver};
@@ -20,7 +20,7 @@ use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
 
 use crate::check::{check, CheckedGraph};
-use crate::graph::Graph;
+use crate::envs::{self, Pairs};
 use crate::launch::{launch, LaunchOptions};
 
 /// One benchmark case: environment, seed, terrain characterization, planner.
@@ -55,8 +55,33 @@ pub struct CaseResult {
     pub prt_statics_calls: u64,
     /// The same terrain, planner and MPT run in one process, seconds.
     pub inprocess_s: f64,
+    /// Start of the case, [x, y] metres.
+    pub start: [f64; 2],
+    /// Goal of the case, [x, y] metres.
+    pub goal: [f64; 2],
+    /// `planned`, or why not: `exhausted` (every reachable polygon tried), `budget`,
+    /// `start` or `goal` (no pose there stands), `mpt` (no trajectory), `failed` (other).
+    pub outcome: String,
     /// Why it failed, if it did.
     pub error: Option<String>,
+}
+
+/// The `outcome` of a failed case from its error.
+pub fn outcome(error: Option<&str>) -> &'static str {
+    let Some(e) = error else {
+        return "failed";
+    };
+    let kinds = [
+        ("exhausted:", "exhausted"),
+        ("budget spent", "budget"),
+        ("start pose cannot stand", "start"),
+        ("goal", "goal"),
+        ("mpt", "mpt"),
+    ];
+    kinds
+        .iter()
+        .find(|(needle, _)| e.contains(needle))
+        .map_or("failed", |(_, k)| k)
 }
 
 /// What to run.
@@ -74,6 +99,8 @@ pub struct BenchOptions {
     pub planner: String,
     /// Where each case's outputs go.
     pub out_dir: PathBuf,
+    /// Start-goal pairs: the graph's or random per seed.
+    pub pairs: Pairs,
 }
 
 /// A description of this machine (cores, processor, memory).
@@ -106,17 +133,12 @@ pub fn case_graph(
     tc: bool,
     overrides: &[String],
 ) -> Result<CheckedGraph, String> {
-    let name = if tc {
-        format!("{env}.toml")
-    } else {
-        format!("{env}-no-tc.toml")
-    };
     let mut set = overrides.to_vec();
     set.push(format!("node.planner.plugin={}", opts.planner));
     if opts.planner != "planner-prt" {
         set.push("node.planner.params={}".into());
     }
-    let mut g = Graph::load(&opts.graphs.join(name), &set).map_err(|e| e.to_string())?;
+    let mut g = envs::load(&opts.graphs, env, tc, &set)?;
     // The bench times planning: a viewer node is left out.
     g.file
         .node
@@ -127,6 +149,23 @@ pub fn case_graph(
             .collect::<Vec<_>>()
             .join("; ")
     })
+}
+
+/// The overrides of one case: seeds, and a random start and goal when asked for.
+fn case_overrides(
+    opts: &BenchOptions,
+    env: &str,
+    seed: u64,
+    tc: bool,
+) -> Result<Vec<String>, String> {
+    let mut set = vec![format!("terrain.seed={seed}"), format!("plan.seed={seed}")];
+    if let Pairs::Random { min_distance } = opts.pairs {
+        let g = envs::load(&opts.graphs, env, tc, &set)?;
+        let (s, t) = envs::random_pair(&g, seed, min_distance)?;
+        set.push(format!("plan.start=[{}, {}]", s[0], s[1]));
+        set.push(format!("plan.goal=[{}, {}]", t[0], t[1]));
+    }
+    Ok(set)
 }
 
 fn node_params<'a>(
@@ -184,6 +223,7 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
             },
             &mut statics,
             radius,
+            adapt_params(&planner.params, &f.robot, cons).map_err(|e| e.to_string())?,
         );
         let plan = match planner.descriptor.name.as_str() {
             "planner-astar" => {
@@ -227,6 +267,22 @@ pub fn run_case(
     tc: bool,
     extra: &[String],
 ) -> Result<CaseResult, ()> {
+    let mut r = case(opts, env, seed, tc, extra)?;
+    r.outcome = if r.success {
+        "planned".into()
+    } else {
+        outcome(r.error.as_deref()).into()
+    };
+    Ok(r)
+}
+
+fn case(
+    opts: &BenchOptions,
+    env: &str,
+    seed: u64,
+    tc: bool,
+    extra: &[String],
+) -> Result<CaseResult, ()> {
     let mut r = CaseResult {
         env: env.into(),
         seed,
@@ -242,20 +298,29 @@ pub fn run_case(
         revisions: 0,
         prt_statics_calls: 0,
         inprocess_s: f64::NAN,
+        start: [f64::NAN; 2],
+        goal: [f64::NAN; 2],
+        outcome: String::new(),
         error: None,
     };
-    let mut set = vec![format!("terrain.seed={seed}"), format!("plan.seed={seed}")];
-    set.extend(extra.iter().cloned());
-    let cg = match case_graph(opts, env, tc, &set) {
+    let cg = case_overrides(opts, env, seed, tc).and_then(|mut set| {
+        set.extend(extra.iter().cloned());
+        case_graph(opts, env, tc, &set)
+    });
+    let cg = match cg {
         Ok(cg) => cg,
         Err(e) => {
             r.error = Some(e);
             return Ok(r);
         }
     };
-    let out = opts
-        .out_dir
-        .join(format!("{env}-{}-{seed}", if tc { "tc" } else { "no-tc" }));
+    r.start = cg.graph.file.plan.start;
+    r.goal = cg.graph.file.plan.goal;
+    let out = opts.out_dir.join(format!(
+        "{}-{}-{seed}",
+        envs::slug(env),
+        if tc { "tc" } else { "no-tc" }
+    ));
     let _ = std::fs::remove_dir_all(&out);
     let report = match launch(
         &cg,
@@ -384,6 +449,7 @@ pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
         let calls = mean(sel.iter().map(|c| c.prt_statics_calls as f64));
         format!(" | {calls:>12.1} {:>12}", "")
     });
+    s += &outcomes(cases, envs);
     let ok = cases.iter().filter(|c| c.success).count();
     let clean = cases
         .iter()
@@ -413,6 +479,46 @@ pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
     s += &format!(
         "process graph / in-process: median {ratio:.2}, p90 {p90:.2} (start-up included)\n"
     );
+    s
+}
+
+/// A line per environment and TC mode: cases planned and verified clean, why the others were
+/// not, and the tree size over the sequence length of the planned ones.
+fn outcomes(cases: &[CaseResult], envs: &[String]) -> String {
+    let mut s = String::new();
+    for e in envs {
+        for tc in [true, false] {
+            let sel: Vec<&CaseResult> =
+                cases.iter().filter(|c| c.tc == tc && &c.env == e).collect();
+            if sel.is_empty() {
+                continue;
+            }
+            let clean = sel
+                .iter()
+                .filter(|c| c.success && c.violations == 0)
+                .count();
+            let mut why: BTreeMap<&str, usize> = BTreeMap::new();
+            for c in sel.iter().filter(|c| !c.success) {
+                *why.entry(c.outcome.as_str()).or_default() += 1;
+            }
+            let why: Vec<String> = why.iter().map(|(k, n)| format!("{k} {n}")).collect();
+            let ratio = mean(
+                sel.iter()
+                    .filter(|c| c.success)
+                    .map(|c| c.tree_size as f64 / (c.steps + 1) as f64),
+            );
+            s += &format!(
+                "{e} {}: planned and clean {clean}/{}{}; tree / sequence {ratio:.1}\n",
+                if tc { "w/ TC" } else { "w/o TC" },
+                sel.len(),
+                if why.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (not: {})", why.join(", "))
+                },
+            );
+        }
+    }
     s
 }
 

@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod check;
 pub mod cleanup;
+pub mod envs;
 pub mod graph;
 pub mod launch;
 pub mod registry;

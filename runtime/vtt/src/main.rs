@@ -56,9 +56,17 @@ enum Cmd {
     },
     /// Run the benchmark: every (environment, seed, TC mode) case through the process graph.
     Bench {
-        /// Environments (shipped graph names).
+        /// Environments: shipped graph names (the paper's holes, spikes, hills; the terrain
+        /// suite fbm-smooth, fbm-medium, fbm-rough, stairs, stairs-15, stairs-35, rubble,
+        /// wall-gap, trench) or file:PATH (a terrain file on the holes pipeline).
         #[arg(long, default_value = "holes,spikes,hills", value_delimiter = ',')]
         envs: Vec<String>,
+        /// Start-goal pairs: graph (the graph's own) or random (drawn per seed, every heading).
+        #[arg(long, default_value = "graph")]
+        pairs: String,
+        /// Smallest start-goal distance of random pairs, metres.
+        #[arg(long = "min-distance", default_value_t = 12.0)]
+        min_distance: f64,
         /// Seeds 1..=N per environment and TC mode.
         #[arg(long, default_value_t = 10)]
         seeds: u64,
@@ -165,6 +173,8 @@ fn main() -> ExitCode {
         },
         Cmd::Bench {
             envs,
+            pairs,
+            min_distance,
             seeds,
             tc,
             planner,
@@ -183,6 +193,14 @@ fn main() -> ExitCode {
                     return ExitCode::from(2);
                 }
             };
+            let pairs = match pairs.as_str() {
+                "graph" => vtt::envs::Pairs::Graph,
+                "random" => vtt::envs::Pairs::Random { min_distance },
+                other => {
+                    eprintln!("vtt bench: --pairs must be graph or random, not {other:?}");
+                    return ExitCode::from(2);
+                }
+            };
             let opts = vtt::bench::BenchOptions {
                 graphs,
                 envs: envs.clone(),
@@ -190,6 +208,7 @@ fn main() -> ExitCode {
                 tc: tc.clone(),
                 planner,
                 out_dir: out,
+                pairs,
             };
             bench(&opts, json, ompl_log, scaling)
         }

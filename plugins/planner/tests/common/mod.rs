@@ -65,6 +65,21 @@ impl Setup {
             },
             statics,
             0.25,
+            vtt_planner::expand::Adapt::default_for(&self.robot, &self.cons),
+        )
+    }
+
+    /// The best-first baseline from the plan's start to its goal, default params.
+    pub fn astar(&self) -> Result<Plan, vtt_planner::PlanError> {
+        let mut statics = self.statics.clone();
+        let (start, goal) = self.start_goal();
+        vtt_planner::astar::plan(
+            &mut self.expander(&mut statics),
+            start,
+            goal,
+            &vtt_planner::astar::AstarParams::default(),
+            &mut |_| {},
+            &|| false,
         )
     }
 

@@ -1,0 +1,204 @@
+//! FindPose's second stage on ground that curves: when the pose fitted to L_nom
+//! ([`crate::polygon::find_pose`]) violates a geometric constraint that the free nodes can
+//! change (a member through a bump, an angle, manipulability), the free nodes are moved to
+//! the member lengths closest to L_nom that keep every such margin at least [`TARGET`]:
+//! Levenberg-Marquardt on the residuals (L - L_nom) of the members that touch a free node
+//! plus sqrt([`WEIGHT`]) (margin - TARGET) of each margin below TARGET, with the margins'
+//! analytic gradients. Ground nodes never move: a pose with a violation only they could fix
+//! is returned as it is, for ConsViolation to report. World frame, metres, z up.
+
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
+
+use crate::polygon::lm_trial;
+use vtt_robot::constraints::{geometric_margins, Ground, Margin};
+use vtt_robot::kinematics::xi;
+use vtt_robot::{ConstraintsConfig, Robot};
+
+/// Margin every fitted constraint is pushed to (metres, radians or dimensionless).
+pub const TARGET: f64 = 0.01;
+/// Weight of a margin residual against a length residual.
+pub const WEIGHT: f64 = 100.0;
+/// Levenberg-Marquardt iterations at most.
+const ITERATIONS: usize = 20;
+
+/// `pose` standing on `ground` moved (free nodes only) until every geometric margin the free
+/// nodes influence is at least [`TARGET`], staying as close to L_nom as that allows.
+/// Returns `pose` unchanged when no margin is violated or a violated one cannot be fitted.
+pub fn fit_margins(
+    robot: &Robot,
+    cons: &ConstraintsConfig,
+    terrain: &dyn Ground,
+    pose: &[DVec3],
+    ground: &[usize],
+) -> Vec<DVec3> {
+    let n = robot.n();
+    let free: Vec<usize> = (0..n).filter(|i| !ground.contains(i)).collect();
+    let members: Vec<[usize; 2]> = robot
+        .topology
+        .members
+        .iter()
+        .copied()
+        .filter(|[a, b]| free.contains(a) || free.contains(b))
+        .collect();
+    let residuals = |p: &[DVec3]| -> (DVector<f64>, DMatrix<f64>) {
+        let low: Vec<Margin> = geometric_margins(robot, cons, p, ground, Some(terrain))
+            .into_iter()
+            .filter(|m| m.value < TARGET && touches(m, &free, n))
+            .collect();
+        let rows = members.len() + low.len();
+        let mut r = DVector::zeros(rows);
+        let mut j = DMatrix::zeros(rows, 3 * free.len());
+        for (row, &[a, b]) in members.iter().enumerate() {
+            let d = p[b] - p[a];
+            let u = d / d.length();
+            r[row] = d.length() - robot.config.l_nom;
+            for (i, &f) in free.iter().enumerate() {
+                let sign = if f == b {
+                    1.0
+                } else if f == a {
+                    -1.0
+                } else {
+                    0.0
+                };
+                for k in 0..3 {
+                    j[(row, 3 * i + k)] = sign * u[k];
+                }
+            }
+        }
+        let w = WEIGHT.sqrt();
+        for (row, m) in low.iter().enumerate() {
+            let row = members.len() + row;
+            r[row] = w * (m.value - TARGET);
+            for (i, &f) in free.iter().enumerate() {
+                for k in 0..3 {
+                    j[(row, 3 * i + k)] = w * m.grad[xi(n, f, k)];
+                }
+            }
+        }
+        (r, j)
+    };
+    if !fixable(robot, cons, terrain, pose, ground, &free) {
+        return pose.to_vec();
+    }
+    let mut p = pose.to_vec();
+    let (mut r, mut j) = residuals(&p);
+    let mut c = r.norm_squared();
+    let mut lambda = 1e-2;
+    for _ in 0..ITERATIONS {
+        if r.len() == members.len() {
+            break;
+        }
+        let Some(trial) = lm_trial(&j, &r, lambda, &free, &p) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let (rt, jt) = residuals(&trial);
+        let ct = rt.norm_squared();
+        if ct < c {
+            (p, c, r, j) = (trial, ct, rt, jt);
+            lambda = (lambda * 0.3).max(1e-9);
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e8 {
+                break;
+            }
+        }
+    }
+    p
+}
+
+/// True when every violated geometric margin of `pose` can be changed by the free nodes (a
+/// member between two feet through the ground or a foot off the surface cannot be fitted
+/// away here), and some margin is violated.
+fn fixable(
+    robot: &Robot,
+    cons: &ConstraintsConfig,
+    terrain: &dyn Ground,
+    pose: &[DVec3],
+    ground: &[usize],
+    free: &[usize],
+) -> bool {
+    let violated: Vec<Margin> = geometric_margins(robot, cons, pose, ground, Some(terrain))
+        .into_iter()
+        .filter(Margin::violated)
+        .collect();
+    !violated.is_empty() && violated.iter().all(|m| touches(m, free, robot.n()))
+}
+
+/// True when `m`'s gradient has a component on a free node.
+fn touches(m: &Margin, free: &[usize], n: usize) -> bool {
+    free.iter()
+        .any(|&f| (0..3).any(|k| m.grad[xi(n, f, k)].abs() > 1e-12))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::polygon::find_pose;
+    use vtt_robot::RobotConfig;
+
+    /// A dome z = 1.2 - d^2 / (2 R) of radius of curvature R = 1.5 m: tight enough that the
+    /// L_nom pose on it drives a free member into the ground.
+    struct Dome;
+    impl Ground for Dome {
+        fn surface(&self, x: f64, y: f64) -> Option<(f64, DVec3)> {
+            let r = 1.5;
+            let z = 1.2 - (x * x + y * y) / (2.0 * r);
+            Some((z, DVec3::new(x / r, y / r, 1.0).normalize()))
+        }
+    }
+
+    #[test]
+    fn a_pose_violating_clearance_is_moved_clear_and_stays_near_l_nom() {
+        let robot = Robot::new(&RobotConfig::default()).unwrap();
+        let cons = ConstraintsConfig::default();
+        // Feet of a nominal face beside the dome's top, dropped onto it.
+        let nominal = robot.nominal_octahedron().unwrap();
+        let shift = DVec3::new(1.6, 0.2, 0.0);
+        let feet: [DVec3; 3] = std::array::from_fn(|k| {
+            let q = nominal[k] + shift;
+            DVec3::new(q.x, q.y, Dome.surface(q.x, q.y).unwrap().0)
+        });
+        let ground = [0, 1, 2];
+        let before = find_pose(&robot, &feet, &ground);
+        let low = |p: &[DVec3]| {
+            geometric_margins(&robot, &cons, p, &ground, Some(&Dome))
+                .into_iter()
+                .filter(|m| m.value < 0.0 && touches(m, &[3, 4, 5], 6))
+                .count()
+        };
+        assert!(low(&before) > 0, "the test needs a violated pose");
+        let after = fit_margins(&robot, &cons, &Dome, &before, &ground);
+        assert_eq!(low(&after), 0);
+        for (k, g) in ground.iter().enumerate() {
+            assert_eq!(after[*g], feet[k], "ground nodes stay");
+        }
+        // Members to a free node stay near L_nom (the ground members are the feet's).
+        let worst = robot
+            .topology
+            .members
+            .iter()
+            .filter(|[a, b]| !ground.contains(a) || !ground.contains(b))
+            .map(|&[a, b]| (after[a].distance(after[b]) - 2.0).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 0.6,
+            "lengths stay near L_nom: worst deviation {worst}"
+        );
+    }
+
+    #[test]
+    fn a_valid_pose_is_left_as_it_is() {
+        let robot = Robot::new(&RobotConfig::default()).unwrap();
+        let p = robot.nominal_octahedron().unwrap();
+        struct Flat;
+        impl Ground for Flat {
+            fn surface(&self, _: f64, _: f64) -> Option<(f64, DVec3)> {
+                Some((0.0, DVec3::Z))
+            }
+        }
+        let cons = ConstraintsConfig::default();
+        assert_eq!(fit_margins(&robot, &cons, &Flat, &p, &[0, 1, 2]), p);
+    }
+}

@@ -1,0 +1,156 @@
+//! The planners on ground they were not written around: fBm landscapes in every heading,
+//! stairs, a wall with a gap; and the paper's L_nom-only mode kept exactly.
+
+mod common;
+
+use common::*;
+use glam::DVec2;
+use vtt_planner::expand::Adapt;
+use vtt_planner::polygon::find_pose;
+use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::{Plan, PlanError};
+use vtt_robot::PlanConfig;
+use vtt_terrain::TerrainConfig;
+
+fn suite(cfg: TerrainConfig, plan: PlanConfig) -> Setup {
+    let mesh = vtt_terrain::plugin::build(&cfg, &plan, std::path::Path::new(".")).unwrap();
+    setup_mesh(mesh, true, plan)
+}
+
+fn prt(s: &Setup, seed: u64, adapt: Option<Adapt>) -> Result<Plan, PlanError> {
+    let mut statics = s.statics.clone();
+    let mut ex = s.expander(&mut statics);
+    if let Some(a) = adapt {
+        ex.adapt = a;
+    }
+    let (start, goal) = s.start_goal();
+    plan(
+        &mut ex,
+        start,
+        goal,
+        seed,
+        &PrtParams::default(),
+        &mut |_| {},
+        &|| false,
+    )
+}
+
+/// A start-goal pair `length` metres apart through the centre of the 30 x 20 m terrain at
+/// `heading_deg`.
+fn pair(heading_deg: f64, length: f64, seed: u64) -> PlanConfig {
+    let c = DVec2::new(15.0, 10.0);
+    let d = DVec2::from_angle(heading_deg.to_radians()) * length / 2.0;
+    PlanConfig {
+        start: (c - d).to_array(),
+        goal: (c + d).to_array(),
+        seed,
+    }
+}
+
+#[test]
+fn fbm_landscapes_plan_in_every_heading() {
+    for (hurst, headings) in [
+        (1.0, [20.0, 200.0]),
+        (0.75, [110.0, 290.0]),
+        (0.5, [65.0, 245.0]),
+    ] {
+        for (k, heading) in headings.into_iter().enumerate() {
+            let cfg = TerrainConfig {
+                generator: Some("fbm".into()),
+                fbm_hurst: hurst,
+                seed: 3 + k as u64,
+                ..TerrainConfig::default()
+            };
+            // 12-16 m apart, as long as the 30 x 20 m terrain allows at that heading.
+            let s = suite(cfg, pair(heading, 14.0, 1));
+            let p =
+                prt(&s, 1, None).unwrap_or_else(|e| panic!("hurst {hurst}, {heading} deg: {e}"));
+            s.assert_valid(&p);
+        }
+    }
+}
+
+#[test]
+fn plans_on_fbm_are_deterministic_for_a_seed() {
+    let cfg = TerrainConfig {
+        generator: Some("fbm".into()),
+        fbm_hurst: 0.5,
+        ..TerrainConfig::default()
+    };
+    let s = suite(cfg, pair(160.0, 14.0, 2));
+    assert_eq!(prt(&s, 2, None).unwrap(), prt(&s, 2, None).unwrap());
+}
+
+#[test]
+fn stairs_of_a_quarter_metre_are_climbed_up_and_down_by_both_planners() {
+    let cfg = TerrainConfig {
+        generator: Some("stairs".into()),
+        feature_x: 9.0,
+        ..TerrainConfig::default()
+    };
+    let s = suite(cfg, PlanConfig::default());
+    let p = prt(&s, 1, None).unwrap();
+    s.assert_valid(&p);
+    let top = p
+        .sequence_polygons()
+        .iter()
+        .map(|q| q.centroid().z)
+        .fold(f64::MIN, f64::max);
+    assert!(top > 0.7, "the sequence went over the top tread: {top}");
+    let a = s.astar().unwrap();
+    s.assert_valid(&a);
+}
+
+#[test]
+fn a_wall_with_a_gap_is_passed_through_the_gap() {
+    let cfg = TerrainConfig {
+        generator: Some("wall_gap".into()),
+        feature_x: 14.75,
+        gap_y: 4.0,
+        gap_width: 3.0,
+        ..TerrainConfig::default()
+    };
+    let s = suite(cfg, PlanConfig::default());
+    let p = prt(&s, 1, None).unwrap();
+    s.assert_valid(&p);
+    let crossing = p
+        .sequence_polygons()
+        .into_iter()
+        .find(|q| (q.centroid().x - 15.0).abs() < 0.5)
+        .expect("a polygon at the wall");
+    assert!(
+        (crossing.centroid().y - 4.0).abs() < 1.5,
+        "{:?}",
+        crossing.centroid()
+    );
+}
+
+#[test]
+fn without_adaptation_every_foot_is_reached_at_l_nom_and_posed_to_l_nom() {
+    let s = setup("holes", 1, true, PlanConfig::default());
+    let fixed = Adapt::new(false, 2.0, 0.3, 2, 1.1, 3.25);
+    assert_eq!(fixed.reaches, vec![2.0]);
+    let p = prt(&s, 1, Some(fixed)).unwrap();
+    s.assert_valid(&p);
+    let margin = PrtParams::default().distortion_margin;
+    for q in &p.tree[1..] {
+        let parent = &p.tree[q.parent.unwrap() as usize];
+        let new = (0..3)
+            .find(|&k| !parent.nodes.contains(&q.nodes[k]))
+            .unwrap();
+        for k in (0..3).filter(|&k| k != new) {
+            let d = q.feet[new].distance(q.feet[k]);
+            assert!(
+                (d - 2.0).abs() <= margin + 0.05,
+                "polygon {}: edge {d}",
+                q.id
+            );
+        }
+        assert_eq!(
+            q.pose,
+            find_pose(&s.robot, &q.feet, &q.nodes),
+            "polygon {}",
+            q.id
+        );
+    }
+}

@@ -1,0 +1,103 @@
+//! What a `vtt bench` environment name means, and the start-goal pairs of its cases.
+//!
+//! - `NAME`: the shipped graph `NAME.toml`; without terrain characterization `NAME-no-tc.toml`
+//!   when it exists, else `NAME.toml` with its terrain node swapped to `terrain-none`.
+//! - `file:PATH`: a terrain file (`.obj`, `.stl`, `.asc`, `.png`) on the pipeline of
+//!   `holes.toml`, for ground nobody here generated.
+//!
+//! Pairs are the graph's own start and goal, or (`--pairs random`) drawn per seed: uniform
+//! over the terrain kept [`EDGE_MARGIN_M`] inside its bounds, at least `min_distance` apart,
+//! so every heading occurs.
+
+use std::path::{Path, PathBuf};
+
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+
+use crate::graph::Graph;
+
+/// Distance kept between a random start or goal and the terrain's edge, metres.
+pub const EDGE_MARGIN_M: f64 = 2.5;
+/// Prefix of a terrain-file environment.
+pub const FILE_PREFIX: &str = "file:";
+/// The graph whose pipeline a terrain-file environment runs on.
+pub const FILE_BASE_GRAPH: &str = "holes.toml";
+/// Draws of a random pair before giving up.
+const PAIR_DRAWS: usize = 10_000;
+
+/// Where the start and goal of each case come from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pairs {
+    /// The graph's `[plan]` start and goal.
+    Graph,
+    /// Drawn from the case's seed, at least this many metres apart.
+    Random {
+        /// Smallest start-goal distance, metres.
+        min_distance: f64,
+    },
+}
+
+/// Loads the graph of environment `env` with TC on or off and `overrides` applied.
+pub fn load(graphs: &Path, env: &str, tc: bool, overrides: &[String]) -> Result<Graph, String> {
+    let mut set = overrides.to_vec();
+    let file = env.strip_prefix(FILE_PREFIX);
+    let no_tc = graphs.join(format!("{env}-no-tc.toml"));
+    let path = match file {
+        Some(_) => graphs.join(FILE_BASE_GRAPH),
+        None if !tc && no_tc.exists() => no_tc.clone(),
+        None => graphs.join(format!("{env}.toml")),
+    };
+    if !tc && path != no_tc {
+        set.push("node.terrain.plugin=terrain-none".into());
+    }
+    let mut g = Graph::load(&path, &set).map_err(|e| e.to_string())?;
+    if let Some(file) = file {
+        let abs = std::fs::canonicalize(file).map_err(|e| format!("{file}: {e}"))?;
+        g.file.terrain.generator = None;
+        g.file.terrain.file = Some(abs.to_string_lossy().into_owned());
+    }
+    Ok(g)
+}
+
+/// The start and goal of seed `seed` on `g`'s terrain; `Err` when the terrain cannot be built
+/// or is too small for the distance.
+pub fn random_pair(
+    g: &Graph,
+    seed: u64,
+    min_distance: f64,
+) -> Result<([f64; 2], [f64; 2]), String> {
+    let mesh = vtt_terrain::plugin::build(&g.file.terrain, &g.file.plan, &g.dir())
+        .map_err(|e| e.to_string())?;
+    let (lo, hi) = mesh.bounds();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_9a15);
+    let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
+    let mut point = || {
+        let m = EDGE_MARGIN_M;
+        [
+            lo[0] + m + unit() * (hi[0] - lo[0] - 2.0 * m),
+            lo[1] + m + unit() * (hi[1] - lo[1] - 2.0 * m),
+        ]
+    };
+    for _ in 0..PAIR_DRAWS {
+        let (s, t) = (point(), point());
+        if (s[0] - t[0]).hypot(s[1] - t[1]) >= min_distance {
+            return Ok((s, t));
+        }
+    }
+    Err(format!(
+        "no start-goal pair {min_distance} m apart fits {EDGE_MARGIN_M} m inside the terrain"
+    ))
+}
+
+/// The environment's name as a file-name part (`file:a/b.asc` -> `file-b`).
+pub fn slug(env: &str) -> String {
+    match env.strip_prefix(FILE_PREFIX) {
+        Some(f) => format!(
+            "file-{}",
+            PathBuf::from(f)
+                .file_stem()
+                .map_or("terrain".into(), |s| s.to_string_lossy().into_owned())
+        ),
+        None => env.to_string(),
+    }
+}
