@@ -128,3 +128,57 @@ fn assert_ompl_log(text: &str, cases: &[Value]) {
     assert!(lines.next().is_none(), "one experiment only");
     assert_eq!(cases.len(), 2);
 }
+
+/// A terrain file nobody here generated as a bench environment, with a random start-goal
+/// pair: the pair lies on the terrain at least `--min-distance` apart, the case says how it
+/// ended, and the plan is clean.
+#[test]
+fn bench_takes_a_terrain_file_with_random_pairs() {
+    let dir = scratch("bench_file");
+    let json = dir.join("bench.json");
+    let o = run_vtt(&[
+        "bench",
+        "--envs",
+        "file:tests/fixtures/landscape.asc",
+        "--pairs",
+        "random",
+        "--min-distance",
+        "12",
+        "--seeds",
+        "1",
+        "--tc",
+        "off",
+        "--json",
+        json.to_str().unwrap(),
+        "--out",
+        dir.join("cases").to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let doc = read_json(&json);
+    let c = &doc["cases"][0];
+    assert_eq!(c["env"], "file:tests/fixtures/landscape.asc", "{stdout}");
+    assert_eq!(c["tc"], false);
+    let xy = |f: &str| [c[f][0].as_f64().unwrap(), c[f][1].as_f64().unwrap()];
+    let (s, g) = (xy("start"), xy("goal"));
+    assert!((s[0] - g[0]).hypot(s[1] - g[1]) >= 12.0, "{c}");
+    for p in [s, g] {
+        assert!(p.iter().all(|v| (2.5..=21.5).contains(v)), "{c}");
+    }
+    assert_eq!(
+        c["outcome"],
+        if c["success"] == true {
+            "planned"
+        } else {
+            "failed"
+        },
+        "{c}"
+    );
+    assert_eq!(
+        c["success"],
+        true,
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(c["violations"], 0, "{c}");
+    assert!(dir.join("cases/file-landscape-no-tc-1/plan.json").exists());
+}

@@ -138,14 +138,16 @@ mod tests {
     use crate::polygon::find_pose;
     use vtt_robot::RobotConfig;
 
-    /// A dome z = 1.2 - d^2 / (2 R) of radius of curvature R = 1.5 m: tight enough that the
-    /// L_nom pose on it drives a free member into the ground.
-    struct Dome;
-    impl Ground for Dome {
+    /// A narrow Gaussian spike (1 m high, sigma 0.1 m) under the middle of the side member
+    /// from foot 0 to node 4 of the L_nom pose (0.82 m up there); the feet and ground members
+    /// stay on level ground (the spike is 0.015 m high at the nearest ground member).
+    struct Spike;
+    impl Ground for Spike {
         fn surface(&self, x: f64, y: f64) -> Option<(f64, DVec3)> {
-            let r = 1.5;
-            let z = 1.2 - (x * x + y * y) / (2.0 * r);
-            Some((z, DVec3::new(x / r, y / r, 1.0).normalize()))
+            let (h, s2, c) = (1.0, 0.01, [0.5, 0.866]);
+            let (dx, dy) = (x - c[0], y - c[1]);
+            let z = h * (-(dx * dx + dy * dy) / (2.0 * s2)).exp();
+            Some((z, DVec3::new(dx * z / s2, dy * z / s2, 1.0).normalize()))
         }
     }
 
@@ -153,39 +155,28 @@ mod tests {
     fn a_pose_violating_clearance_is_moved_clear_and_stays_near_l_nom() {
         let robot = Robot::new(&RobotConfig::default()).unwrap();
         let cons = ConstraintsConfig::default();
-        // Feet of a nominal face beside the dome's top, dropped onto it.
-        let nominal = robot.nominal_octahedron().unwrap();
-        let shift = DVec3::new(1.6, 0.2, 0.0);
-        let feet: [DVec3; 3] = std::array::from_fn(|k| {
-            let q = nominal[k] + shift;
-            DVec3::new(q.x, q.y, Dome.surface(q.x, q.y).unwrap().0)
-        });
+        let feet: [DVec3; 3] = std::array::from_fn(|k| robot.nominal_octahedron().unwrap()[k]);
         let ground = [0, 1, 2];
         let before = find_pose(&robot, &feet, &ground);
         let low = |p: &[DVec3]| {
-            geometric_margins(&robot, &cons, p, &ground, Some(&Dome))
+            geometric_margins(&robot, &cons, p, &ground, Some(&Spike))
                 .into_iter()
-                .filter(|m| m.value < 0.0 && touches(m, &[3, 4, 5], 6))
+                .filter(Margin::violated)
                 .count()
         };
         assert!(low(&before) > 0, "the test needs a violated pose");
-        let after = fit_margins(&robot, &cons, &Dome, &before, &ground);
+        assert!(fixable(&robot, &cons, &Spike, &before, &ground, &[3, 4, 5]));
+        let after = fit_margins(&robot, &cons, &Spike, &before, &ground);
         assert_eq!(low(&after), 0);
         for (k, g) in ground.iter().enumerate() {
             assert_eq!(after[*g], feet[k], "ground nodes stay");
         }
-        // Members to a free node stay near L_nom (the ground members are the feet's).
         let worst = robot
-            .topology
-            .members
+            .lengths(&after)
             .iter()
-            .filter(|[a, b]| !ground.contains(a) || !ground.contains(b))
-            .map(|&[a, b]| (after[a].distance(after[b]) - 2.0).abs())
+            .map(|l| (l - 2.0).abs())
             .fold(0.0, f64::max);
-        assert!(
-            worst < 0.6,
-            "lengths stay near L_nom: worst deviation {worst}"
-        );
+        assert!(worst < 0.6, "lengths stay near L_nom: worst deviation {worst}");
     }
 
     #[test]

@@ -104,7 +104,12 @@ pub const EXACT_WITHIN_M: f64 = 0.2;
 /// Samples of the vertical height of a segment farther than [`EXACT_WITHIN_M`].
 const FAR_SAMPLES: usize = 9;
 /// Precision of the deepest point along a segment, as a fraction of its length.
-const GOLDEN_TOLERANCE: f64 = 1e-4;
+const GOLDEN_TOLERANCE: f64 = 1e-3;
+/// A piece below the surface shorter than this fraction of the segment is measured at its
+/// middle.
+const SHORT_PIECE: f64 = 0.02;
+/// A clear segment with an end this close to the surface takes that end's clearance, metres.
+pub const TOUCH_M: f64 = 0.01;
 
 fn vector(p: DVec3) -> Vector {
     Vector::new(p.x, p.y, p.z)
@@ -200,18 +205,32 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
             .map(|s| (s.p[2], DVec3::from_array(s.normal)))
     }
 
-    /// Exact on the mesh: a segment that never crosses the surface and starts above it gets
-    /// parry's closest points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height
-    /// that is farther too); otherwise the surface crossings (ray casts along it) split it
+    /// On the mesh: a segment that never crosses the surface and starts above it gets the
+    /// clearance of an end resting on the surface (within [`TOUCH_M`]), else parry's closest
+    /// points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height that is farther
+    /// too); otherwise the surface crossings (ray casts along it) split it
     /// into pieces, and the deepest point of each piece below the surface is found by
-    /// golden-section search on the normal distance to the facet under it (to 1e-4 of the
-    /// length; the depth is piecewise linear along the segment, so this is within a few
-    /// tenths of a millimetre of exact).
+    /// golden-section search on the normal distance to the facet under it (to 1e-3 of the
+    /// length; pieces under 2 % of it at their middle).
     fn segment_clearance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
-        let (ha, _) = self.normal_height(a)?;
-        self.normal_height(b)?;
+        let (ha, na) = self.normal_height(a)?;
+        let (hb, nb) = self.normal_height(b)?;
         let cuts = self.crossings(a, b);
         if cuts.is_empty() && ha >= 0.0 {
+            // An end resting on the surface (a member at a ground node): the clearance is that
+            // end's, to within TOUCH_M.
+            if ha.min(hb) < TOUCH_M {
+                let (distance, normal, s) = if ha <= hb {
+                    (ha, na, 0.0)
+                } else {
+                    (hb, nb, 1.0)
+                };
+                return Some(Clearance {
+                    distance,
+                    normal,
+                    s,
+                });
+            }
             if let Some(c) = self.clear_distance(a, b) {
                 return Some(c);
             }
@@ -224,10 +243,16 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
             .collect();
         let mut best: Option<Clearance> = None;
         for w in bounds.windows(2) {
-            if depth(0.5 * (w[0] + w[1])) >= 0.0 {
+            let mid = 0.5 * (w[0] + w[1]);
+            if depth(mid) >= 0.0 {
                 continue;
             }
-            let s = golden_min(&depth, w[0], w[1], GOLDEN_TOLERANCE);
+            // A short piece dips at most its length times the slope: its middle will do.
+            let s = if w[1] - w[0] < SHORT_PIECE {
+                mid
+            } else {
+                golden_min(&depth, w[0], w[1], GOLDEN_TOLERANCE)
+            };
             let (distance, normal) = at(s)?;
             if best.is_none_or(|c| distance < c.distance) {
                 best = Some(Clearance {
@@ -278,21 +303,21 @@ mod tests {
         let c = t.segment_clearance(a, b).unwrap();
         assert!(c.distance < -0.025 && c.distance > -0.05, "{c:?}");
         assert!((a.lerp(b, c.s).x - 2.0).abs() < 0.1, "{c:?}");
-        // Raised to 1.2 m, it clears the tip by 0.2 m straight above it.
-        let up = DVec3::Z * 0.3;
+        // Raised to 1.1 m, it clears the tip by 0.1 m straight above it.
+        let up = DVec3::Z * 0.2;
         let c = t.segment_clearance(a + up, b + up).unwrap();
-        assert!((c.distance - 0.2).abs() < 1e-3, "{c:?}");
+        assert!((c.distance - 0.1).abs() < 1e-3, "{c:?}");
         assert!(c.normal.z > 0.99 && (c.s - 0.5).abs() < 0.05, "{c:?}");
     }
 
     #[test]
     fn clearance_on_a_slope_is_normal_distance_and_its_gradient_is_the_normal() {
-        // z = 0.5 x: a member 1 m above it vertically is cos(atan 0.5) = 0.894 m away.
+        // z = 0.5 x: a member 0.15 m above it vertically is 0.15 cos(atan 0.5) = 0.134 m away.
         let n = 9;
         let h: Vec<f64> = (0..n * n).map(|k| 0.5 * (k % n) as f64).collect();
         let t = TerrainQuery::new(TerrainMesh::from_heightmap(n, n, 1.0, [0.0, 0.0], &h).unwrap())
             .unwrap();
-        let lift = |x: f64| DVec3::new(x, 4.0, 0.5 * x + 1.0);
+        let lift = |x: f64| DVec3::new(x, 4.0, 0.5 * x + 0.15);
         let rising = (lift(2.0), lift(5.0) + DVec3::Z * 0.3);
         for (a, b) in [rising, (lift(3.0) - DVec3::Z * 1.5, lift(5.0))] {
             let c = t.segment_clearance(a, b).unwrap();
@@ -310,7 +335,15 @@ mod tests {
             }
         }
         let c = t.segment_clearance(rising.0, rising.1).unwrap();
-        assert!((c.distance - 1.0 / 1.25f64.sqrt()).abs() < 1e-9, "{c:?}");
+        assert!((c.distance - 0.15 / 1.25f64.sqrt()).abs() < 1e-9, "{c:?}");
+        // Farther than EXACT_WITHIN_M the sampled vertical height stands in: never nearer.
+        let far = t
+            .segment_clearance(rising.0 + DVec3::Z, rising.1 + DVec3::Z)
+            .unwrap();
+        assert!(
+            far.distance >= 1.15 / 1.25f64.sqrt() && far.distance > EXACT_WITHIN_M,
+            "{far:?}"
+        );
     }
 
     #[test]

@@ -101,3 +101,82 @@ pub fn slug(env: &str) -> String {
         None => env.to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn graphs() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../graphs")
+    }
+
+    fn terrain_plugin(g: &Graph) -> &str {
+        &g.file
+            .node
+            .iter()
+            .find(|n| n.id == "terrain")
+            .unwrap()
+            .plugin
+    }
+
+    #[test]
+    fn without_tc_a_graph_uses_its_no_tc_file_or_swaps_the_terrain_plugin() {
+        let holes = load(&graphs(), "holes", false, &[]).unwrap();
+        assert!(holes.path.ends_with("holes-no-tc.toml"));
+        assert_eq!(terrain_plugin(&holes), "terrain-none");
+        let stairs = load(&graphs(), "stairs", false, &[]).unwrap();
+        assert!(stairs.path.ends_with("stairs.toml"));
+        assert_eq!(terrain_plugin(&stairs), "terrain-none");
+        let on = load(&graphs(), "stairs", true, &[]).unwrap();
+        assert_eq!(terrain_plugin(&on), "terrain-slope");
+    }
+
+    #[test]
+    fn a_file_environment_runs_the_file_on_the_base_pipeline() {
+        let asc =
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/landscape.asc");
+        let env = format!("{FILE_PREFIX}{}", asc.display());
+        let g = load(&graphs(), &env, true, &[]).unwrap();
+        assert_eq!(g.file.terrain.generator, None);
+        assert!(g
+            .file
+            .terrain
+            .file
+            .as_deref()
+            .unwrap()
+            .ends_with("landscape.asc"));
+        assert_eq!(slug(&env), "file-landscape");
+        assert!(load(&graphs(), "file:/no/such.asc", true, &[])
+            .unwrap_err()
+            .contains("/no/such.asc"));
+    }
+
+    #[test]
+    fn random_pairs_are_far_enough_apart_inside_the_terrain_and_seeded() {
+        let g = load(&graphs(), "fbm-medium", true, &[]).unwrap();
+        let mut headings = Vec::new();
+        for seed in 1..=40 {
+            let (s, t) = random_pair(&g, seed, 12.0).unwrap();
+            assert!((s[0] - t[0]).hypot(s[1] - t[1]) >= 12.0);
+            for p in [s, t] {
+                assert!(
+                    (2.5..=27.5).contains(&p[0]) && (2.5..=17.5).contains(&p[1]),
+                    "{p:?}"
+                );
+            }
+            assert_eq!(random_pair(&g, seed, 12.0).unwrap(), (s, t));
+            headings.push((t[1] - s[1]).atan2(t[0] - s[0]));
+        }
+        // Every quadrant of heading occurs.
+        for q in 0..4 {
+            let lo = -std::f64::consts::PI + q as f64 * std::f64::consts::FRAC_PI_2;
+            let hits = headings
+                .iter()
+                .filter(|h| (lo..lo + std::f64::consts::FRAC_PI_2).contains(*h));
+            assert!(hits.count() > 0, "quadrant {q}");
+        }
+        assert!(random_pair(&g, 1, 40.0)
+            .unwrap_err()
+            .contains("no start-goal pair"));
+    }
+}
