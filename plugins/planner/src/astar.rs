@@ -3,8 +3,10 @@
 //! A successor of a polygon rolls over one of its edges (not the one toward its parent) onto
 //! the FootGen foot moved by each of a few distortion offsets: none, toward the goal, and
 //! sideways either way, each `distortion_margin` long; when no offset at L_nom gives a new
-//! polygon, the other reaches of FootGen are tried in turn. The search is exhausted when the
-//! open list runs empty. Cost g is the number of steps;
+//! polygon, the other reaches of FootGen are tried in turn (once the search is widened). The
+//! search runs first as the paper's (L_nom only); when its open list runs empty it is widened
+//! once (adaptation on) and every polygon is expanded again; it is exhausted when the open
+//! list runs empty after that. Cost g is the number of steps;
 //! the heuristic is the remaining ground distance from the polygon's centroid to the goal
 //! divided by the nominal step length L_nom / sqrt(3) (the distance between the centroids of
 //! two adjacent nominal faces), scaled by `heuristic_weight` (1 keeps it admissible on flat
@@ -88,8 +90,26 @@ pub fn plan(
         g: 0,
     });
     let mut tree = vec![root];
+    let mut g_of = vec![0u32];
     let mut iterations = 0u64;
-    while let Some(e) = open.pop() {
+    loop {
+        let Some(e) = open.pop() else {
+            if !ex.widen() {
+                break;
+            }
+            // Widened: every polygon is expanded again with every reach and fitted poses.
+            for (id, p) in tree.iter().enumerate() {
+                order += 1;
+                let g = g_of[id];
+                open.push(Entry {
+                    f: g as f64 + h(p),
+                    order,
+                    id: id as u32,
+                    g,
+                });
+            }
+            continue;
+        };
         let cur = tree[e.id as usize].clone();
         if cur.contains_xy(goal) {
             return Ok(Plan {
@@ -117,6 +137,7 @@ pub fn plan(
                     id: p.id,
                     g: e.g + 1,
                 });
+                g_of.push(e.g + 1);
                 tree.push(p);
             }
         }
@@ -141,7 +162,7 @@ fn successors(
     next_id: usize,
 ) -> Result<Vec<Polygon>, PlanError> {
     let mut out = Vec::new();
-    for r in 0..ex.adapt.reaches.len() {
+    for r in 0..ex.reach_count() {
         let Some(foot) = ex.reach_foot(&mut c, cur, r) else {
             continue;
         };

@@ -1,6 +1,8 @@
-//! What both planners share: FootGen over a polygon's edges (at L_nom first, then at the
-//! other reaches of [`Adapt`]), the finite list of variants of each candidate foot, and
-//! MakePolygon + FindPose + ConsViolation for one new foot. The start and goal polygons are
+//! What both planners share: FootGen over a polygon's edges, the finite list of variants of
+//! each candidate foot, and MakePolygon + FindPose + ConsViolation for one new foot. A search
+//! first runs as the paper's (FootGen at L_nom, FindPose to L_nom); when that is exhausted it
+//! is widened ([`Expander::widen`]) to the other reaches of [`Adapt`] and to poses fitted off
+//! violated margins, and every polygon's candidates are tried again. The start and goal polygons are
 //! searched in [`crate::stand`].
 
 use std::collections::HashMap;
@@ -108,6 +110,9 @@ pub struct Expander<'a> {
     pub duplicate_radius: f64,
     /// How polygons adapt to the ground.
     pub adapt: Adapt,
+    /// The search has been widened to every reach and to fitted poses (after the paper's
+    /// L_nom-only search was exhausted).
+    pub widened: bool,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
     started: Instant,
 }
@@ -126,6 +131,7 @@ impl<'a> Expander<'a> {
             statics_calls: 0,
             duplicate_radius: duplicate_radius.max(1e-6),
             adapt,
+            widened: false,
             cells: HashMap::new(),
             started: Instant::now(),
         }
@@ -160,15 +166,32 @@ impl<'a> Expander<'a> {
         self.cells.entry(key).or_default().push(c);
     }
 
-    /// FindPose: the pose fitted to L_nom, then (when adapting) moved until the geometric
+    /// FindPose: the pose fitted to L_nom, then (with `fit`) moved until the geometric
     /// margins the free nodes can change are positive.
-    pub fn pose_on(&self, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DVec3> {
+    pub fn pose_on(&self, feet: &[DVec3; 3], nodes: &[usize; 3], fit: bool) -> Vec<DVec3> {
         let v = &self.validity;
         let pose = find_pose(v.robot, feet, nodes);
-        if self.adapt.enabled {
+        if fit {
             fit_margins(v.robot, v.cons, v.terrain, &pose, nodes)
         } else {
             pose
+        }
+    }
+
+    /// Widens the search to every reach and to fitted poses, once, when adaptation is on;
+    /// false when there is nothing left to widen.
+    pub fn widen(&mut self) -> bool {
+        let wider = self.adapt.enabled && !self.widened;
+        self.widened |= wider;
+        wider
+    }
+
+    /// Reaches in use: L_nom alone until the search is widened.
+    pub fn reach_count(&self) -> usize {
+        if self.widened {
+            self.adapt.reaches.len()
+        } else {
+            1
         }
     }
 
@@ -209,7 +232,7 @@ impl<'a> Expander<'a> {
     /// The next untried variant of `c` that lands on standable ground, or `None` when every
     /// variant has been tried. Offsets are `margin` long.
     pub fn next_variant(&self, c: &mut Candidate, parent: &Polygon, margin: f64) -> Option<DVec3> {
-        let total = self.adapt.reaches.len() * VARIANTS_PER_REACH;
+        let total = self.reach_count() * VARIANTS_PER_REACH;
         while c.next_variant < total {
             let (r, o) = (
                 c.next_variant / VARIANTS_PER_REACH,
@@ -273,7 +296,7 @@ impl<'a> Expander<'a> {
         if self.is_duplicate(centroid) {
             return Ok(Err(Rejection::Duplicate));
         }
-        let pose = self.pose_on(&feet, &nodes);
+        let pose = self.pose_on(&feet, &nodes, self.widened);
         let (v, asked) = self.validity.violations(&pose, &nodes, self.statics)?;
         self.statics_calls += asked as u64;
         if !v.is_empty() {

@@ -176,7 +176,10 @@ mod tests {
             .iter()
             .map(|l| (l - 2.0).abs())
             .fold(0.0, f64::max);
-        assert!(worst < 0.6, "lengths stay near L_nom: worst deviation {worst}");
+        assert!(
+            worst < 0.6,
+            "lengths stay near L_nom: worst deviation {worst}"
+        );
     }
 
     #[test]

@@ -17,8 +17,9 @@
 //!   distortions) `max_candidate_attempts` times, then works through its finite list of
 //!   variants (every reach of FootGen, undistorted and distorted in six directions) one per
 //!   selection, and is dropped when none is left. When no live candidate is left, the set-aside
-//!   ones come back with their remaining variants; when those are spent too, the search is
-//!   exhausted.
+//!   ones come back with their remaining variants. When those are spent too, the search is
+//!   widened once (adaptation on): every polygon's candidates are made again with every reach
+//!   and with fitted poses. When the widened candidates are spent, the search is exhausted.
 //! - A polygon whose centroid lies within `duplicate_radius` of one already in the tree is
 //!   not added (rolling around a node comes back to the same place).
 
@@ -91,6 +92,9 @@ pub fn plan(
     loop {
         if cands.is_empty() {
             cands = std::mem::take(&mut used);
+        }
+        if cands.is_empty() && ex.widen() {
+            cands = tree.iter().flat_map(|p| ex.candidates(p)).collect();
         }
         let spent = iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds;
         if spent || cands.is_empty() {
