@@ -96,7 +96,7 @@ impl Default for TerrainConfig {
             gap_width: 3.0,
             gap_y: 4.0,
             trench_width: 5.0,
-            trench_depth: 1.5,
+            trench_depth: 3.0,
         }
     }
 }
