@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use glam::{DVec2, DVec3};
-use vtt_robot::constraints::StaticsOracle;
+use vtt_robot::constraints::{Margin, StaticsOracle};
 
 use crate::fit::fit_margins;
 use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
@@ -166,16 +166,27 @@ impl<'a> Expander<'a> {
         self.cells.entry(key).or_default().push(c);
     }
 
-    /// FindPose: the pose fitted to L_nom, then (with `fit`) moved until the geometric
-    /// margins the free nodes can change are positive.
-    pub fn pose_on(&self, feet: &[DVec3; 3], nodes: &[usize; 3], fit: bool) -> Vec<DVec3> {
+    /// FindPose + ConsViolation: the pose fitted to L_nom on `feet` and its violations; with
+    /// `fit`, a pose whose geometric violations the free nodes can change is moved off them
+    /// ([`fit_margins`]) and checked again. Counts the statics questions asked.
+    pub fn pose_and_violations(
+        &mut self,
+        feet: &[DVec3; 3],
+        nodes: &[usize; 3],
+        fit: bool,
+    ) -> Result<(Vec<DVec3>, Vec<Margin>), PlanError> {
         let v = &self.validity;
-        let pose = find_pose(v.robot, feet, nodes);
-        if fit {
-            fit_margins(v.robot, v.cons, v.terrain, &pose, nodes)
-        } else {
-            pose
+        let mut pose = find_pose(v.robot, feet, nodes);
+        let (mut bad, mut asked) = v.violations(&pose, nodes, self.statics)?;
+        if fit && !bad.is_empty() && !asked {
+            let fitted = fit_margins(v.robot, v.cons, v.terrain, &pose, nodes, &bad);
+            if fitted != pose {
+                pose = fitted;
+                (bad, asked) = self.validity.violations(&pose, nodes, self.statics)?;
+            }
         }
+        self.statics_calls += asked as u64;
+        Ok((pose, bad))
     }
 
     /// Widens the search to every reach and to fitted poses, once, when adaptation is on;
@@ -296,9 +307,7 @@ impl<'a> Expander<'a> {
         if self.is_duplicate(centroid) {
             return Ok(Err(Rejection::Duplicate));
         }
-        let pose = self.pose_on(&feet, &nodes, self.widened);
-        let (v, asked) = self.validity.violations(&pose, &nodes, self.statics)?;
-        self.statics_calls += asked as u64;
+        let (pose, v) = self.pose_and_violations(&feet, &nodes, self.widened)?;
         if !v.is_empty() {
             return Ok(Err(Rejection::Constraint));
         }

@@ -22,15 +22,17 @@ pub const WEIGHT: f64 = 100.0;
 /// Levenberg-Marquardt iterations at most.
 const ITERATIONS: usize = 20;
 
-/// `pose` standing on `ground` moved (free nodes only) until every geometric margin the free
-/// nodes influence is at least [`TARGET`], staying as close to L_nom as that allows.
-/// Returns `pose` unchanged when no margin is violated or a violated one cannot be fitted.
+/// `pose` standing on `ground`, whose violated margins are `violated` (as ConsViolation found
+/// them), moved (free nodes only) until every geometric margin the free nodes influence is
+/// at least [`TARGET`], staying as close to L_nom as that allows. Returns `pose` unchanged
+/// when nothing is violated or a violated margin cannot be fitted.
 pub fn fit_margins(
     robot: &Robot,
     cons: &ConstraintsConfig,
     terrain: &dyn Ground,
     pose: &[DVec3],
     ground: &[usize],
+    violated: &[Margin],
 ) -> Vec<DVec3> {
     let n = robot.n();
     let free: Vec<usize> = (0..n).filter(|i| !ground.contains(i)).collect();
@@ -78,7 +80,7 @@ pub fn fit_margins(
         }
         (r, j)
     };
-    if !fixable(robot, cons, terrain, pose, ground, &free) {
+    if !fixable(violated, &free, n) {
         return pose.to_vec();
     }
     let mut p = pose.to_vec();
@@ -108,22 +110,11 @@ pub fn fit_margins(
     p
 }
 
-/// True when every violated geometric margin of `pose` can be changed by the free nodes (a
+/// True when some margin is violated and the free nodes can change every violated one (a
 /// member between two feet through the ground or a foot off the surface cannot be fitted
-/// away here), and some margin is violated.
-fn fixable(
-    robot: &Robot,
-    cons: &ConstraintsConfig,
-    terrain: &dyn Ground,
-    pose: &[DVec3],
-    ground: &[usize],
-    free: &[usize],
-) -> bool {
-    let violated: Vec<Margin> = geometric_margins(robot, cons, pose, ground, Some(terrain))
-        .into_iter()
-        .filter(Margin::violated)
-        .collect();
-    !violated.is_empty() && violated.iter().all(|m| touches(m, free, robot.n()))
+/// away here).
+fn fixable(violated: &[Margin], free: &[usize], n: usize) -> bool {
+    !violated.is_empty() && violated.iter().all(|m| touches(m, free, n))
 }
 
 /// True when `m`'s gradient has a component on a free node.
@@ -165,8 +156,13 @@ mod tests {
                 .count()
         };
         assert!(low(&before) > 0, "the test needs a violated pose");
-        assert!(fixable(&robot, &cons, &Spike, &before, &ground, &[3, 4, 5]));
-        let after = fit_margins(&robot, &cons, &Spike, &before, &ground);
+        let violated: Vec<Margin> =
+            geometric_margins(&robot, &cons, &before, &ground, Some(&Spike))
+                .into_iter()
+                .filter(Margin::violated)
+                .collect();
+        assert!(fixable(&violated, &[3, 4, 5], 6));
+        let after = fit_margins(&robot, &cons, &Spike, &before, &ground, &violated);
         assert_eq!(low(&after), 0);
         for (k, g) in ground.iter().enumerate() {
             assert_eq!(after[*g], feet[k], "ground nodes stay");
@@ -193,6 +189,6 @@ mod tests {
             }
         }
         let cons = ConstraintsConfig::default();
-        assert_eq!(fit_margins(&robot, &cons, &Flat, &p, &[0, 1, 2]), p);
+        assert_eq!(fit_margins(&robot, &cons, &Flat, &p, &[0, 1, 2], &[]), p);
     }
 }

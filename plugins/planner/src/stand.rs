@@ -88,9 +88,7 @@ impl Expander<'_> {
             if feet.iter().any(|f| !self.standable(*f)) {
                 continue;
             }
-            let pose = self.pose_on(&feet, &nodes, self.adapt.enabled);
-            let (v, asked) = self.validity.violations(&pose, &nodes, self.statics)?;
-            self.statics_calls += asked as u64;
+            let (pose, v) = self.pose_and_violations(&feet, &nodes, self.adapt.enabled)?;
             if v.is_empty() {
                 return Ok(Ok((feet, nodes, pose)));
             }
