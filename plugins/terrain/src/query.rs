@@ -205,8 +205,8 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
             .map(|s| (s.p[2], DVec3::from_array(s.normal)))
     }
 
-    /// On the mesh: a segment that never crosses the surface and starts above it gets the
-    /// clearance of an end resting on the surface (within [`TOUCH_M`]), else parry's closest
+    /// On the mesh: a segment that never crosses the surface and is above it (its start and
+    /// middle) gets the clearance of an end resting on the surface (within [`TOUCH_M`]), else parry's closest
     /// points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height that is farther
     /// too); otherwise the surface crossings (ray casts along it) split it
     /// into pieces, and the deepest point of each piece below the surface is found by
@@ -216,7 +216,11 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
         let (ha, na) = self.normal_height(a)?;
         let (hb, nb) = self.normal_height(b)?;
         let cuts = self.crossings(a, b);
-        if cuts.is_empty() && ha >= 0.0 {
+        let at = |s: f64| self.normal_height(a.lerp(b, s));
+        let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);
+        // No crossing inside: the segment is on one side throughout, which its middle tells
+        // (both ends can rest on the surface with the segment under a bump between them).
+        if cuts.is_empty() && ha >= 0.0 && depth(0.5) >= 0.0 {
             // An end resting on the surface (a member at a ground node): the clearance is that
             // end's, to within TOUCH_M.
             if ha.min(hb) < TOUCH_M {
@@ -235,8 +239,6 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
                 return Some(c);
             }
         }
-        let at = |s: f64| self.normal_height(a.lerp(b, s));
-        let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);
         let bounds: Vec<f64> = std::iter::once(0.0)
             .chain(cuts.iter().copied())
             .chain(std::iter::once(1.0))
@@ -291,6 +293,22 @@ mod tests {
             })
             .collect();
         TerrainQuery::new(TerrainMesh::from_heightmap(n, n, res, [0.0, 0.0], &h).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_member_between_feet_through_a_bump_is_buried() {
+        let t = spike();
+        let foot = |x: f64, y: f64| DVec3::new(x, y, t.surface(x, y).unwrap().0);
+        // Both ends on the cone's flanks, about 0.4 m up, where the planner puts feet: no
+        // crossing inside, the axis under the tip about 0.6 m below it, so 0.6 m times a
+        // facet's normal z (0.33-0.75 on the 5 cm grid) from the facet over it.
+        let (a, b) = (foot(1.72, 2.01), foot(2.31, 2.01));
+        let c = t.segment_clearance(a, b).unwrap();
+        assert!(c.distance < -0.15 && c.distance > -0.45, "{c:?}");
+        assert!((a.lerp(b, c.s).x - 2.0).abs() < 0.1, "{c:?}");
+        // Beside the cone a member lies on the ground.
+        let (a, b) = (foot(1.2, 3.0), foot(2.8, 3.0));
+        assert!(t.segment_clearance(a, b).unwrap().distance.abs() < 1e-9);
     }
 
     #[test]
