@@ -9,9 +9,9 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use glam::{DVec2, DVec3};
-use vtt_robot::constraints::{Margin, StaticsOracle};
+use vtt_robot::constraints::{geometric_margins, Margin, StaticsOracle};
 
-use crate::fit::fit_margins;
+use crate::fit::{fit_margins, touches};
 use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
 use crate::{PlanError, Polygon, Validity};
 
@@ -283,6 +283,23 @@ impl<'a> Expander<'a> {
         s.class.is_standable().then(|| DVec3::from_array(s.p))
     }
 
+    /// True when the roll from `parent` onto `foot` (node `node`) passes a stance no motion
+    /// can make valid: with four feet down (the primitive's transient phase) a margin among
+    /// the feet alone is violated, such as the angle at a pivot between the members to the
+    /// old and the new foot (on a stair, the new foot a tread higher). Neither polygon's own
+    /// pose shows it, and MPT's revision moves only the free nodes.
+    fn stance_blocked(&self, parent: &Polygon, node: usize, foot: DVec3) -> bool {
+        let v = &self.validity;
+        let mut stance = parent.pose.clone();
+        stance[node] = foot;
+        let mut ground = parent.nodes.to_vec();
+        ground.push(node);
+        let free: Vec<usize> = (0..v.robot.n()).filter(|i| !ground.contains(i)).collect();
+        geometric_margins(v.robot, v.cons, &stance, &ground, None)
+            .iter()
+            .any(|m| m.violated() && !touches(m, &free, v.robot.n()))
+    }
+
     /// MakePolygon + FindPose + ConsViolation: the polygon with id `id` rolling from `parent`
     /// over `edge` onto `foot` (node `node`), or why not.
     pub fn make(
@@ -306,6 +323,9 @@ impl<'a> Expander<'a> {
         let centroid = (feet[0] + feet[1] + feet[2]) / 3.0;
         if self.is_duplicate(centroid) {
             return Ok(Err(Rejection::Duplicate));
+        }
+        if self.stance_blocked(parent, node, foot) {
+            return Ok(Err(Rejection::Constraint));
         }
         let (pose, v) = self.pose_and_violations(&feet, &nodes, self.widened)?;
         if !v.is_empty() {

@@ -118,7 +118,7 @@ fn fixable(violated: &[Margin], free: &[usize], n: usize) -> bool {
 }
 
 /// True when `m`'s gradient has a component on a free node.
-fn touches(m: &Margin, free: &[usize], n: usize) -> bool {
+pub(crate) fn touches(m: &Margin, free: &[usize], n: usize) -> bool {
     free.iter()
         .any(|&f| (0..3).any(|k| m.grad[xi(n, f, k)].abs() > 1e-12))
 }

@@ -4,9 +4,9 @@
 mod common;
 
 use common::*;
-use glam::DVec2;
-use vtt_planner::expand::Adapt;
-use vtt_planner::polygon::find_pose;
+use glam::{DVec2, DVec3};
+use vtt_planner::expand::{Adapt, Rejection};
+use vtt_planner::polygon::{ccw, find_pose};
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::{Plan, PlanError};
 use vtt_robot::PlanConfig;
@@ -153,4 +153,38 @@ fn without_adaptation_every_foot_is_reached_at_l_nom_and_posed_to_l_nom() {
             q.id
         );
     }
+}
+
+#[test]
+fn a_roll_whose_four_foot_stance_bends_a_pivot_too_far_is_refused() {
+    let s = setup("flat", 1, false, PlanConfig::default());
+    let mut statics = s.statics.clone();
+    let mut ex = s.expander(&mut statics);
+    let (start, goal) = s.start_goal();
+    let parent = ex.start(start, goal).unwrap();
+    let c = ex
+        .candidates(&parent)
+        .into_iter()
+        .find(|c| c.edge == 0)
+        .unwrap();
+    assert!(ex.make(&parent, 0, c.foot, c.node, 1).unwrap().is_ok());
+    // The new foot turned about pivot foot 0 until the pivot's members to the back foot and
+    // to the new foot are 160 degrees apart (theta_max 155): the new triangle alone, with
+    // 100 degrees at that pivot and a 3.06 m edge, stands.
+    let (a, back) = (parent.feet[0], parent.feet[2]);
+    let u = (back - a).truncate().normalize();
+    let side = u.perp_dot((c.foot - a).truncate()).signum();
+    let turned = DVec2::from_angle(side * 160f64.to_radians()).rotate(u) * 2.0;
+    let (x, y) = (a.x + turned.x, a.y + turned.y);
+    let foot = DVec3::new(x, y, ex.validity.terrain.surface_at(x, y).unwrap().p[2]);
+    let (feet, nodes) = ccw(
+        [parent.feet[0], parent.feet[1], foot],
+        [parent.nodes[0], parent.nodes[1], c.node],
+    );
+    let (_, alone) = ex.pose_and_violations(&feet, &nodes, false).unwrap();
+    assert!(alone.is_empty(), "{alone:?}");
+    assert_eq!(
+        ex.make(&parent, 0, foot, c.node, 1).unwrap(),
+        Err(Rejection::Constraint)
+    );
 }

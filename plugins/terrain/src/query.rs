@@ -2,7 +2,7 @@
 
 use glam::DVec3;
 use parry3d::math::{Pose, Vector};
-use parry3d::query::{closest_points, ClosestPoints, Ray, RayCast};
+use parry3d::query::{closest_points, ClosestPoints, PointQuery, Ray, RayCast};
 use parry3d::shape::{Segment, TriMesh};
 use vtt_robot::constraints::{golden_min, Clearance};
 use vtt_schemas::TriangleClass;
@@ -128,6 +128,24 @@ impl TerrainQuery {
         Some(((q.z - s.p[2]) * n.z, n))
     }
 
+    /// Signed distance of `q` from the surface, with the unit vector along which it grows:
+    /// above, [`Self::normal_height`]; below, minus the distance to the nearest surface point
+    /// (parry3d's projection, never farther than the surface straight above), which is the
+    /// true depth at a stair's nosing where the facet under `q` is not the nearest one.
+    fn signed_distance(&self, q: DVec3) -> Option<(f64, DVec3)> {
+        let (h, n) = self.normal_height(q)?;
+        if h >= 0.0 {
+            return Some((h, n));
+        }
+        let above = -h / n.z.max(1e-6) + 1e-9;
+        let proj = self
+            .shape
+            .project_local_point_with_max_dist(vector(q), false, above)?;
+        let out = dvec(proj.point) - q;
+        let d = out.length();
+        Some(if d > 1e-12 { (-d, out / d) } else { (h, n) })
+    }
+
     /// Segment parameters in (0, 1) where `a`-`b` crosses the surface, in order.
     fn crossings(&self, a: DVec3, b: DVec3) -> Vec<f64> {
         let d = b - a;
@@ -210,13 +228,13 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
     /// points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height that is farther
     /// too); otherwise the surface crossings (ray casts along it) split it
     /// into pieces, and the deepest point of each piece below the surface is found by
-    /// golden-section search on the normal distance to the facet under it (to 1e-3 of the
+    /// golden-section search on its distance to the nearest surface point (to 1e-3 of the
     /// length; pieces under 2 % of it at their middle).
     fn segment_clearance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
         let (ha, na) = self.normal_height(a)?;
         let (hb, nb) = self.normal_height(b)?;
         let cuts = self.crossings(a, b);
-        let at = |s: f64| self.normal_height(a.lerp(b, s));
+        let at = |s: f64| self.signed_distance(a.lerp(b, s));
         let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);
         // No crossing inside: the segment is on one side throughout, which its middle tells
         // (both ends can rest on the surface with the segment under a bump between them).
@@ -309,6 +327,27 @@ mod tests {
         // Beside the cone a member lies on the ground.
         let (a, b) = (foot(1.2, 3.0), foot(2.8, 3.0));
         assert!(t.segment_clearance(a, b).unwrap().distance.abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_member_across_a_stair_nosing_is_as_deep_as_the_nosing_is_near() {
+        // A 0.25 m step at x = 2 (riser 1 mm wide); a member from the lower tread at x = 1.5
+        // to the upper at x = 2.5 rises 0.25 m over 1 m and passes 0.125 m under the nosing.
+        // Inside the step at x = 2 + u its depth is min(u, 0.125 - 0.25 u) (riser, tread),
+        // deepest at u = 0.1: 0.1 m, 1 cm from the riser. The tread above (0.125 - 0.25 u)
+        // and the riser facet (0) both give other answers.
+        let xs = [0.0, 2.0, 2.001, 4.0];
+        let ys = [0.0, 4.0];
+        let h = [0.0, 0.0, 0.25, 0.25, 0.0, 0.0, 0.25, 0.25];
+        let t = TerrainQuery::new(TerrainMesh::from_grid(&xs, &ys, &h).unwrap()).unwrap();
+        let c = t
+            .segment_clearance(DVec3::new(1.5, 2.0, 0.0), DVec3::new(2.5, 2.0, 0.25))
+            .unwrap();
+        assert!((c.distance + 0.1).abs() < 2e-3, "{c:?}");
+        assert!((c.s - 0.6).abs() < 0.01, "{c:?}");
+        // Its gradient points out of the step through a nearest face: the riser or the tread
+        // (equally near at the deepest point).
+        assert!(c.normal.x < -0.99 || c.normal.z > 0.99, "{c:?}");
     }
 
     #[test]
