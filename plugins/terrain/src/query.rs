@@ -236,9 +236,10 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
         let cuts = self.crossings(a, b);
         let at = |s: f64| self.signed_distance(a.lerp(b, s));
         let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);
-        // No crossing inside: the segment is on one side throughout, which its middle tells
-        // (both ends can rest on the surface with the segment under a bump between them).
-        if cuts.is_empty() && ha >= 0.0 && depth(0.5) >= 0.0 {
+        // No crossing inside: the segment is on one side throughout; above unless both ends
+        // rest on the surface with it under a bump between them, which its middle tells.
+        let resting = ha.max(hb) < TOUCH_M;
+        if cuts.is_empty() && ha >= 0.0 && !(resting && depth(0.5) < 0.0) {
             // An end resting on the surface (a member at a ground node): the clearance is that
             // end's, to within TOUCH_M.
             if ha.min(hb) < TOUCH_M {
