@@ -29,8 +29,15 @@ fn verify(dir: &Path) -> (bool, Value) {
     (o.status.success(), v)
 }
 
-/// Copies the good plan, applies `corrupt` to its plan.json, and returns the verdict.
+/// Copies the good plan, applies `corrupt` to its plan.json, and returns the violations.
 fn corrupted(name: &str, corrupt: impl Fn(&mut Value)) -> Value {
+    judged(name, corrupt, None, &[])["violations"].clone()
+}
+
+/// Copies the good plan, applies `corrupt` to its plan.json, keeps the first `rows` rows of
+/// lengths.csv (all when `None`), runs `vtt verify` with `args`, and returns its JSON verdict,
+/// which must be a failure.
+fn judged(name: &str, corrupt: impl Fn(&mut Value), rows: Option<usize>, args: &[&str]) -> Value {
     let src = good_plan();
     let dir = scratch(&format!("verify_{name}"));
     for f in ["plan.json", "lengths.csv", "terrain.obj"] {
@@ -39,9 +46,21 @@ fn corrupted(name: &str, corrupt: impl Fn(&mut Value)) -> Value {
     let mut plan = read_json(&dir.join("plan.json"));
     corrupt(&mut plan);
     std::fs::write(dir.join("plan.json"), plan.to_string()).unwrap();
-    let (ok, v) = verify(&dir);
-    assert!(!ok, "{name}: corruption not caught");
-    v["violations"].clone()
+    if let Some(rows) = rows {
+        let csv = std::fs::read_to_string(src.join("lengths.csv")).unwrap();
+        let kept: Vec<&str> = csv.lines().take(rows + 1).collect();
+        std::fs::write(dir.join("lengths.csv"), kept.join("\n") + "\n").unwrap();
+    }
+    let mut all = vec!["verify", dir.to_str().unwrap(), "--json"];
+    all.extend_from_slice(args);
+    let o = run_vtt(&all);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap_or(Value::Null);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{name}: corruption not caught: {v}"
+    );
+    v
 }
 
 fn frame(p: &mut Value, k: usize) -> &mut Value {
@@ -172,4 +191,93 @@ fn a_missing_or_truncated_plan_is_an_error() {
     let o = run_vtt(&["verify", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("plan.json"));
+}
+
+#[test]
+fn limits_loosened_in_the_plan_fail_with_a_line_each() {
+    let v = judged(
+        "loosen",
+        |p| {
+            p["constraints"]["mu"] = Value::from(5.0);
+            p["constraints"]["f_comp"] = Value::from(1e9);
+        },
+        None,
+        &[],
+    );
+    assert_eq!(v["violations"]["limit_loosened"], 2, "{v}");
+    let lines = v["findings"].to_string();
+    assert!(
+        lines.contains("limit mu") && lines.contains("limit f_comp"),
+        "{v}"
+    );
+    // The judge is the graph when given: the same loosening against holes.toml.
+    let v = judged(
+        "loosen_graph",
+        |p| p["constraints"]["mu"] = Value::from(0.9),
+        None,
+        &["--graph", "graphs/holes.toml"],
+    );
+    assert_eq!(v["violations"]["limit_loosened"], 1, "{v}");
+}
+
+#[test]
+fn the_trajectory_must_be_the_sequences() {
+    let frames = read_json(&good_plan().join("plan.json"))["trajectory"]["frames"]
+        .as_array()
+        .unwrap()
+        .len();
+    // Cut in half, lengths.csv cut to match: the last polygon is never stood on.
+    let v = judged(
+        "truncate",
+        |p| {
+            let f = p["trajectory"]["frames"].as_array_mut().unwrap();
+            f.truncate(frames / 2);
+        },
+        Some(frames / 2),
+        &[],
+    );
+    assert_eq!(v["violations"]["last_frame_not_on_last_polygon"], 1, "{v}");
+    assert!(
+        v["violations"]["polygon_not_stood_on"].as_u64().unwrap() >= 1,
+        "{v}"
+    );
+    // S_0's pose is not where the trajectory starts.
+    let v = corrupted("first_pose", |p| {
+        let z = p["sequence"][0]["pose"][4][2].as_f64().unwrap();
+        p["sequence"][0]["pose"][4][2] = Value::from(z + 0.2);
+    });
+    assert_eq!(v["first_frame_not_first_pose"], 1, "{v}");
+    // A polygon dropped from the middle: its neighbours share no edge, and it is not stood
+    // on where the frames expect it.
+    let v = corrupted("dropped", |p| {
+        p["sequence"].as_array_mut().unwrap().remove(2);
+    });
+    assert!(v["polygons_share_no_edge"].as_u64().unwrap() >= 1, "{v}");
+    // A member force edited by 5 N: the judge's own statics disagree.
+    let v = judged(
+        "force",
+        |p| {
+            let f = p["trajectory"]["frames"][10]["member_forces"][3]
+                .as_f64()
+                .unwrap();
+            frame(p, 10)["member_forces"][3] = Value::from(f + 5.0);
+        },
+        None,
+        &[],
+    );
+    assert_eq!(v["violations"]["member_force_mismatch"], 1, "{v}");
+    assert!((v["worst_member_force_difference_n"].as_f64().unwrap() - 5.0).abs() < 0.01);
+}
+
+#[test]
+fn with_a_graph_the_terrain_must_be_the_graphs() {
+    let dir = good_plan().to_str().unwrap();
+    let o = run_vtt(&["verify", dir, "--json", "--graph", "graphs/holes.toml"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    let o = run_vtt(&["verify", dir, "--json", "--graph", "graphs/spikes.toml"]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["violations"]["terrain_differs"], 1, "{v}");
+    let o = run_vtt(&["verify", dir, "--graph", "graphs/none.toml"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("none.toml"));
 }

@@ -97,6 +97,10 @@ enum Cmd {
     Verify {
         /// The output directory of a launch.
         dir: PathBuf,
+        /// Judge by this graph's [robot], [constraints] and terrain (default: the paper's
+        /// Table I, the default robot and the written terrain.obj).
+        #[arg(long)]
+        graph: Option<PathBuf>,
         /// Print the counts as JSON.
         #[arg(long)]
         json: bool,
@@ -212,37 +216,7 @@ fn main() -> ExitCode {
             };
             bench(&opts, json, ompl_log, scaling)
         }
-        Cmd::Verify { dir, json } => match vtt::verify::verify(&dir) {
-            Ok(r) => {
-                if json {
-                    let v = serde_json::json!({"frames": r.frames, "violations": r.violations, "total": r.total()});
-                    println!("{v}");
-                } else {
-                    println!("{}: {} frames checked", dir.display(), r.frames);
-                    for (kind, count) in &r.violations {
-                        println!("  {kind}: {count}");
-                    }
-                    for (kind, frame, value) in &r.examples {
-                        let at = if *frame == usize::MAX {
-                            "plan".to_string()
-                        } else {
-                            format!("frame {frame}")
-                        };
-                        println!("  e.g. {kind} at {at} (margin {value:.3e})");
-                    }
-                    println!("{} violation(s)", r.total());
-                }
-                if r.total() == 0 {
-                    ExitCode::SUCCESS
-                } else {
-                    ExitCode::FAILURE
-                }
-            }
-            Err(e) => {
-                eprintln!("vtt verify: {e}");
-                ExitCode::from(2)
-            }
-        },
+        Cmd::Verify { dir, graph, json } => verify(&dir, graph.as_deref(), json),
         Cmd::Launch {
             graph,
             out,
@@ -357,5 +331,58 @@ fn bench(
         ExitCode::FAILURE
     } else {
         ExitCode::SUCCESS
+    }
+}
+
+/// `vtt verify`: exit 0 when clean, 1 with violations, 2 when the plan cannot be judged.
+fn verify(dir: &std::path::Path, graph: Option<&std::path::Path>, json: bool) -> ExitCode {
+    let judge = match graph {
+        None => Ok(vtt::verify::Judge::table_one()),
+        Some(g) => vtt::graph::Graph::load(g, &[])
+            .map_err(|e| e.to_string())
+            .and_then(|g| vtt::verify::Judge::from_graph(&g.file, &g.path)),
+    };
+    let r = match judge.and_then(|j| vtt::verify::verify(dir, &j)) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("vtt verify: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    if json {
+        let v = serde_json::json!({
+            "frames": r.frames,
+            "violations": r.violations,
+            "total": r.total(),
+            "findings": r.findings,
+            "worst_member_force_difference_n": r.worst_force_difference,
+        });
+        println!("{v}");
+    } else {
+        println!("{}: {} frames checked", dir.display(), r.frames);
+        for line in &r.findings {
+            println!("  {line}");
+        }
+        for (kind, count) in &r.violations {
+            println!("  {kind}: {count}");
+        }
+        for (kind, frame, value) in &r.examples {
+            let at = if *frame == usize::MAX {
+                "plan".to_string()
+            } else {
+                format!("frame {frame}")
+            };
+            println!("  e.g. {kind} at {at} (margin {value:.3e})");
+        }
+        println!(
+            "worst member force difference {:.2e} N",
+            r.worst_force_difference
+        );
+        println!("{} violation(s)", r.total());
+    }
+    if r.total() == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
     }
 }

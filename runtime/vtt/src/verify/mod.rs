@@ -1,12 +1,20 @@
-//! `vtt verify DIR`: an independent re-check of a written plan from node positions alone.
+//! `vtt verify DIR [--graph G]`: an independent judge of a written plan.
 //!
-//! Reads `DIR/plan.json` and `DIR/terrain.obj` and checks every trajectory frame against
-//! every constraint of Table I and the stability margin (the robot model's margins, statics
-//! re-solved in-process with the exact friction cone), plus: ground nodes stay fixed while in
-//! contact and lie on the terrain, no node or member below the terrain, the first support
-//! polygon holds the start and the last the goal, no node moves more than `max_frame_step`
-//! between frames, and the lengths written (in plan.json and lengths.csv) are those of the
-//! node positions.
+//! Reads `DIR/plan.json`, `DIR/lengths.csv` and `DIR/terrain.obj` and judges them by the
+//! limits and robot of the graph it is given, or the paper's Table I ([`judge`]), never by the
+//! limits the plan records: those may only be as tight or tighter. Checks that the trajectory
+//! is the sequence's ([`chain`]): frame 0 in S_0's pose, each polygon stood on in order,
+//! consecutive polygons sharing an edge, the last frame on the last polygon with the goal
+//! inside. Every frame against every constraint of Table I and the stability margin (the
+//! robot model's margins; statics re-solved by eq. (4) as written, the full program, with the
+//! exact friction cone), the member forces it re-derives compared with the plan's
+//! `member_forces`; ground nodes stay fixed while in contact, no node moves more than
+//! `max_frame_step` between frames, and the lengths written (plan.json, lengths.csv: one row
+//! per frame) are those of the node positions. With a graph, `terrain.obj` must be the
+//! graph's terrain rebuilt.
+
+pub mod chain;
+pub mod judge;
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -15,8 +23,15 @@ use glam::{DVec2, DVec3};
 use vtt_mpt::plan_file::PlanFile;
 use vtt_robot::constraints::{force_margins, geometric_margins, StaticsOracle};
 use vtt_robot::Robot;
-use vtt_statics::{FrictionModel, StaticsSolver};
+use vtt_statics::{Formulation, FrictionModel, StaticsSolver};
 use vtt_terrain::TerrainQuery;
+
+pub use judge::Judge;
+
+/// Largest accepted difference between a member force in the plan and the judge's, as a
+/// fraction of (1 N + the robot's weight): both are minimum-norm solutions of the same
+/// program, equal to the solvers' tolerance.
+pub const FORCE_TOLERANCE: f64 = 1e-4;
 
 /// Counts of violations by kind.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -27,6 +42,10 @@ pub struct VerifyReport {
     pub violations: BTreeMap<String, usize>,
     /// The first violations found: (kind, frame, margin value or 0).
     pub examples: Vec<(String, usize, f64)>,
+    /// Plan-level findings, one line each (a loosened limit, a broken chain).
+    pub findings: Vec<String>,
+    /// Largest |plan member force - judge's| over all frames, newtons.
+    pub worst_force_difference: f64,
 }
 
 /// How many violations are kept as examples.
@@ -40,6 +59,11 @@ impl VerifyReport {
 
     fn add(&mut self, kind: &str) {
         self.add_at(kind, usize::MAX, 0.0);
+    }
+
+    fn finding(&mut self, kind: &str, line: String) {
+        self.add(kind);
+        self.findings.push(line);
     }
 
     fn add_at(&mut self, kind: &str, frame: usize, value: f64) {
@@ -59,20 +83,39 @@ fn contains(feet: &[[f64; 3]], q: DVec2) -> bool {
     (0..3).all(|k| orient * (p[(k + 1) % 3] - p[k]).perp_dot(q - p[k]) >= -1e-9)
 }
 
-/// Re-checks the plan in `dir`. `Err` when the files cannot be read at all.
-pub fn verify(dir: &Path) -> Result<VerifyReport, String> {
+/// Judges the plan in `dir` by `judge`. `Err` when the files cannot be read at all.
+pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
     let plan = PlanFile::read(&dir.join("plan.json"))?;
-    let mesh =
-        vtt_terrain::load::load(&dir.join("terrain.obj"), 1.0, 1.0).map_err(|e| e.to_string())?;
-    let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
-    let robot = Robot::new(&plan.robot.config())?;
-    let cons = &plan.constraints;
-    let n = robot.n();
-    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+    let obj = dir.join("terrain.obj");
+    let mesh = vtt_terrain::load::load(&obj, 1.0, 1.0).map_err(|e| e.to_string())?;
     let mut r = VerifyReport {
         frames: plan.trajectory.frames.len(),
         ..Default::default()
     };
+    if let Some(rebuilt) = &judge.terrain {
+        if !judge::same_mesh(&mesh, rebuilt) {
+            r.finding(
+                "terrain_differs",
+                format!("{} is not the terrain of {}", obj.display(), judge.source),
+            );
+        }
+    }
+    let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
+    let robot = Robot::new(&judge.robot)?;
+    let cons = &judge.cons;
+    for line in judge::loosened(&plan.constraints, cons) {
+        r.finding("limit_loosened", line);
+    }
+    for line in judge::robot_differences(&plan.robot.config(), &judge.robot) {
+        r.finding("robot_differs", line);
+    }
+    for (kind, line) in chain::check(&plan.sequence, &plan.trajectory.frames) {
+        r.finding(kind, line);
+    }
+    let n = robot.n();
+    let weight = robot.weight();
+    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
+        .with_formulation(Formulation::Full);
 
     match (plan.sequence.first(), plan.sequence.last()) {
         (Some(first), Some(last)) => {
@@ -126,6 +169,11 @@ pub fn verify(dir: &Path) -> Result<VerifyReport, String> {
                         r.add_at(m.kind.name(), k, m.value);
                     }
                 }
+                let worst = force_difference(&f.member_forces, state.member_forces.as_deref());
+                r.worst_force_difference = r.worst_force_difference.max(worst);
+                if worst > FORCE_TOLERANCE * (1.0 + weight) {
+                    r.add_at("member_force_mismatch", k, worst);
+                }
             }
             Some(Err(_)) => r.add("statics_refused"),
             None => r.add("ground_node_off_terrain"),
@@ -162,4 +210,22 @@ pub fn verify(dir: &Path) -> Result<VerifyReport, String> {
         prev = Some((nodes, f.ground_nodes.clone()));
     }
     Ok(r)
+}
+
+/// Largest difference between the plan's member forces and the judge's, newtons; infinite
+/// when one has forces and the other none, or they differ in count.
+fn force_difference(plan: &[f64], judge: Option<&[f64]>) -> f64 {
+    match judge {
+        Some(j) if j.len() == plan.len() => {
+            plan.iter()
+                .zip(j)
+                .map(|(a, b)| (a - b).abs())
+                .fold(
+                    0.0,
+                    |w, d| if d.is_nan() { f64::INFINITY } else { w.max(d) },
+                )
+        }
+        None if plan.is_empty() => 0.0,
+        _ => f64::INFINITY,
+    }
 }
