@@ -150,10 +150,15 @@ fn bench_takes_a_terrain_file_with_random_pairs() {
         "off",
         "--json",
         json.to_str().unwrap(),
+        // Under a file: cannot be written, which fails the run after the JSON is written.
+        "--ompl-log",
+        json.join("bench.log").to_str().unwrap(),
         "--out",
         dir.join("cases").to_str().unwrap(),
     ]);
     let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{stdout}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bench.json/bench.log"));
     let doc = read_json(&json);
     let c = &doc["cases"][0];
     assert_eq!(c["env"], "file:tests/fixtures/landscape.asc", "{stdout}");

@@ -388,14 +388,20 @@ fn planner_statics_calls(path: &Path) -> Result<u64, String> {
         .ok_or_else(|| format!("{}: no statics_calls", path.display()))
 }
 
-/// Median and 90th percentile of the finite values.
+/// Median and 90th percentile of the finite values, each interpolated linearly between the
+/// two nearest order statistics (so the median of an even count is the mean of the middle
+/// two).
 pub fn median_p90(v: impl Iterator<Item = f64>) -> (f64, f64) {
     let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
     }
     v.sort_by(f64::total_cmp);
-    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    let at = |q: f64| {
+        let x = (v.len() - 1) as f64 * q;
+        let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
+        v[lo] + (v[hi] - v[lo]) * (x - lo as f64)
+    };
     (at(0.5), at(0.9))
 }
 
@@ -642,4 +648,20 @@ pub fn write(path: &Path, text: &str) -> std::io::Result<()> {
         std::fs::create_dir_all(d)?;
     }
     crate::launch::write_atomic(path, text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::median_p90;
+
+    #[test]
+    fn median_of_an_even_count_is_the_mean_of_the_middle_two() {
+        let (m, p) = median_p90([4.0, 1.0, 3.0, 2.0].into_iter());
+        assert_eq!(m, 2.5);
+        // 90th percentile at rank 0.9 x 3 = 2.7: 3 + 0.7 x (4 - 3).
+        assert!((p - 3.7).abs() < 1e-12);
+        let (m, _) = median_p90([5.0, f64::NAN, 1.0, 3.0].into_iter());
+        assert_eq!(m, 3.0);
+        assert!(median_p90(std::iter::empty()).0.is_nan());
+    }
 }

@@ -307,17 +307,20 @@ fn bench(
         if interrupted { ", interrupted" } else { "" }
     );
     println!("{}", vtt::bench::table(&cases, &opts.envs));
+    let mut unwritten = false;
     if let Some(p) = &json {
         let doc = serde_json::json!({ "machine": machine, "cases": cases });
         if let Err(e) =
             vtt::bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default())
         {
             eprintln!("vtt bench: {}: {e}", p.display());
+            unwritten = true;
         }
     }
     if let Some(p) = &ompl_log {
         if let Err(e) = vtt::bench::write(p, &vtt::bench::ompl_log(&cases, &opts.envs, &machine)) {
             eprintln!("vtt bench: {}: {e}", p.display());
+            unwritten = true;
         }
     }
     if scaling && !interrupted {
@@ -327,7 +330,7 @@ fn bench(
         }
     }
     let failed = cases.iter().any(|c| !c.success || c.violations > 0);
-    if interrupted || failed {
+    if interrupted || failed || unwritten {
         ExitCode::FAILURE
     } else {
         ExitCode::SUCCESS
