@@ -20,9 +20,9 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
-use vtt_mpt::plan_file::PlanFile;
+use vtt_mpt::plan_file::{PlanFile, PlanFrame};
 use vtt_robot::constraints::{force_margins, geometric_margins, StaticsOracle};
-use vtt_robot::Robot;
+use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_statics::{Formulation, FrictionModel, StaticsSolver};
 use vtt_terrain::TerrainQuery;
 
@@ -112,9 +112,7 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
     for (kind, line) in chain::check(&plan.sequence, &plan.trajectory.frames) {
         r.finding(kind, line);
     }
-    let n = robot.n();
-    let weight = robot.weight();
-    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
+    let statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
         .with_formulation(Formulation::Full);
 
     match (plan.sequence.first(), plan.sequence.last()) {
@@ -142,55 +140,126 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
         r.add("lengths_csv_mismatch");
     }
 
-    let mut prev: Option<(Vec<DVec3>, Vec<usize>)> = None;
-    for (k, f) in plan.trajectory.frames.iter().enumerate() {
-        let nodes: Vec<DVec3> = f.nodes.iter().map(|&p| DVec3::from_array(p)).collect();
-        let well_formed = nodes.len() == n
-            && nodes.iter().all(|p| p.is_finite())
-            && !f.ground_nodes.is_empty()
-            && f.ground_nodes.iter().all(|&g| g < n);
-        if !well_formed {
-            r.add("malformed_frame");
+    let frames = &plan.trajectory.frames;
+    let each = |statics: &mut StaticsSolver, k: usize| {
+        let row = csv_rows.get(k).map(Vec::as_slice);
+        frame_findings(&robot, cons, &terrain, statics, &frames[k], row)
+    };
+    // Frames are independent: judged in parallel, one solver per thread, merged in order.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = frames.len().div_ceil(threads).max(1);
+    let per_frame: Vec<FrameFindings> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..frames.len())
+            .step_by(chunk)
+            .map(|from| {
+                let mut statics = statics.clone();
+                let each = &each;
+                scope.spawn(move || {
+                    (from..(from + chunk).min(frames.len()))
+                        .map(|k| each(&mut statics, k))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        workers
+            .into_iter()
+            .flat_map(|w| w.join().expect("a verify worker panicked"))
+            .collect()
+    });
+    for (k, found) in per_frame.into_iter().enumerate() {
+        for (kind, value) in found.violations {
+            r.add_at(&kind, k, value);
+        }
+        r.worst_force_difference = r.worst_force_difference.max(found.worst_force);
+    }
+    continuity(&robot, cons, frames, &mut r);
+    Ok(r)
+}
+
+/// What one frame violates on its own: (kind, margin or 0), and its worst member force
+/// difference, newtons.
+#[derive(Default)]
+struct FrameFindings {
+    violations: Vec<(String, f64)>,
+    worst_force: f64,
+}
+
+/// Every check of one frame that needs no other frame: the constraints, statics and member
+/// forces, the lengths written in plan.json and in its `lengths.csv` row.
+fn frame_findings(
+    robot: &Robot,
+    cons: &ConstraintsConfig,
+    terrain: &TerrainQuery,
+    statics: &mut StaticsSolver,
+    f: &PlanFrame,
+    csv_row: Option<&[f64]>,
+) -> FrameFindings {
+    let n = robot.n();
+    let mut out = FrameFindings::default();
+    let mut add = |kind: &str, value: f64| out.violations.push((kind.to_string(), value));
+    let Some(nodes) = well_formed(f, n) else {
+        add("malformed_frame", 0.0);
+        return out;
+    };
+    for m in geometric_margins(robot, cons, &nodes, &f.ground_nodes, Some(terrain)) {
+        if m.violated() {
+            add(m.kind.name(), m.value);
+        }
+    }
+    match terrain
+        .normals_under(&nodes, &f.ground_nodes)
+        .map(|nr| statics.forces(&nodes, &f.ground_nodes, &nr))
+    {
+        Some(Ok(state)) => {
+            for m in force_margins(cons, n, &state) {
+                if m.violated() {
+                    add(m.kind.name(), m.value);
+                }
+            }
+            let worst = force_difference(&f.member_forces, state.member_forces.as_deref());
+            if worst > FORCE_TOLERANCE * (1.0 + robot.weight()) {
+                add("member_force_mismatch", worst);
+            }
+            out.worst_force = worst;
+        }
+        Some(Err(_)) => add("statics_refused", 0.0),
+        None => add("ground_node_off_terrain", 0.0),
+    }
+    let lengths = robot.lengths(&nodes);
+    let matches = |ls: &[f64]| {
+        ls.len() == lengths.len() && ls.iter().zip(&lengths).all(|(a, b)| (a - b).abs() < 1e-6)
+    };
+    if !matches(&f.lengths) {
+        add("lengths_mismatch", 0.0);
+    }
+    if let Some(row) = csv_row {
+        if row.len() != lengths.len() + 1 || !matches(&row[1..]) || (row[0] - f.t).abs() > 1e-9 {
+            add("lengths_csv_mismatch", 0.0);
+        }
+    }
+    out
+}
+
+/// The frame's node positions when it is well formed: `n` finite nodes, ground nodes among
+/// them.
+fn well_formed(f: &PlanFrame, n: usize) -> Option<Vec<DVec3>> {
+    let nodes: Vec<DVec3> = f.nodes.iter().map(|&p| DVec3::from_array(p)).collect();
+    (nodes.len() == n
+        && nodes.iter().all(|p| p.is_finite())
+        && !f.ground_nodes.is_empty()
+        && f.ground_nodes.iter().all(|&g| g < n))
+    .then_some(nodes)
+}
+
+/// Checks between consecutive well-formed frames: no node moves more than `max_frame_step`,
+/// and a ground node in contact in both does not move.
+fn continuity(robot: &Robot, cons: &ConstraintsConfig, frames: &[PlanFrame], r: &mut VerifyReport) {
+    let mut prev: Option<(Vec<DVec3>, &[usize])> = None;
+    for (k, f) in frames.iter().enumerate() {
+        let Some(nodes) = well_formed(f, robot.n()) else {
             prev = None;
             continue;
-        }
-        for m in geometric_margins(&robot, cons, &nodes, &f.ground_nodes, Some(&terrain)) {
-            if m.violated() {
-                r.add_at(m.kind.name(), k, m.value);
-            }
-        }
-        match terrain
-            .normals_under(&nodes, &f.ground_nodes)
-            .map(|nr| statics.forces(&nodes, &f.ground_nodes, &nr))
-        {
-            Some(Ok(state)) => {
-                for m in force_margins(cons, n, &state) {
-                    if m.violated() {
-                        r.add_at(m.kind.name(), k, m.value);
-                    }
-                }
-                let worst = force_difference(&f.member_forces, state.member_forces.as_deref());
-                r.worst_force_difference = r.worst_force_difference.max(worst);
-                if worst > FORCE_TOLERANCE * (1.0 + weight) {
-                    r.add_at("member_force_mismatch", k, worst);
-                }
-            }
-            Some(Err(_)) => r.add("statics_refused"),
-            None => r.add("ground_node_off_terrain"),
-        }
-        let lengths = robot.lengths(&nodes);
-        let matches = |ls: &[f64]| {
-            ls.len() == lengths.len() && ls.iter().zip(&lengths).all(|(a, b)| (a - b).abs() < 1e-6)
         };
-        if !matches(&f.lengths) {
-            r.add("lengths_mismatch");
-        }
-        if let Some(row) = csv_rows.get(k) {
-            if row.len() != lengths.len() + 1 || !matches(&row[1..]) || (row[0] - f.t).abs() > 1e-9
-            {
-                r.add("lengths_csv_mismatch");
-            }
-        }
         if let Some((pn, pg)) = &prev {
             let step = nodes
                 .iter()
@@ -207,9 +276,8 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
                 r.add_at("ground_node_moved", k, 0.0);
             }
         }
-        prev = Some((nodes, f.ground_nodes.clone()));
+        prev = Some((nodes, &f.ground_nodes));
     }
-    Ok(r)
 }
 
 /// Largest difference between the plan's member forces and the judge's, newtons; infinite
