@@ -222,3 +222,67 @@ fn spawn_without_a_viewer_falls_back_to_a_file() {
     let r = Recording::read_rrd(&out.join("recording.rrd")).unwrap();
     assert_matches_plan(&r, &out);
 }
+
+/// Local addresses (hex, as in /proc/net/tcp[6]) of the sockets listening on `port`.
+fn listeners(port: u16) -> Vec<String> {
+    let mut out = Vec::new();
+    for table in ["/proc/net/tcp", "/proc/net/tcp6"] {
+        let text = std::fs::read_to_string(table).unwrap_or_default();
+        for line in text.lines().skip(1) {
+            let cols: Vec<&str> = line.split_whitespace().collect();
+            let Some((addr, p)) = cols.get(1).and_then(|a| a.split_once(':')) else {
+                continue;
+            };
+            // State 0A is LISTEN.
+            if cols.get(3) == Some(&"0A") && u16::from_str_radix(p, 16) == Ok(port) {
+                out.push(addr.to_string());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn serve_listens_on_loopback_only_unless_told() {
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let out = scratch("viz_serve_loopback");
+    let mut child = launch_command(
+        Path::new("graphs/holes.toml"),
+        &out,
+        &["--viewer", &format!("serve={port}")],
+    )
+    .spawn()
+    .unwrap();
+    let mut seen = Vec::new();
+    while child.try_wait().unwrap().is_none() {
+        seen.extend(listeners(port));
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert!(child.wait().unwrap().success());
+    seen.sort();
+    seen.dedup();
+    // 127.0.0.1 in /proc's byte order; ::1 in tcp6.
+    let loopback = ["0100007F", "00000000000000000000000001000000"];
+    assert!(!seen.is_empty(), "the server never listened on {port}");
+    assert!(
+        seen.iter().all(|a| loopback.contains(&a.as_str())),
+        "{seen:?}"
+    );
+    // Asked for every interface: it listens there, and the log says so.
+    let out = scratch("viz_serve_exposed");
+    let o = launch(
+        Path::new("graphs/holes.toml"),
+        &out,
+        &["--viewer", &format!("serve=0.0.0.0:{port}")],
+    );
+    assert!(o.status.success());
+    let log = std::fs::read_to_string(out.join("logs/viz.log")).unwrap();
+    assert!(
+        log.contains("0.0.0.0") && log.contains("reachable from other machines"),
+        "{log}"
+    );
+}

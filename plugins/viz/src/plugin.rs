@@ -41,6 +41,7 @@ pub fn descriptor() -> PluginDescriptor {
             ParamDecl::string("file", "recording.rrd", &[], "mode save: the .rrd file, relative to the out dir"),
             ParamDecl::string("url", DEFAULT_URL, &[], "mode connect: gRPC URL of the viewer"),
             ParamDecl::int("port", 9876, 1, 65535, "mode serve: TCP port of the gRPC server"),
+            ParamDecl::string("bind", "127.0.0.1", &[], "mode serve: address the gRPC server listens on; 0.0.0.0 exposes it on every interface, without authentication"),
             ParamDecl::float("flush_timeout_s", 10.0, 0.0, 600.0, "how long to wait at the end for the viewer to take the data, s"),
         ],
     }
@@ -131,9 +132,18 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         &ctx.param::<String>("mode")?,
         &ctx.param::<String>("file")?,
         &url,
-        ctx.param::<i64>("port")? as u16,
+        (
+            &ctx.param::<String>("bind")?,
+            ctx.param::<i64>("port")? as u16,
+        ),
         &ctx.out_dir(),
     )?;
+    if mode.exposed() {
+        ctx.warn(&format!(
+            "viz: {}: reachable from other machines, without authentication",
+            mode.describe()
+        ));
+    }
     let recording_id = ctx.spec().iox_prefix.clone();
     let rec = match mode.open(&recording_id) {
         Ok(r) => {

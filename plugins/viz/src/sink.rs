@@ -17,8 +17,8 @@ pub enum Mode {
     Connect(String),
     /// Start the `rerun` viewer found on PATH and stream to it.
     Spawn,
-    /// Host a gRPC server on this port that viewers connect to (`rerun --connect`).
-    Serve(u16),
+    /// Host a gRPC server that viewers connect to (`rerun --connect`): address, port.
+    Serve(String, u16),
 }
 
 /// Why no recording stream could be opened.
@@ -47,14 +47,14 @@ impl Mode {
         mode: &str,
         file: &str,
         url: &str,
-        port: u16,
+        (bind, port): (&str, u16),
         out_dir: &Path,
     ) -> Result<Self, SinkError> {
         Ok(match mode {
             "save" => Mode::Save(out_dir.join(file)),
             "connect" => Mode::Connect(url.into()),
             "spawn" => Mode::Spawn,
-            "serve" => Mode::Serve(port),
+            "serve" => Mode::Serve(bind.into(), port),
             other => return Err(SinkError::UnknownMode(other.into())),
         })
     }
@@ -77,9 +77,19 @@ impl Mode {
                 }
                 builder.spawn().map_err(err("spawn"))
             }
-            Mode::Serve(port) => builder
-                .serve_grpc_opts("0.0.0.0", *port, rerun::ServerOptions::default())
+            Mode::Serve(bind, port) => builder
+                .serve_grpc_opts(bind, *port, rerun::ServerOptions::default())
                 .map_err(err("serve")),
+        }
+    }
+
+    /// True for a server reachable from other machines (bound beyond loopback).
+    pub fn exposed(&self) -> bool {
+        match self {
+            Mode::Serve(bind, _) => !bind
+                .parse::<std::net::IpAddr>()
+                .is_ok_and(|a| a.is_loopback()),
+            _ => false,
         }
     }
 
@@ -89,7 +99,7 @@ impl Mode {
             Mode::Save(p) => format!("saving to {}", p.display()),
             Mode::Connect(u) => format!("streaming to {u}"),
             Mode::Spawn => "streaming to a spawned viewer".into(),
-            Mode::Serve(p) => format!("serving on rerun+http://127.0.0.1:{p}/proxy"),
+            Mode::Serve(bind, p) => format!("serving on rerun+http://{bind}:{p}/proxy"),
         }
     }
 }

@@ -49,7 +49,7 @@ enum Cmd {
         /// Do not echo node log lines.
         #[arg(long)]
         quiet: bool,
-        /// Live view in Rerun: spawn, connect[=URL], save[=FILE] or serve[=PORT]; sets the
+        /// Live view in Rerun: spawn, connect[=URL], save[=FILE] or serve[=[ADDR:]PORT] (127.0.0.1 unless ADDR is given); sets the
         /// graph's viz-rerun node (adds one, id `viz`, if there is none).
         #[arg(long, value_name = "MODE")]
         viewer: Option<String>,

@@ -2,7 +2,8 @@
 //! (id `viz`) when the graph has none.
 //!
 //! MODE is `spawn`, `connect` or `connect=URL`, `save` or `save=FILE` (relative to the out
-//! dir), `serve` or `serve=PORT`.
+//! dir), `serve`, `serve=PORT` or `serve=ADDR:PORT` (the server binds 127.0.0.1 unless ADDR
+//! says otherwise).
 
 use crate::graph::{GraphFile, NodeEntry};
 
@@ -26,19 +27,27 @@ pub fn viewer_params(spec: &str) -> Result<toml::Table, String> {
         ("save", Some(file)) => {
             t.insert("file".into(), file.into());
         }
-        ("serve", Some(port)) => {
+        ("serve", Some(arg)) => {
+            let (bind, port) = match arg.rsplit_once(':') {
+                Some((b, p)) => (Some(b), p),
+                None => (None, arg),
+            };
             let p: u16 = port
                 .parse()
                 .ok()
                 .filter(|&p| p > 0)
-                .ok_or_else(|| format!("--viewer serve={port}: the port must be 1-65535"))?;
+                .ok_or_else(|| format!("--viewer serve={arg}: the port must be 1-65535"))?;
             t.insert("port".into(), i64::from(p).into());
+            if let Some(b) = bind {
+                let b = b.trim_start_matches('[').trim_end_matches(']');
+                b.parse::<std::net::IpAddr>()
+                    .map_err(|_| format!("--viewer serve={arg}: {b:?} is not an IP address"))?;
+                t.insert("bind".into(), b.into());
+            }
         }
-        _ => {
-            return Err(format!(
-                "--viewer {spec:?}: expected spawn, connect[=URL], save[=FILE] or serve[=PORT]"
-            ))
-        }
+        _ => return Err(format!(
+            "--viewer {spec:?}: expected spawn, connect[=URL], save[=FILE] or serve[=[ADDR:]PORT]"
+        )),
     }
     Ok(t)
 }
@@ -79,6 +88,11 @@ mod tests {
         );
         assert_eq!(viewer_params("spawn").unwrap().len(), 1);
         assert!(viewer_params("serve=0").is_err());
+        let t = viewer_params("serve=0.0.0.0:9000").unwrap();
+        assert_eq!(t["bind"].as_str(), Some("0.0.0.0"));
+        assert_eq!(t["port"].as_integer(), Some(9000));
+        assert!(viewer_params("serve").unwrap().get("bind").is_none());
+        assert!(viewer_params("serve=here:9000").is_err());
         assert!(viewer_params("serve=x").is_err());
         assert!(viewer_params("spawn=1").is_err());
         assert!(viewer_params("web").is_err());
