@@ -223,9 +223,9 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
             .map(|s| (s.p[2], DVec3::from_array(s.normal)))
     }
 
-    /// On the mesh: a segment that never crosses the surface and is above it (its start and
-    /// middle) gets the clearance of an end resting on the surface (within [`TOUCH_M`]), else parry's closest
-    /// points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height that is farther
+    /// On the mesh: a segment above the surface (no crossing inside, its start above, and
+    /// not buried between two resting ends) gets the clearance of an end resting on the
+    /// surface (within [`TOUCH_M`]), else parry's closest points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height that is farther
     /// too); otherwise the surface crossings (ray casts along it) split it
     /// into pieces, and the deepest point of each piece below the surface is found by
     /// golden-section search on its distance to the nearest surface point (to 1e-3 of the
@@ -319,8 +319,8 @@ mod tests {
         let t = spike();
         let foot = |x: f64, y: f64| DVec3::new(x, y, t.surface(x, y).unwrap().0);
         // Both ends on the cone's flanks, about 0.4 m up, where the planner puts feet: no
-        // crossing inside, the axis under the tip about 0.6 m below it, so 0.6 m times a
-        // facet's normal z (0.33-0.75 on the 5 cm grid) from the facet over it.
+        // crossing inside, the axis under the tip 0.6 m below it and nearer than that to a
+        // flank (0.6 m x 0.45 on the true cone; the 5 cm grid's facets vary).
         let (a, b) = (foot(1.72, 2.01), foot(2.31, 2.01));
         let c = t.segment_clearance(a, b).unwrap();
         assert!(c.distance < -0.15 && c.distance > -0.45, "{c:?}");

@@ -45,9 +45,11 @@ pub fn viewer_params(spec: &str) -> Result<toml::Table, String> {
                 t.insert("bind".into(), b.into());
             }
         }
-        _ => return Err(format!(
+        _ => {
+            return Err(format!(
             "--viewer {spec:?}: expected spawn, connect[=URL], save[=FILE] or serve[=[ADDR:]PORT]"
-        )),
+        ))
+        }
     }
     Ok(t)
 }
