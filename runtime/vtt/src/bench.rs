@@ -362,8 +362,8 @@ fn case(
         Ok(n) => r.prt_statics_calls = n,
         Err(e) => r.error = Some(e),
     }
-    let judged = crate::verify::Judge::from_graph(&cg.graph.file, &cg.graph.path)
-        .and_then(|j| crate::verify::verify(&out, &j));
+    let judged =
+        crate::verify::Judge::from_graph(&cg.graph).and_then(|j| crate::verify::verify(&out, &j));
     match judged {
         Ok(v) => r.violations = v.total(),
         Err(e) => {

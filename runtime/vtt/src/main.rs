@@ -343,7 +343,7 @@ fn verify(dir: &std::path::Path, graph: Option<&std::path::Path>, json: bool) ->
         None => Ok(vtt::verify::Judge::table_one()),
         Some(g) => vtt::graph::Graph::load(g, &[])
             .map_err(|e| e.to_string())
-            .and_then(|g| vtt::verify::Judge::from_graph(&g.file, &g.path)),
+            .and_then(|g| vtt::verify::Judge::from_graph(&g)),
     };
     let r = match judge.and_then(|j| vtt::verify::verify(dir, &j)) {
         Ok(r) => r,

@@ -2,12 +2,10 @@
 //! terrain, rebuilt), or the paper's Table I. Never the plan's own: a plan whose recorded
 //! limits are looser than the judge's is reported, one finding per limit.
 
-use std::path::Path;
-
 use vtt_robot::{ConstraintsConfig, RobotConfig};
 use vtt_terrain::TerrainMesh;
 
-use crate::graph::GraphFile;
+use crate::graph::Graph;
 
 /// The limits, robot and (when known) terrain a plan is checked against.
 #[derive(Debug, Clone)]
@@ -33,20 +31,17 @@ impl Judge {
         }
     }
 
-    /// The limits and robot of graph `g` (read from `path`), its terrain rebuilt (without
-    /// terrain characterization, which changes classes, not geometry).
-    pub fn from_graph(g: &GraphFile, path: &Path) -> Result<Self, String> {
-        let dir = path
-            .parent()
-            .filter(|p| !p.as_os_str().is_empty())
-            .unwrap_or(Path::new("."));
-        let mesh = vtt_terrain::plugin::build(&g.terrain, &g.plan, dir)
-            .map_err(|e| format!("{}: [terrain]: {e}", path.display()))?;
+    /// The limits and robot of graph `g`, its terrain rebuilt (without terrain
+    /// characterization, which changes classes, not geometry).
+    pub fn from_graph(g: &Graph) -> Result<Self, String> {
+        let f = &g.file;
+        let mesh = vtt_terrain::plugin::build(&f.terrain, &f.plan, &g.dir())
+            .map_err(|e| format!("{}: [terrain]: {e}", g.path.display()))?;
         Ok(Self {
-            robot: g.robot.clone(),
-            cons: g.constraints.clone(),
+            robot: f.robot.clone(),
+            cons: f.constraints.clone(),
             terrain: Some(mesh),
-            source: path.display().to_string(),
+            source: g.path.display().to_string(),
         })
     }
 }
@@ -165,11 +160,12 @@ pub fn same_mesh(a: &TerrainMesh, b: &TerrainMesh) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::Path;
 
     #[test]
     fn a_written_terrain_reads_back_as_the_same_mesh_and_another_does_not() {
         let g = crate::graph::Graph::load(Path::new("../../graphs/holes.toml"), &[]).unwrap();
-        let judge = Judge::from_graph(&g.file, &g.path).unwrap();
+        let judge = Judge::from_graph(&g).unwrap();
         let built = judge.terrain.unwrap();
         let path = std::env::temp_dir().join(format!("vtt-judge-{}.obj", std::process::id()));
         built.write_obj(&path).unwrap();
@@ -181,10 +177,7 @@ mod tests {
             &["terrain.seed=2".into()],
         )
         .unwrap();
-        let other = Judge::from_graph(&g.file, &g.path)
-            .unwrap()
-            .terrain
-            .unwrap();
+        let other = Judge::from_graph(&g).unwrap().terrain.unwrap();
         assert!(!same_mesh(&other, &read));
     }
 }
