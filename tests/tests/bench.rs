@@ -1,7 +1,8 @@
-//! `vtt bench` end to end on two real cases (holes, seed 1, TC on and off): the JSON fields and
-//! the OMPL benchmark log are contracts that scripts and Planner Arena read.
+//! `vtt bench` end to end on real cases (holes and spikes, seed 1, TC on and off): the JSON
+//! fields and the OMPL benchmark logs are contracts that scripts and Planner Arena read; the
+//! logs are loaded with OMPL's own `ompl_benchmark_statistics` when it is installed (CI
+//! installs OMPL from PyPI and sets `VTT_REQUIRE_OMPL=1`).
 
-use serde_json::Value;
 use vtt_tests::*;
 
 #[test]
@@ -11,7 +12,7 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
     let o = run_vtt(&[
         "bench",
         "--envs",
-        "holes",
+        "holes,spikes",
         "--seeds",
         "1",
         "--tc",
@@ -29,21 +30,24 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
         "{stdout}{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert!(
-        stdout.contains("success 2/2 (100%), zero violations 2/2"),
-        "{stdout}"
-    );
-    assert!(
-        stdout.contains("process graph / in-process: median"),
-        "{stdout}"
-    );
+    for line in [
+        "success 4/4 (100%), zero violations 4/4",
+        "in-process plan the same as the graph's: 4/4",
+        "process graph / in-process: median",
+        "Means [95% bootstrap CI] of the planned cases",
+        "holes TC on / off (1 pairs): PRT statics calls ",
+    ] {
+        assert!(stdout.contains(line), "no `{line}` in {stdout}");
+    }
 
     let doc = read_json(&json);
     assert!(doc["machine"].as_str().is_some_and(|m| m.contains("cores")));
     let cases = doc["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 2);
+    assert_eq!(cases.len(), 4);
     for c in cases {
-        assert_eq!(c["env"], "holes");
+        let env = c["env"].as_str().unwrap();
+        assert!(env == "holes" || env == "spikes", "{c}");
+        assert_eq!(c["inprocess_plan"], "same", "{c}");
         assert_eq!(c["seed"], 1);
         assert!(c["tc"].is_boolean());
         assert_eq!(c["planner"], "planner-prt");
@@ -58,7 +62,13 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
             c["wall_s"].as_f64()
                 > Some(c["prt_s"].as_f64().unwrap() + c["mpt_s"].as_f64().unwrap())
         );
-        for f in ["tree_size", "steps", "revisions", "prt_statics_calls"] {
+        for f in [
+            "tree_size",
+            "steps",
+            "revisions",
+            "prt_statics_calls",
+            "prt_iterations",
+        ] {
             assert!(c[f].is_u64(), "{f}: {c}");
         }
         assert!(
@@ -68,24 +78,71 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
         assert!(c["tree_size"].as_u64() > c["steps"].as_u64());
         // The case's own outputs agree with its row.
         let out = dir.join("cases").join(format!(
-            "holes-{}-1",
+            "{env}-{}-1",
             if c["tc"] == true { "tc" } else { "no-tc" }
         ));
         let plan = read_json(&out.join("plan.json"));
         assert_eq!(plan["stats"]["steps"], c["steps"]);
         let seq = read_json(&out.join("sequence.json"));
         assert_eq!(seq["statics_calls"], c["prt_statics_calls"]);
+        // The in-process run wrote the same plan beside it.
+        let mine = read_json(&out.join("inprocess/plan.json"));
+        assert_eq!(mine["trajectory"], plan["trajectory"]);
     }
-    assert_ompl_log(&std::fs::read_to_string(&log).unwrap(), cases);
+    // Several environments: one log per environment (OMPL reads one experiment a file).
+    assert!(!log.exists());
+    let logs = [dir.join("bench-holes.log"), dir.join("bench-spikes.log")];
+    for (env, path) in ["holes", "spikes"].iter().zip(&logs) {
+        assert_ompl_log(&std::fs::read_to_string(path).unwrap(), env);
+    }
+    load_with_ompl(&logs, &dir.join("ompl.db"));
 }
 
-/// The log follows OMPL's benchmark format (what `ompl_benchmark_statistics.py` parses): one
+/// Loads the logs with OMPL's own reader and checks what it stored: one experiment per
+/// environment, each with both planner configurations and one run each.
+fn load_with_ompl(logs: &[std::path::PathBuf], db: &std::path::Path) {
+    let tool = "ompl_benchmark_statistics";
+    let mut cmd = std::process::Command::new(tool);
+    cmd.arg("-d").arg(db).args(logs);
+    let out = match cmd.output() {
+        Ok(o) => o,
+        Err(e) if std::env::var_os("VTT_REQUIRE_OMPL").is_some() => {
+            panic!("{tool} is required (VTT_REQUIRE_OMPL) but cannot run: {e}")
+        }
+        Err(e) => {
+            eprintln!("{tool} not run ({e}): the logs were checked against the format only");
+            return;
+        }
+    };
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let query = "import sqlite3, sys; c = sqlite3.connect(sys.argv[1]); print(sorted(c.execute(\
+        'select e.name, p.name, count(*) from runs r join experiments e on r.experimentid = e.id \
+        join plannerConfigs p on r.plannerid = p.id group by 1, 2').fetchall()))";
+    let rows = std::process::Command::new("python3")
+        .args(["-c", query])
+        .arg(db)
+        .output()
+        .expect("python3 reads the OMPL database");
+    assert_eq!(
+        String::from_utf8_lossy(&rows.stdout).trim(),
+        "[('vtt-holes', 'planner-prt', 1), ('vtt-holes', 'planner-prt-no-tc', 1), \
+         ('vtt-spikes', 'planner-prt', 1), ('vtt-spikes', 'planner-prt-no-tc', 1)]",
+        "{}",
+        String::from_utf8_lossy(&rows.stderr)
+    );
+}
+
+/// The log follows OMPL's benchmark format (what `ompl_benchmark_statistics` parses): one
 /// experiment, then per planner its properties and one `;`-separated value per property on
 /// each run line, closed by `.`.
-fn assert_ompl_log(text: &str, cases: &[Value]) {
+fn assert_ompl_log(text: &str, env: &str) {
     let mut lines = text.lines();
     let mut next = || lines.next().expect("log ends early");
-    assert_eq!(next(), "Experiment vtt-holes");
+    assert_eq!(next(), format!("Experiment vtt-{env}"));
     assert!(next().starts_with("Running on "));
     assert!(next().starts_with("Starting at "));
     assert_eq!(next(), "<<<|");
@@ -126,7 +183,6 @@ fn assert_ompl_log(text: &str, cases: &[Value]) {
     configs.sort();
     assert_eq!(configs, ["planner-prt", "planner-prt-no-tc"]);
     assert!(lines.next().is_none(), "one experiment only");
-    assert_eq!(cases.len(), 2);
 }
 
 /// A terrain file nobody here generated as a bench environment, with a random start-goal

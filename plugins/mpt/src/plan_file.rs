@@ -13,7 +13,10 @@ use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use vtt_planner::Polygon;
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
+
+use crate::mpt::MptResult;
 
 /// The plan file's format tag.
 pub const FORMAT: &str = "vtt-plan/1";
@@ -143,6 +146,53 @@ pub struct PlanFile {
 }
 
 impl PlanFile {
+    /// The plan of sequence `seq` and its trajectory `result` from `start` to `goal`
+    /// ([x, y] metres); `timing` is (planner seconds, MPT seconds, tree size).
+    pub fn assemble(
+        robot: &Robot,
+        cons: &ConstraintsConfig,
+        (start, goal): ([f64; 2], [f64; 2]),
+        seq: &[Polygon],
+        result: &MptResult,
+        (prt_s, mpt_s, tree_size): (f64, f64, usize),
+    ) -> Self {
+        let frames = result.frames.iter().map(|f| PlanFrame {
+            t: f.t,
+            step: f.step,
+            phase: f.phase.name().into(),
+            ground_nodes: f.ground.clone(),
+            nodes: f.nodes.iter().map(|q| q.to_array()).collect(),
+            lengths: f.lengths.clone(),
+            member_forces: f.member_forces.clone(),
+        });
+        let sequence = seq.iter().map(|p| PlanPolygon {
+            feet: p.feet.iter().map(|f| f.to_array()).collect(),
+            ground_nodes: p.nodes.to_vec(),
+            pose: p.pose.iter().map(|q| q.to_array()).collect(),
+        });
+        Self {
+            format: FORMAT.into(),
+            robot: Self::robot_of(robot),
+            constraints: cons.clone(),
+            start,
+            goal,
+            sequence: sequence.collect(),
+            trajectory: PlanTrajectory {
+                dt: result.dt,
+                frames: frames.collect(),
+            },
+            stats: PlanStats {
+                prt_s,
+                mpt_s,
+                tree_size,
+                steps: seq.len().saturating_sub(1),
+                frames: result.frames.len(),
+                revisions: result.revisions,
+                statics_calls: result.statics_calls,
+            },
+        }
+    }
+
     /// The robot section of a plan for `robot`.
     pub fn robot_of(robot: &Robot) -> PlanRobot {
         let c = &robot.config;
@@ -155,6 +205,32 @@ impl PlanFile {
             member_diameter: c.member_diameter,
             gravity: c.gravity,
         }
+    }
+
+    /// Where `self` and `other` first differ in anything but `stats` (timings and counts),
+    /// described in a line; `None` when they are the same plan, bit for bit.
+    pub fn first_difference(&self, other: &Self) -> Option<String> {
+        fn head(p: &PlanFile) -> (&str, &PlanRobot, &ConstraintsConfig, [f64; 2], [f64; 2]) {
+            (&p.format, &p.robot, &p.constraints, p.start, p.goal)
+        }
+        if head(self) != head(other) {
+            return Some("robot, limits, start or goal differ".into());
+        }
+        if self.sequence.len() != other.sequence.len() {
+            let (a, b) = (self.sequence.len(), other.sequence.len());
+            return Some(format!("sequences of {a} and {b} polygons"));
+        }
+        if let Some(i) = (0..self.sequence.len()).find(|&i| self.sequence[i] != other.sequence[i]) {
+            return Some(format!("polygon S_{i} differs"));
+        }
+        let (a, b) = (&self.trajectory, &other.trajectory);
+        if a.frames.len() != b.frames.len() || a.dt != b.dt {
+            let (na, nb) = (a.frames.len(), b.frames.len());
+            return Some(format!("trajectories of {na} and {nb} frames"));
+        }
+        (0..a.frames.len())
+            .find(|&k| a.frames[k] != b.frames[k])
+            .map(|k| format!("frame {k} differs"))
     }
 
     /// Reads and parses a plan file.

@@ -16,7 +16,7 @@ use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
 use vtt_terrain::TerrainQuery;
 
 use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
-use crate::plan_file::{PlanFile, PlanFrame, PlanPolygon, PlanStats, PlanTrajectory, FORMAT};
+use crate::plan_file::PlanFile;
 use crate::{Primitive, PrimitiveParams};
 
 /// Output port with the trajectory frames.
@@ -208,46 +208,14 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(e) = send_err {
         return Err(e.into());
     }
-    let plan = PlanFile {
-        format: FORMAT.into(),
-        robot: PlanFile::robot_of(&robot),
-        constraints: cons.clone(),
-        start: plan_cfg.start,
-        goal: plan_cfg.goal,
-        sequence: seq
-            .iter()
-            .map(|p| PlanPolygon {
-                feet: p.feet.iter().map(|f| f.to_array()).collect(),
-                ground_nodes: p.nodes.to_vec(),
-                pose: p.pose.iter().map(|q| q.to_array()).collect(),
-            })
-            .collect(),
-        trajectory: PlanTrajectory {
-            dt: result.dt,
-            frames: result
-                .frames
-                .iter()
-                .map(|f| PlanFrame {
-                    t: f.t,
-                    step: f.step,
-                    phase: f.phase.name().into(),
-                    ground_nodes: f.ground.clone(),
-                    nodes: f.nodes.iter().map(|q| q.to_array()).collect(),
-                    lengths: f.lengths.clone(),
-                    member_forces: f.member_forces.clone(),
-                })
-                .collect(),
-        },
-        stats: PlanStats {
-            prt_s,
-            mpt_s,
-            tree_size,
-            steps,
-            frames: result.frames.len(),
-            revisions: result.revisions,
-            statics_calls: result.statics_calls,
-        },
-    };
+    let plan = PlanFile::assemble(
+        &robot,
+        &cons,
+        (plan_cfg.start, plan_cfg.goal),
+        &seq,
+        &result,
+        (prt_s, mpt_s, tree_size),
+    );
     plan.write(&ctx_ref.out_dir())?;
     ctx_ref.info(&format!(
         "mpt-primitive: {steps} steps, {} frames, {} revisions, {} statics calls, {mpt_s:.3} s",

@@ -280,14 +280,28 @@ impl StaticsSolver {
         Ok(())
     }
 
-    /// Solves eq. (4) for `p` and checks the member force limits.
+    /// Solves eq. (4) for `p` and checks the member force limits. The program is built with
+    /// the ground nodes in ascending order, whatever their order in `p` (reactions and
+    /// friction ratios are returned in `p`'s order), so the answer does not depend on how a
+    /// caller lists them: the wire carries them as a mask.
     pub fn solve(&self, p: &StaticsProblem) -> Result<StaticsResult, StaticsError> {
         self.validate(p)?;
-        let program = match self.formulation {
-            Formulation::Full => self.full_program(p),
-            Formulation::Reduced => self.reduced_program(p),
+        let mut order: Vec<usize> = (0..p.ground.len()).collect();
+        order.sort_by_key(|&k| p.ground[k]);
+        let sorted = StaticsProblem {
+            pose: p.pose.clone(),
+            ground: order.iter().map(|&k| p.ground[k]).collect(),
+            normals: order.iter().map(|&k| p.normals[k]).collect(),
+            mu: p.mu,
         };
-        self.solve_program(p, program)
+        let program = match self.formulation {
+            Formulation::Full => self.full_program(&sorted),
+            Formulation::Reduced => self.reduced_program(&sorted),
+        };
+        let mut r = self.solve_program(&sorted, program)?;
+        unsort(&mut r.friction_ratio, &order);
+        unsort(&mut r.reactions, &order);
+        Ok(r)
     }
 
     /// Eq. (4) as written: six end-force unknowns per member, then the reactions.
@@ -557,6 +571,19 @@ impl StaticsSolver {
             solver_status,
         })
     }
+}
+
+/// Puts `v`, listed in sorted order (`v[j]` belongs to entry `order[j]`), back in the
+/// original order; empty `v` (no solution) stays empty.
+fn unsort<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+    if v.len() != order.len() {
+        return;
+    }
+    let mut out = v.clone();
+    for (j, &k) in order.iter().enumerate() {
+        out[k] = v[j];
+    }
+    *v = out;
 }
 
 impl vtt_robot::constraints::StaticsOracle for StaticsSolver {

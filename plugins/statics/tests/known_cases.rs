@@ -260,3 +260,34 @@ fn the_reduced_program_equals_the_full_one() {
     }
     assert!(compared > 30, "only {compared} solved cases compared");
 }
+
+#[test]
+fn the_answer_does_not_depend_on_the_order_the_ground_nodes_are_listed_in() {
+    // An uneven stance (slope and a displaced top) so that every reaction differs.
+    let mut p = on_slope(12.0);
+    p.pose[4] += DVec3::new(0.25, -0.1, 0.05);
+    p.normals = vec![
+        DVec3::new(0.1, 0.0, 1.0).normalize(),
+        DVec3::new(0.0, -0.15, 1.0).normalize(),
+        DVec3::Z,
+    ];
+    let s = solver(FrictionModel::Cone);
+    let listed = s.solve(&p).unwrap();
+    let order = [2, 0, 1];
+    let shuffled = StaticsProblem {
+        ground: order.iter().map(|&k| p.ground[k]).collect(),
+        normals: order.iter().map(|&k| p.normals[k]).collect(),
+        ..p.clone()
+    };
+    let other = s.solve(&shuffled).unwrap();
+    assert_eq!(listed.member_forces, other.member_forces, "bit for bit");
+    for (j, &k) in order.iter().enumerate() {
+        assert_eq!(
+            other.reactions[j], listed.reactions[k],
+            "reaction of node {}",
+            p.ground[k]
+        );
+        assert_eq!(other.friction_ratio[j], listed.friction_ratio[k]);
+    }
+    assert!(listed.reactions[0].distance(listed.reactions[1]) > 1.0);
+}

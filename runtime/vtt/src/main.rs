@@ -79,7 +79,9 @@ enum Cmd {
         /// Write the cases as JSON here.
         #[arg(long)]
         json: Option<PathBuf>,
-        /// Write an OMPL benchmark log here (for Planner Arena).
+        /// Write an OMPL benchmark log here (for Planner Arena); with several environments,
+        /// one file per environment, `<stem>-<env>.<ext>` beside it (OMPL reads one
+        /// experiment per file).
         #[arg(long = "ompl-log")]
         ompl_log: Option<PathBuf>,
         /// Also run the scaling cases (goal distance, terrain resolution).
@@ -318,9 +320,14 @@ fn bench(
         }
     }
     if let Some(p) = &ompl_log {
-        if let Err(e) = vtt::bench::write(p, &vtt::bench::ompl_log(&cases, &opts.envs, &machine)) {
-            eprintln!("vtt bench: {}: {e}", p.display());
-            unwritten = true;
+        for (file, text) in vtt::bench::ompl_logs(p, &cases, &opts.envs, &machine) {
+            match vtt::bench::write(&file, &text) {
+                Ok(()) => println!("OMPL benchmark log: {}", file.display()),
+                Err(e) => {
+                    eprintln!("vtt bench: {}: {e}", file.display());
+                    unwritten = true;
+                }
+            }
         }
     }
     if scaling && !interrupted {

@@ -2,7 +2,6 @@
 //! in-process beside it (the IPC and process overhead as a ratio), JSON and OMPL benchmark
 //! log output, and a scaling mode (time versus goal distance and terrain resolution).
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -22,6 +21,13 @@ use vtt_terrain::TerrainQuery;
 use crate::check::{check, CheckedGraph};
 use crate::envs::{self, Pairs};
 use crate::launch::{launch, LaunchOptions};
+
+mod ompl;
+mod stats;
+mod table;
+
+pub use ompl::ompl_logs;
+pub use table::table;
 
 /// One benchmark case: environment, seed, terrain characterization, planner.
 #[derive(Debug, Clone, Serialize)]
@@ -53,8 +59,13 @@ pub struct CaseResult {
     /// Statics questions the planner asked (its work in units that do not depend on the
     /// machine: what terrain characterization saves).
     pub prt_statics_calls: u64,
-    /// The same terrain, planner and MPT run in one process, seconds.
+    /// Planner iterations (Algorithm 1's loop: one expansion each).
+    pub prt_iterations: u64,
+    /// The same terrain, planner and MPT run in one process, files written, seconds.
     pub inprocess_s: f64,
+    /// How the in-process plan compares with the graph's: `same` (bit for bit but timings),
+    /// `differs: <first difference>`, `failed: <why>`, or empty when the graph made no plan.
+    pub inprocess_plan: String,
     /// Start of the case, [x, y] metres.
     pub start: [f64; 2],
     /// Goal of the case, [x, y] metres.
@@ -178,9 +189,10 @@ fn node_params<'a>(
         .ok_or_else(|| format!("the graph has no `{id}` node"))
 }
 
-/// Runs terrain, planner and MPT of `cg` in this process with the in-process statics solver;
-/// returns the seconds taken.
-pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
+/// Runs terrain, planner and MPT of `cg` in this process with the in-process statics solver
+/// and writes `plan.json` and `lengths.csv` into `out`, as the graph's MPT node does; returns
+/// the seconds taken and the plan.
+pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), String> {
     let t = Instant::now();
     let f = &cg.graph.file;
     let robot = Robot::new(&f.robot)?;
@@ -212,7 +224,8 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
     );
     let radius =
         vtt_node::param_from(&planner.params, "duplicate_radius").map_err(|e| e.to_string())?;
-    let seq = {
+    let seq_clock = Instant::now();
+    let (seq, tree_size) = {
         let mut ex = Expander::new(
             Validity {
                 robot: &robot,
@@ -238,11 +251,10 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
             }
         }
         .map_err(|e| e.to_string())?;
-        plan.sequence_polygons()
-            .into_iter()
-            .cloned()
-            .collect::<Vec<_>>()
+        let seq: Vec<_> = plan.sequence_polygons().into_iter().cloned().collect();
+        (seq, plan.tree.len())
     };
+    let prt_s = seq_clock.elapsed().as_secs_f64();
     let mpt_node = node_params(cg, "mpt")?;
     let pp = vtt_mpt::plugin::primitive_params(&mpt_node.params).map_err(|e| e.to_string())?;
     let mp = vtt_mpt::plugin::mpt_params(&mpt_node.params).map_err(|e| e.to_string())?;
@@ -254,8 +266,22 @@ pub fn in_process(cg: &CheckedGraph) -> Result<f64, String> {
         statics: &mut statics,
         statics_calls: 0,
     };
-    mpt(&mut checker, &prim, &seq, &mp, &mut |_| {}, &|| false).map_err(|e| e.to_string())?;
-    Ok(t.elapsed().as_secs_f64())
+    let mpt_clock = Instant::now();
+    let result =
+        mpt(&mut checker, &prim, &seq, &mp, &mut |_| {}, &|| false).map_err(|e| e.to_string())?;
+    let mpt_s = mpt_clock.elapsed().as_secs_f64();
+    let plan = PlanFile::assemble(
+        &robot,
+        cons,
+        (f.plan.start, f.plan.goal),
+        &seq,
+        &result,
+        (prt_s, mpt_s, tree_size),
+    );
+    std::fs::create_dir_all(out)
+        .and_then(|_| plan.write(out))
+        .map_err(|e| format!("{}: {e}", out.display()))?;
+    Ok((t.elapsed().as_secs_f64(), plan))
 }
 
 /// Runs one case through the real process graph (then in-process, for the overhead ratio).
@@ -297,7 +323,9 @@ fn case(
         steps: 0,
         revisions: 0,
         prt_statics_calls: 0,
+        prt_iterations: 0,
         inprocess_s: f64::NAN,
+        inprocess_plan: String::new(),
         start: [f64::NAN; 2],
         goal: [f64::NAN; 2],
         outcome: String::new(),
@@ -347,7 +375,7 @@ fn case(
         r.error = report.error;
         return Ok(r);
     }
-    match PlanFile::read(&out.join("plan.json")) {
+    let plan = match PlanFile::read(&out.join("plan.json")) {
         Ok(plan) => {
             r.prt_s = plan.stats.prt_s;
             r.mpt_s = plan.stats.mpt_s;
@@ -355,11 +383,15 @@ fn case(
             r.steps = plan.stats.steps;
             r.revisions = plan.stats.revisions;
             r.success = true;
+            plan
         }
-        Err(e) => r.error = Some(e),
-    }
-    match planner_statics_calls(&out.join("sequence.json")) {
-        Ok(n) => r.prt_statics_calls = n,
+        Err(e) => {
+            r.error = Some(e);
+            return Ok(r);
+        }
+    };
+    match planner_counts(&out.join("sequence.json")) {
+        Ok((calls, iterations)) => (r.prt_statics_calls, r.prt_iterations) = (calls, iterations),
         Err(e) => r.error = Some(e),
     }
     let judged =
@@ -371,238 +403,30 @@ fn case(
             r.error = Some(e);
         }
     }
-    match in_process(&cg) {
-        Ok(s) => r.inprocess_s = s,
-        Err(e) => r.error = Some(format!("in-process run: {e}")),
-    }
+    r.inprocess_plan = match in_process(&cg, &out.join("inprocess")) {
+        Ok((s, mine)) => {
+            r.inprocess_s = s;
+            match plan.first_difference(&mine) {
+                None => "same".into(),
+                Some(d) => format!("differs: {d}"),
+            }
+        }
+        Err(e) => format!("failed: {e}"),
+    };
     Ok(r)
 }
 
-/// The planner's `statics_calls` from the `sequence.json` it wrote.
-fn planner_statics_calls(path: &Path) -> Result<u64, String> {
+/// The planner's `statics_calls` and `iterations` from the `sequence.json` it wrote.
+fn planner_counts(path: &Path) -> Result<(u64, u64), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let doc: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-    doc["statics_calls"]
-        .as_u64()
-        .ok_or_else(|| format!("{}: no statics_calls", path.display()))
-}
-
-/// Median and 90th percentile of the finite values, each interpolated linearly between the
-/// two nearest order statistics (so the median of an even count is the mean of the middle
-/// two).
-pub fn median_p90(v: impl Iterator<Item = f64>) -> (f64, f64) {
-    let mut v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    v.sort_by(f64::total_cmp);
-    let at = |q: f64| {
-        let x = (v.len() - 1) as f64 * q;
-        let (lo, hi) = (x.floor() as usize, x.ceil() as usize);
-        v[lo] + (v[hi] - v[lo]) * (x - lo as f64)
+    let count = |field: &str| {
+        doc[field]
+            .as_u64()
+            .ok_or_else(|| format!("{}: no {field}", path.display()))
     };
-    (at(0.5), at(0.9))
-}
-
-fn mean(v: impl Iterator<Item = f64>) -> f64 {
-    let v: Vec<f64> = v.filter(|x| x.is_finite()).collect();
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
-    }
-}
-
-/// One row per TC mode present: `cell` formats the successful cases of each environment.
-fn tc_rows(
-    cases: &[CaseResult],
-    envs: &[String],
-    cell: impl Fn(&[&CaseResult]) -> String,
-) -> String {
-    let mut s = String::new();
-    for tc in [true, false] {
-        if !cases.iter().any(|c| c.tc == tc) {
-            continue;
-        }
-        s += if tc { "w/ TC        " } else { "w/o TC       " };
-        for e in envs {
-            let sel: Vec<&CaseResult> = cases
-                .iter()
-                .filter(|c| c.tc == tc && &c.env == e && c.success)
-                .collect();
-            s += &cell(&sel);
-        }
-        s += "\n";
-    }
-    s
-}
-
-/// The table shaped like the paper's Table II, plus success, medians, p90 and the overhead.
-pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
-    let mut s = String::from("Time (s, mean)");
-    for e in envs {
-        s += &format!(" | {e:>8} PRT {e:>8} MPT");
-    }
-    s += "\n";
-    s += &tc_rows(cases, envs, |sel| {
-        format!(
-            " | {:>12.3} {:>12.3}",
-            mean(sel.iter().map(|c| c.prt_s)),
-            mean(sel.iter().map(|c| c.mpt_s))
-        )
-    });
-    s += "PRT statics calls (mean, machine-independent work)\n";
-    s += &tc_rows(cases, envs, |sel| {
-        let calls = mean(sel.iter().map(|c| c.prt_statics_calls as f64));
-        format!(" | {calls:>12.1} {:>12}", "")
-    });
-    s += &outcomes(cases, envs);
-    let ok = cases.iter().filter(|c| c.success).count();
-    let clean = cases
-        .iter()
-        .filter(|c| c.success && c.violations == 0)
-        .count();
-    s += &format!(
-        "success {ok}/{} ({:.0}%), zero violations {clean}/{}\n",
-        cases.len(),
-        100.0 * ok as f64 / cases.len().max(1) as f64,
-        cases.len()
-    );
-    for (name, f) in [
-        ("PRT", (|c: &CaseResult| c.prt_s) as fn(&CaseResult) -> f64),
-        ("MPT", |c| c.mpt_s),
-        ("wall", |c| c.wall_s),
-        ("in-process", |c| c.inprocess_s),
-    ] {
-        let (m, p) = median_p90(cases.iter().filter(|c| c.success).map(f));
-        s += &format!("{name:>10}: median {m:.3} s, p90 {p:.3} s\n");
-    }
-    let (ratio, p90) = median_p90(
-        cases
-            .iter()
-            .filter(|c| c.success)
-            .map(|c| c.wall_s / c.inprocess_s),
-    );
-    s += &format!(
-        "process graph / in-process: median {ratio:.2}, p90 {p90:.2} (start-up included)\n"
-    );
-    s
-}
-
-/// A line per environment and TC mode: cases planned and verified clean, why the others were
-/// not, and the tree size over the sequence length of the planned ones.
-fn outcomes(cases: &[CaseResult], envs: &[String]) -> String {
-    let mut s = String::new();
-    for e in envs {
-        for tc in [true, false] {
-            let sel: Vec<&CaseResult> =
-                cases.iter().filter(|c| c.tc == tc && &c.env == e).collect();
-            if sel.is_empty() {
-                continue;
-            }
-            let clean = sel
-                .iter()
-                .filter(|c| c.success && c.violations == 0)
-                .count();
-            let mut why: BTreeMap<&str, usize> = BTreeMap::new();
-            for c in sel.iter().filter(|c| !c.success) {
-                *why.entry(c.outcome.as_str()).or_default() += 1;
-            }
-            let why: Vec<String> = why.iter().map(|(k, n)| format!("{k} {n}")).collect();
-            let ratio = mean(
-                sel.iter()
-                    .filter(|c| c.success)
-                    .map(|c| c.tree_size as f64 / (c.steps + 1) as f64),
-            );
-            s += &format!(
-                "{e} {}: planned and clean {clean}/{}{}; tree / sequence {ratio:.1}\n",
-                if tc { "w/ TC" } else { "w/o TC" },
-                sel.len(),
-                if why.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (not: {})", why.join(", "))
-                },
-            );
-        }
-    }
-    s
-}
-
-/// OMPL's benchmark log format: one experiment per environment, each planner and TC mode a
-/// planner configuration, our per-run fields as properties.
-pub fn ompl_log(cases: &[CaseResult], envs: &[String], machine: &str) -> String {
-    let host = std::fs::read_to_string("/etc/hostname")
-        .map(|h| h.trim().to_string())
-        .unwrap_or_else(|_| "UNKNOWN".into());
-    let mut out = String::new();
-    for env in envs {
-        let mine: Vec<&CaseResult> = cases.iter().filter(|c| &c.env == env).collect();
-        let mut configs: BTreeMap<String, Vec<&CaseResult>> = BTreeMap::new();
-        for c in &mine {
-            let name = format!("{}{}", c.planner, if c.tc { "" } else { "-no-tc" });
-            configs.entry(name).or_default().push(c);
-        }
-        let total: f64 = mine
-            .iter()
-            .map(|c| if c.wall_s.is_finite() { c.wall_s } else { 0.0 })
-            .sum();
-        out += &format!(
-            "Experiment vtt-{env}\nRunning on {host}\nStarting at unknown\n<<<|\n{machine}\n|>>>\n"
-        );
-        out += &format!("0 is the random seed\n0 seconds per run\n0 MB per run\n{} runs per planner\n{total} seconds spent to collect the data\n", mine.len() / configs.len().max(1));
-        out += "0 enum types\n";
-        out += &format!("{} planners\n", configs.len());
-        for (name, runs) in &configs {
-            out += &format!("{name}\n0 common properties\n");
-            let props = [
-                "time REAL",
-                "solved BOOLEAN",
-                "violations INTEGER",
-                "prt_s REAL",
-                "mpt_s REAL",
-                "wall_s REAL",
-                "inprocess_s REAL",
-                "graph states INTEGER",
-                "steps INTEGER",
-                "revisions INTEGER",
-                "prt statics calls INTEGER",
-                "seed INTEGER",
-            ];
-            out += &format!("{} properties for each run\n", props.len());
-            for p in props {
-                out += &format!("{p}\n");
-            }
-            out += &format!("{} runs\n", runs.len());
-            for c in runs {
-                let num = |x: f64| {
-                    if x.is_finite() {
-                        x.to_string()
-                    } else {
-                        String::new()
-                    }
-                };
-                out += &format!(
-                    "{}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; \n",
-                    num(c.prt_s + c.mpt_s),
-                    c.success as u8,
-                    c.violations,
-                    num(c.prt_s),
-                    num(c.mpt_s),
-                    num(c.wall_s),
-                    num(c.inprocess_s),
-                    c.tree_size,
-                    c.steps,
-                    c.revisions,
-                    c.prt_statics_calls,
-                    c.seed
-                );
-            }
-            out += ".\n";
-        }
-    }
-    out
+    Ok((count("statics_calls")?, count("iterations")?))
 }
 
 /// The scaling cases: goal distance on the first environment, then terrain resolution.
@@ -648,20 +472,4 @@ pub fn write(path: &Path, text: &str) -> std::io::Result<()> {
         std::fs::create_dir_all(d)?;
     }
     crate::launch::write_atomic(path, text.as_bytes())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::median_p90;
-
-    #[test]
-    fn median_of_an_even_count_is_the_mean_of_the_middle_two() {
-        let (m, p) = median_p90([4.0, 1.0, 3.0, 2.0].into_iter());
-        assert_eq!(m, 2.5);
-        // 90th percentile at rank 0.9 x 3 = 2.7: 3 + 0.7 x (4 - 3).
-        assert!((p - 3.7).abs() < 1e-12);
-        let (m, _) = median_p90([5.0, f64::NAN, 1.0, 3.0].into_iter());
-        assert_eq!(m, 3.0);
-        assert!(median_p90(std::iter::empty()).0.is_nan());
-    }
 }
