@@ -166,6 +166,10 @@ fn each_corruption_is_caught() {
         v["length_min"].as_u64().unwrap() >= 1 || v["angle_min"].as_u64().unwrap() >= 1,
         "{v}"
     );
+    // Feet on a 40 deg slope: the plan and its terrain tilted about the x axis, so every
+    // stance needs more than mu = 0.5's cone (half-angle 26.6 deg) to hold the weight.
+    let v = tilted("tilt", 40f64.to_radians());
+    assert!(v["friction"].as_u64().unwrap() >= 1, "{v}");
     // The actuator commands altered in lengths.csv only.
     let src = good_plan();
     let dir = scratch("verify_csv");
@@ -178,6 +182,39 @@ fn each_corruption_is_caught() {
     std::fs::write(dir.join("lengths.csv"), lines.join("\n") + "\n").unwrap();
     let (ok, v) = verify(&dir);
     assert!(!ok && v["violations"]["lengths_csv_mismatch"] == 1, "{v}");
+}
+
+/// The good plan and its terrain turned by `angle` about the x axis (y, z rotated), judged.
+fn tilted(name: &str, angle: f64) -> Value {
+    let (c, s) = (angle.cos(), angle.sin());
+    let turn = |x: f64, y: f64, z: f64| [x, y * c - z * s, y * s + z * c];
+    let src = good_plan();
+    let dir = scratch(&format!("verify_{name}"));
+    std::fs::copy(src.join("lengths.csv"), dir.join("lengths.csv")).unwrap();
+    let obj: String = std::fs::read_to_string(src.join("terrain.obj"))
+        .unwrap()
+        .lines()
+        .map(|l| match l.strip_prefix("v ") {
+            Some(xyz) => {
+                let q: Vec<f64> = xyz.split_whitespace().map(|v| v.parse().unwrap()).collect();
+                let t = turn(q[0], q[1], q[2]);
+                format!("v {} {} {}\n", t[0], t[1], t[2])
+            }
+            None => format!("{l}\n"),
+        })
+        .collect();
+    std::fs::write(dir.join("terrain.obj"), obj).unwrap();
+    let mut plan = read_json(&src.join("plan.json"));
+    for f in plan["trajectory"]["frames"].as_array_mut().unwrap() {
+        for q in f["nodes"].as_array_mut().unwrap() {
+            let p: Vec<f64> = serde_json::from_value(q.clone()).unwrap();
+            *q = serde_json::json!(turn(p[0], p[1], p[2]));
+        }
+    }
+    std::fs::write(dir.join("plan.json"), plan.to_string()).unwrap();
+    let (ok, v) = verify(&dir);
+    assert!(!ok, "{name}: not caught: {v}");
+    v["violations"].clone()
 }
 
 #[test]

@@ -14,17 +14,20 @@
 //! graph's terrain rebuilt.
 
 pub mod chain;
+pub mod geometry;
 pub mod judge;
+pub mod statics;
 
 use std::collections::BTreeMap;
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
 use vtt_mpt::plan_file::{PlanFile, PlanFrame};
-use vtt_robot::constraints::{force_margins, geometric_margins, StaticsOracle};
+use vtt_robot::constraints::FRICTION_RATIO_TOLERANCE;
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_statics::{Formulation, FrictionModel, StaticsSolver};
-use vtt_terrain::TerrainQuery;
+
+use geometry::{Model, Surface};
 
 pub use judge::Judge;
 
@@ -100,7 +103,7 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
             );
         }
     }
-    let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
+    let surface = Surface::new(&mesh)?;
     let robot = Robot::new(&judge.robot)?;
     let cons = &judge.cons;
     for line in judge::loosened(&plan.constraints, cons) {
@@ -112,7 +115,8 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
     for (kind, line) in chain::check(&plan.sequence, &plan.trajectory.frames) {
         r.finding(kind, line);
     }
-    let statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
+    let model = Model::new(&judge.robot, robot.topology.members.clone());
+    let cones = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
         .with_formulation(Formulation::Full);
 
     match (plan.sequence.first(), plan.sequence.last()) {
@@ -141,22 +145,28 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
     }
 
     let frames = &plan.trajectory.frames;
-    let each = |statics: &mut StaticsSolver, k: usize| {
+    let judge_frames = Frames {
+        model: &model,
+        cons,
+        surface: &surface,
+    };
+    let each = |cones: &mut StaticsSolver, k: usize| {
         let row = csv_rows.get(k).map(Vec::as_slice);
-        frame_findings(&robot, cons, &terrain, statics, &frames[k], row)
+        judge_frames.findings(cones, &frames[k], row)
     };
     // Frames are independent: judged in parallel, one solver per thread, merged in order.
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let chunk = frames.len().div_ceil(threads).max(1);
-    let per_frame: Vec<FrameFindings> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..frames.len())
-            .step_by(chunk)
-            .map(|from| {
-                let mut statics = statics.clone();
+    let threads = threads.min(frames.len()).max(1);
+    // Frame k goes to worker k mod threads, so that runs of costly frames are shared.
+    let mut per_frame: Vec<(usize, FrameFindings)> = std::thread::scope(|scope| {
+        let workers: Vec<_> = (0..threads)
+            .map(|w| {
+                let mut cones = cones.clone();
                 let each = &each;
                 scope.spawn(move || {
-                    (from..(from + chunk).min(frames.len()))
-                        .map(|k| each(&mut statics, k))
+                    (w..frames.len())
+                        .step_by(threads)
+                        .map(|k| (k, each(&mut cones, k)))
                         .collect::<Vec<_>>()
                 })
             })
@@ -166,13 +176,14 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
             .flat_map(|w| w.join().expect("a verify worker panicked"))
             .collect()
     });
-    for (k, found) in per_frame.into_iter().enumerate() {
+    per_frame.sort_unstable_by_key(|(k, _)| *k);
+    for (k, found) in per_frame {
         for (kind, value) in found.violations {
             r.add_at(&kind, k, value);
         }
         r.worst_force_difference = r.worst_force_difference.max(found.worst_force);
     }
-    continuity(&robot, cons, frames, &mut r);
+    continuity(model.nodes, cons, frames, &mut r);
     Ok(r)
 }
 
@@ -184,60 +195,97 @@ struct FrameFindings {
     worst_force: f64,
 }
 
-/// Every check of one frame that needs no other frame: the constraints, statics and member
-/// forces, the lengths written in plan.json and in its `lengths.csv` row.
-fn frame_findings(
-    robot: &Robot,
-    cons: &ConstraintsConfig,
-    terrain: &TerrainQuery,
-    statics: &mut StaticsSolver,
-    f: &PlanFrame,
-    csv_row: Option<&[f64]>,
-) -> FrameFindings {
-    let n = robot.n();
-    let mut out = FrameFindings::default();
-    let mut add = |kind: &str, value: f64| out.violations.push((kind.to_string(), value));
-    let Some(nodes) = well_formed(f, n) else {
-        add("malformed_frame", 0.0);
-        return out;
-    };
-    for m in geometric_margins(robot, cons, &nodes, &f.ground_nodes, Some(terrain)) {
-        if m.violated() {
-            add(m.kind.name(), m.value);
+/// What the judge needs for every frame: the robot, the limits, the terrain and (for frames
+/// where a friction cone binds) the cone program.
+struct Frames<'a> {
+    model: &'a Model,
+    cons: &'a ConstraintsConfig,
+    surface: &'a Surface,
+}
+
+impl Frames<'_> {
+    /// Every check of one frame that needs no other frame: the geometry, statics and member
+    /// forces, the lengths written in plan.json and in its `lengths.csv` row.
+    fn findings(
+        &self,
+        cones: &mut StaticsSolver,
+        f: &PlanFrame,
+        csv_row: Option<&[f64]>,
+    ) -> FrameFindings {
+        let mut out = FrameFindings::default();
+        let Some(nodes) = well_formed(f, self.model.nodes) else {
+            out.violations.push(("malformed_frame".into(), 0.0));
+            return out;
+        };
+        let geometric =
+            geometry::violations(self.model, self.cons, self.surface, &nodes, &f.ground_nodes);
+        out.violations
+            .extend(geometric.into_iter().map(|(k, m)| (k.to_string(), m)));
+        self.forces(cones, &nodes, f, &mut out);
+        let lengths: Vec<f64> = self
+            .model
+            .members
+            .iter()
+            .map(|&[i, j]| nodes[i].distance(nodes[j]))
+            .collect();
+        let matches = |ls: &[f64]| {
+            ls.len() == lengths.len() && ls.iter().zip(&lengths).all(|(a, b)| (a - b).abs() < 1e-6)
+        };
+        if !matches(&f.lengths) {
+            out.violations.push(("lengths_mismatch".into(), 0.0));
         }
-    }
-    match terrain
-        .normals_under(&nodes, &f.ground_nodes)
-        .map(|nr| statics.forces(&nodes, &f.ground_nodes, &nr))
-    {
-        Some(Ok(state)) => {
-            for m in force_margins(cons, n, &state) {
-                if m.violated() {
-                    add(m.kind.name(), m.value);
-                }
+        if let Some(row) = csv_row {
+            if row.len() != lengths.len() + 1 || !matches(&row[1..]) || (row[0] - f.t).abs() > 1e-9
+            {
+                out.violations.push(("lengths_csv_mismatch".into(), 0.0));
             }
-            let worst = force_difference(&f.member_forces, state.member_forces.as_deref());
-            if worst > FORCE_TOLERANCE * (1.0 + robot.weight()) {
-                add("member_force_mismatch", worst);
+        }
+        out
+    }
+
+    /// Statics of the frame by eq. (4): the least-norm equilibrium, or where a friction cone
+    /// binds, the cone program; member force limits, friction, and the plan's member forces
+    /// compared with the judge's.
+    fn forces(
+        &self,
+        cones: &mut StaticsSolver,
+        nodes: &[DVec3],
+        f: &PlanFrame,
+        out: &mut FrameFindings,
+    ) {
+        let mut add = |kind: &str, value: f64| out.violations.push((kind.to_string(), value));
+        let (forces, ratios) = match statics::solve(
+            self.model,
+            self.surface,
+            self.cons.mu,
+            cones,
+            nodes,
+            &f.ground_nodes,
+        ) {
+            Ok(solved) => solved,
+            Err(kind) => {
+                add(kind, -1.0);
+                return;
             }
-            out.worst_force = worst;
+        };
+        for &force in &forces {
+            if force > self.cons.f_tens {
+                add("member_tension", self.cons.f_tens - force);
+            }
+            if -force > self.cons.f_comp {
+                add("member_compression", self.cons.f_comp + force);
+            }
         }
-        Some(Err(_)) => add("statics_refused", 0.0),
-        None => add("ground_node_off_terrain", 0.0),
-    }
-    let lengths = robot.lengths(&nodes);
-    let matches = |ls: &[f64]| {
-        ls.len() == lengths.len() && ls.iter().zip(&lengths).all(|(a, b)| (a - b).abs() < 1e-6)
-    };
-    if !matches(&f.lengths) {
-        add("lengths_mismatch", 0.0);
-    }
-    if let Some(row) = csv_row {
-        if row.len() != lengths.len() + 1 || !matches(&row[1..]) || (row[0] - f.t).abs() > 1e-9 {
-            add("lengths_csv_mismatch", 0.0);
+        let worst_ratio = ratios.iter().copied().fold(0.0, f64::max);
+        if worst_ratio > 1.0 + FRICTION_RATIO_TOLERANCE || worst_ratio.is_nan() {
+            add("friction", 1.0 - worst_ratio);
         }
+        let worst = force_difference(&f.member_forces, Some(&forces));
+        if worst > FORCE_TOLERANCE * (1.0 + self.model.weight()) {
+            add("member_force_mismatch", worst);
+        }
+        out.worst_force = worst;
     }
-    out
 }
 
 /// The frame's node positions when it is well formed: `n` finite nodes, ground nodes among
@@ -253,10 +301,10 @@ fn well_formed(f: &PlanFrame, n: usize) -> Option<Vec<DVec3>> {
 
 /// Checks between consecutive well-formed frames: no node moves more than `max_frame_step`,
 /// and a ground node in contact in both does not move.
-fn continuity(robot: &Robot, cons: &ConstraintsConfig, frames: &[PlanFrame], r: &mut VerifyReport) {
+fn continuity(n: usize, cons: &ConstraintsConfig, frames: &[PlanFrame], r: &mut VerifyReport) {
     let mut prev: Option<(Vec<DVec3>, &[usize])> = None;
     for (k, f) in frames.iter().enumerate() {
-        let Some(nodes) = well_formed(f, robot.n()) else {
+        let Some(nodes) = well_formed(f, n) else {
             prev = None;
             continue;
         };

@@ -1,0 +1,200 @@
+//! The judge's statics: eq. (4) as written, assembled here from the node positions, solved
+//! exactly when no friction cone binds.
+//!
+//! Unknowns X: the end forces F_{n,1}, F_{n,2} the two end nodes apply to each member n
+//! (newtons, world frame), then the reaction F_{R,i} of each ground node. Equalities A X = b:
+//! each member's force balance under its weight w_n (3 rows) and moment balance about its first
+//! node, L_n x F_{n,2} + L_CM x w_n = 0, along two unit directions perpendicular to L_n built
+//! here by Gram-Schmidt from the world axis least aligned with it (the third component is
+//! identically zero); each node's force balance W_i - sum F_{n,k} + F_{R,i} = 0.
+//!
+//! The program minimises ||X|| subject to A X = b and the friction cones. Its least-norm
+//! solution without the cones, X = A^T (A A^T)^-1 b (Cholesky, nalgebra), is therefore its
+//! optimum whenever that X lies inside every cone; only when a cone binds is the cone program
+//! itself needed ([`Equilibrium::cone_binds`]).
+
+use glam::DVec3;
+use nalgebra::{DMatrix, DVector};
+use vtt_statics::solve::Infeasibility;
+use vtt_statics::{StaticsProblem, StaticsSolver};
+
+use super::geometry::{Model, Surface};
+
+/// A solution of the equalities of eq. (4) with least norm.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Equilibrium {
+    /// Axial force of each member, newtons, tension positive: (F_{n,2} - F_{n,1}) . u_n / 2.
+    pub member_forces: Vec<f64>,
+    /// Reaction at each ground node, in the order given, newtons.
+    pub reactions: Vec<DVec3>,
+    /// Largest |A X - b|, newtons.
+    pub residual: f64,
+}
+
+impl Equilibrium {
+    /// Friction ratio ||f_t|| / (mu N) of each reaction with the unit normals `normals`;
+    /// infinite for a reaction that pulls on the ground.
+    pub fn friction_ratios(&self, normals: &[DVec3], mu: f64) -> Vec<f64> {
+        self.reactions
+            .iter()
+            .zip(normals)
+            .map(|(r, n)| {
+                let normal = r.dot(*n);
+                let tangential = (*r - *n * normal).length();
+                if normal > 0.0 {
+                    tangential / (mu * normal)
+                } else {
+                    f64::INFINITY
+                }
+            })
+            .collect()
+    }
+
+    /// True when this solution leaves some friction cone, so the optimum of eq. (4) lies on a
+    /// cone's boundary and must be found by the cone program.
+    pub fn cone_binds(&self, normals: &[DVec3], mu: f64) -> bool {
+        self.friction_ratios(normals, mu).iter().any(|&r| r > 1.0)
+    }
+}
+
+/// Two unit vectors perpendicular to `l` and to each other.
+fn perpendicular_pair(l: DVec3) -> (DVec3, DVec3) {
+    let u = l.normalize();
+    let axis = [DVec3::X, DVec3::Y, DVec3::Z]
+        .into_iter()
+        .min_by(|a, b| a.dot(u).abs().total_cmp(&b.dot(u).abs()))
+        .unwrap_or(DVec3::X);
+    let e1 = (axis - u * axis.dot(u)).normalize();
+    (e1, u.cross(e1))
+}
+
+/// The equality rows A X = b of eq. (4) for pose `p` standing on `ground`.
+fn assemble(model: &Model, p: &[DVec3], ground: &[usize]) -> (DMatrix<f64>, DVector<f64>) {
+    let nm = model.members.len();
+    let (rows, cols) = (5 * nm + 3 * p.len(), 6 * nm + 3 * ground.len());
+    let mut a = DMatrix::zeros(rows, cols);
+    let mut b = DVector::zeros(rows);
+    let w_member = DVec3::new(0.0, 0.0, -model.member_mass * model.gravity);
+    let w_node = DVec3::new(0.0, 0.0, -model.node_mass * model.gravity);
+    let mut row = 0;
+    for (m, &[i, j]) in model.members.iter().enumerate() {
+        for k in 0..3 {
+            a[(row, 6 * m + k)] = 1.0;
+            a[(row, 6 * m + 3 + k)] = 1.0;
+            b[row] = -w_member[k];
+            row += 1;
+        }
+        let l = p[j] - p[i];
+        let (e1, e2) = perpendicular_pair(l);
+        for e in [e1, e2] {
+            // e . (L x F2) = (e x L) . F2
+            let c = e.cross(l);
+            for k in 0..3 {
+                a[(row, 6 * m + 3 + k)] = c[k];
+            }
+            b[row] = -e.dot((l * model.com_fraction).cross(w_member));
+            row += 1;
+        }
+    }
+    for node in 0..p.len() {
+        for k in 0..3 {
+            for (m, &[i, j]) in model.members.iter().enumerate() {
+                if i == node {
+                    a[(row, 6 * m + k)] = -1.0;
+                }
+                if j == node {
+                    a[(row, 6 * m + 3 + k)] = -1.0;
+                }
+            }
+            if let Some(g) = ground.iter().position(|&g| g == node) {
+                a[(row, 6 * nm + 3 * g + k)] = 1.0;
+            }
+            b[row] = -w_node[k];
+            row += 1;
+        }
+    }
+    (a, b)
+}
+
+/// A A^T, summed column by column over the few rows each column touches (A is sparse: at
+/// most four rows meet in a column).
+fn gram(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut g = DMatrix::zeros(a.nrows(), a.nrows());
+    for col in a.column_iter() {
+        let rows: Vec<(usize, f64)> = col
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(i, v)| (i, *v))
+            .collect();
+        for &(i, vi) in &rows {
+            for &(j, vj) in &rows {
+                g[(i, j)] += vi * vj;
+            }
+        }
+    }
+    g
+}
+
+/// The least-norm solution of eq. (4)'s equalities; `None` when they are singular (a
+/// mechanism: no unique least-norm answer to compare with).
+pub fn least_norm(model: &Model, p: &[DVec3], ground: &[usize]) -> Option<Equilibrium> {
+    let (a, b) = assemble(model, p, ground);
+    let y = gram(&a).cholesky()?.solve(&b);
+    let x = a.transpose() * y;
+    let residual = (&a * &x - &b).amax();
+    let nm = model.members.len();
+    let v3 = |o: usize| DVec3::new(x[o], x[o + 1], x[o + 2]);
+    let member_forces = model
+        .members
+        .iter()
+        .enumerate()
+        .map(|(m, &[i, j])| (v3(6 * m + 3) - v3(6 * m)).dot((p[j] - p[i]).normalize()) / 2.0)
+        .collect();
+    let reactions = (0..ground.len()).map(|g| v3(6 * nm + 3 * g)).collect();
+    Some(Equilibrium {
+        member_forces,
+        reactions,
+        residual,
+    })
+}
+
+/// Member forces (newtons, tension positive) and friction ratios (per ground node) of frame
+/// `p` standing on `ground` with friction `mu` on `surface`: the least-norm equilibrium when it
+/// fits every cone, else the cone program `cones` (Clarabel, the full eq. 4). `Err` names
+/// the finding: `ground_node_off_terrain`, `friction` (no reactions inside the cones hold the
+/// robot), `statics_infeasible` (the solver found no answer) or `statics_refused` (it would
+/// not take the pose).
+pub fn solve(
+    model: &Model,
+    surface: &Surface,
+    mu: f64,
+    cones: &mut StaticsSolver,
+    p: &[DVec3],
+    ground: &[usize],
+) -> Result<(Vec<f64>, Vec<f64>), &'static str> {
+    let normals: Vec<DVec3> = ground
+        .iter()
+        .map(|&g| surface.top(p[g].x, p[g].y).map(|(_, n)| n))
+        .collect::<Option<_>>()
+        .ok_or("ground_node_off_terrain")?;
+    let exact = least_norm(model, p, ground)
+        .filter(|e| e.residual <= 1e-9 * (1.0 + model.weight()))
+        .filter(|e| !e.cone_binds(&normals, mu));
+    if let Some(e) = exact {
+        let ratios = e.friction_ratios(&normals, mu);
+        return Ok((e.member_forces, ratios));
+    }
+    let problem = StaticsProblem {
+        pose: p.to_vec(),
+        ground: ground.to_vec(),
+        normals,
+        mu,
+    };
+    let r = cones.solve(&problem).map_err(|_| "statics_refused")?;
+    match (r.infeasible, r.member_forces) {
+        (Some(Infeasibility::Friction), _) => Err("friction"),
+        (Some(Infeasibility::Solver), _) | (_, None) => Err("statics_infeasible"),
+        (_, Some(forces)) => Ok((forces, r.friction_ratio)),
+    }
+}
