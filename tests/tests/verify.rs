@@ -166,6 +166,24 @@ fn each_corruption_is_caught() {
         v["length_min"].as_u64().unwrap() >= 1 || v["angle_min"].as_u64().unwrap() >= 1,
         "{v}"
     );
+    // A free node put on a ground edge: the members that meet there cross that edge.
+    let v = corrupted("cross", |p| {
+        let g: Vec<usize> =
+            serde_json::from_value(p["trajectory"]["frames"][70]["ground_nodes"].clone()).unwrap();
+        let i = free_node(p, 70);
+        let (a, b) = (
+            &p["trajectory"]["frames"][70]["nodes"][g[0]],
+            &p["trajectory"]["frames"][70]["nodes"][g[1]],
+        );
+        let mid: Vec<f64> = (0..3)
+            .map(|k| (a[k].as_f64().unwrap() + b[k].as_f64().unwrap()) / 2.0)
+            .collect();
+        frame(p, 70)["nodes"][i] = serde_json::json!(mid);
+    });
+    assert!(v["member_collision"].as_u64().unwrap() >= 1, "{v}");
+    // The robot in the plan is not the judge's.
+    let v = corrupted("robot", |p| p["robot"]["node_mass"] = Value::from(3.0));
+    assert_eq!(v["robot_differs"], 1, "{v}");
     // Feet on a 40 deg slope: the plan and its terrain tilted about the x axis, so every
     // stance needs more than mu = 0.5's cone (half-angle 26.6 deg) to hold the weight.
     let v = tilted("tilt", 40f64.to_radians());
@@ -255,6 +273,24 @@ fn limits_loosened_in_the_plan_fail_with_a_line_each() {
         &["--graph", "graphs/holes.toml"],
     );
     assert_eq!(v["violations"]["limit_loosened"], 1, "{v}");
+}
+
+/// A judge with tighter member force limits than the planner had: the frames that load a
+/// member beyond them are found, each limit by its own check.
+#[test]
+fn member_forces_beyond_the_judges_limits_are_found() {
+    let dir = scratch("verify_forces_graph");
+    let graph = std::fs::read_to_string(workspace().join("graphs/holes.toml"))
+        .unwrap()
+        .replace("f_comp = 200.0", "f_comp = 40.0")
+        .replace("f_tens = 100.0", "f_tens = 20.0");
+    let path = dir.join("tight.toml");
+    std::fs::write(&path, graph).unwrap();
+    let v = judged("forces", |_| {}, None, &["--graph", path.to_str().unwrap()]);
+    let found = &v["violations"];
+    assert_eq!(found["limit_loosened"], 2, "{v}");
+    assert!(found["member_compression"].as_u64().unwrap() >= 1, "{v}");
+    assert!(found["member_tension"].as_u64().unwrap() >= 1, "{v}");
 }
 
 #[test]
