@@ -21,6 +21,10 @@ pub enum NodeEventKind {
     Done = 2,
     /// The node failed; `text` says why. It exits non-zero next.
     Failed = 3,
+    /// The node finished its work (as [`Self::Done`]) and stays up to serve people, not
+    /// nodes (a viewer's server): the graph is complete, and the launcher keeps it up until
+    /// the node exits or the launcher is interrupted, which then ends the launch normally.
+    Linger = 4,
 }
 
 impl NodeEventKind {
@@ -31,6 +35,7 @@ impl NodeEventKind {
             1 => Some(Self::Ready),
             2 => Some(Self::Done),
             3 => Some(Self::Failed),
+            4 => Some(Self::Linger),
             _ => None,
         }
     }

@@ -81,6 +81,14 @@ fn assert_matches_plan(r: &Recording, out: &Path) {
             assert!((v - f["member_forces"][m].as_f64().unwrap()).abs() < 1e-9);
         }
     }
+    // The vtt layout travels with the data, and the world is z up.
+    let mut views: Vec<&str> = vtt_viz::layout::PLOT_VIEWS.to_vec();
+    views.push(vtt_viz::layout::SCENE_VIEW);
+    assert_eq!(
+        r.blueprint_view_names(),
+        views.into_iter().map(String::from).collect()
+    );
+    assert!(r.is_static(""), "view coordinates at the root");
     let margin = plan["constraints"]["stability_margin"].as_f64().unwrap();
     let st = r.series("plots/stability_margin");
     assert_eq!(st.len(), frames.len());
@@ -115,8 +123,9 @@ fn rerun_reads(cli: &str, rrd: &Path, r: &Recording) {
             .parse()
             .unwrap()
     };
-    assert_eq!(field("num_entity_paths"), r.entities().len());
-    let rows: usize = r.entities().iter().map(|e| r.rows(e)).sum();
+    // Rerun counts the blueprint's entities and rows with the recording's.
+    let (entities, rows) = r.counts();
+    assert_eq!(field("num_entity_paths"), entities);
     assert_eq!(field("num_rows"), rows);
 }
 
@@ -242,6 +251,9 @@ fn listeners(port: u16) -> Vec<String> {
     out
 }
 
+/// A served recording not kept after the run (the default keeps it until Ctrl-C).
+const LINGER_0: &str = "node.viz.params.linger_s=0";
+
 #[test]
 fn serve_listens_on_loopback_only_unless_told() {
     let port = std::net::TcpListener::bind("127.0.0.1:0")
@@ -253,7 +265,7 @@ fn serve_listens_on_loopback_only_unless_told() {
     let mut child = launch_command(
         Path::new("graphs/holes.toml"),
         &out,
-        &["--viewer", &format!("serve={port}")],
+        &["--viewer", &format!("serve={port}"), "--set", LINGER_0],
     )
     .spawn()
     .unwrap();
@@ -277,7 +289,12 @@ fn serve_listens_on_loopback_only_unless_told() {
     let o = launch(
         Path::new("graphs/holes.toml"),
         &out,
-        &["--viewer", &format!("serve=0.0.0.0:{port}")],
+        &[
+            "--viewer",
+            &format!("serve=0.0.0.0:{port}"),
+            "--set",
+            LINGER_0,
+        ],
     );
     assert!(o.status.success());
     let log = std::fs::read_to_string(out.join("logs/viz.log")).unwrap();
@@ -285,4 +302,85 @@ fn serve_listens_on_loopback_only_unless_told() {
         log.contains("0.0.0.0") && log.contains("reachable from other machines"),
         "{log}"
     );
+}
+
+/// A viewer that comes 10 s after the plan is done still gets the whole run: the launch stays
+/// up holding the server until Ctrl-C, which then ends it as a success.
+#[test]
+fn serve_keeps_the_whole_run_for_a_viewer_that_comes_late() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = scratch("viz_linger");
+    let out = dir.join("out");
+    let port = free_port();
+    // Killed when dropped, so that a failed assertion leaves no launch lingering.
+    let mut launch = Server(
+        launch_command(
+            Path::new("graphs/holes.toml"),
+            &out,
+            &["--viewer", &format!("serve={port}")],
+        )
+        .spawn()
+        .unwrap(),
+    );
+    let child = &mut launch.0;
+    let log = out.join("logs/viz.log");
+    let t = Instant::now();
+    while !std::fs::read_to_string(&log).is_ok_and(|l| l.contains("the run is done")) {
+        assert!(
+            t.elapsed() < Duration::from_secs(180),
+            "the run never finished"
+        );
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the launch ended with the run"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    assert!(std::fs::read_to_string(&log)
+        .unwrap()
+        .contains("until Ctrl-C"));
+    std::thread::sleep(Duration::from_secs(10));
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the launch did not stay up"
+    );
+    // The download is live: it takes what the server holds, then follows it until it closes.
+    let mut viewer = Server(
+        Command::new(cli)
+            .args([
+                "download",
+                &format!("rerun+http://127.0.0.1:{port}/proxy"),
+                "-o",
+            ])
+            .arg(&dir)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let rrd = dir.join("output.rrd");
+    let size = || std::fs::metadata(&rrd).map_or(0, |m| m.len());
+    let mut last = (0, Instant::now());
+    while last.0 == 0 || last.1.elapsed() < Duration::from_secs(3) {
+        assert!(
+            t.elapsed() < Duration::from_secs(300),
+            "the download never settled"
+        );
+        if size() != last.0 {
+            last = (size(), Instant::now());
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    assert!(
+        child.wait().unwrap().success(),
+        "Ctrl-C after the run is a normal end"
+    );
+    assert_eq!(read_json(&out.join("summary.json"))["success"], true);
+    assert!(
+        viewer.0.wait().unwrap().success(),
+        "the download ends with the server"
+    );
+    let r = Recording::read_rrd(&dir.join("output.rrd")).unwrap();
+    assert_matches_plan(&r, &out);
 }

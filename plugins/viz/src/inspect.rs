@@ -31,21 +31,48 @@ pub enum InspectError {
     },
 }
 
-/// The data chunks of one recording.
+/// The data chunks of one recording, and those of the blueprint that came with it.
 pub struct Recording {
     chunks: Vec<Chunk>,
+    blueprint: Vec<Chunk>,
 }
 
 impl Recording {
     /// From log messages (a memory sink's `take()`); non-data messages are skipped.
     pub fn from_messages(msgs: impl IntoIterator<Item = LogMsg>) -> Result<Self, String> {
-        let mut chunks = Vec::new();
+        let (mut chunks, mut blueprint) = (Vec::new(), Vec::new());
         for m in msgs {
-            if let LogMsg::ArrowMsg(_, arrow) = m {
-                chunks.push(Chunk::from_arrow_msg(&arrow).map_err(|e| e.to_string())?);
+            if let LogMsg::ArrowMsg(store, arrow) = m {
+                let chunk = Chunk::from_arrow_msg(&arrow).map_err(|e| e.to_string())?;
+                match store.kind() {
+                    rerun::StoreKind::Blueprint => blueprint.push(chunk),
+                    _ => chunks.push(chunk),
+                }
             }
         }
-        Ok(Self { chunks })
+        Ok(Self { chunks, blueprint })
+    }
+
+    /// Distinct entity paths and rows over the recording and its blueprint (as `rerun rrd
+    /// stats` counts them).
+    pub fn counts(&self) -> (usize, usize) {
+        let all = || self.chunks.iter().chain(&self.blueprint);
+        let paths: BTreeSet<String> = all().map(|c| c.entity_path().to_string()).collect();
+        (paths.len(), all().map(Chunk::num_rows).sum())
+    }
+
+    /// The names of the views in the blueprint that came with the recording.
+    pub fn blueprint_view_names(&self) -> BTreeSet<String> {
+        use rerun::external::re_sdk_types::blueprint::archetypes::ViewBlueprint;
+        let name = ViewBlueprint::descriptor_display_name();
+        self.blueprint
+            .iter()
+            .flat_map(|c| {
+                c.iter_component::<rerun::components::Name>(name.component)
+                    .flat_map(|names| names.iter().map(|n| n.to_string()).collect::<Vec<_>>())
+                    .collect::<Vec<_>>()
+            })
+            .collect()
     }
 
     /// From an .rrd file.

@@ -26,6 +26,7 @@
 //! (`pip install rerun-sdk==0.36.3`).
 
 pub mod inspect;
+pub mod layout;
 pub mod plugin;
 pub mod scene;
 pub mod sink;

@@ -12,7 +12,7 @@ use vtt_terrain::plugin::MeshInputs;
 use vtt_terrain::TerrainQuery;
 
 use crate::scene::Scene;
-use crate::sink::Mode;
+use crate::sink::{Mode, Server};
 
 /// Default gRPC URL of a viewer (Rerun's default port).
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
@@ -43,6 +43,8 @@ pub fn descriptor() -> PluginDescriptor {
             ParamDecl::int("port", 9876, 1, 65535, "mode serve: TCP port of the gRPC server"),
             ParamDecl::string("bind", "127.0.0.1", &[], "mode serve: address the gRPC server listens on; 0.0.0.0 exposes it on every interface, without authentication"),
             ParamDecl::float("flush_timeout_s", 10.0, 0.0, 600.0, "how long to wait at the end for the viewer to take the data, s"),
+            ParamDecl::float("linger_s", -1.0, -1.0, 1e9, "mode serve: how long the server (and so the launch) stays up after the run, s; -1: until Ctrl-C"),
+            ParamDecl::string("memory_limit", "25%", &[], "mode serve: how much of the recording the server keeps for late viewers, as Rerun parses it (\"2GB\", \"25%\"); beyond it the oldest data goes"),
         ],
     }
 }
@@ -132,10 +134,11 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         &ctx.param::<String>("mode")?,
         &ctx.param::<String>("file")?,
         &url,
-        (
-            &ctx.param::<String>("bind")?,
-            ctx.param::<i64>("port")? as u16,
-        ),
+        Server {
+            bind: ctx.param("bind")?,
+            port: ctx.param::<i64>("port")? as u16,
+            memory_limit: ctx.param("memory_limit")?,
+        },
         &ctx.out_dir(),
     )?;
     if mode.exposed() {
@@ -177,7 +180,24 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         "viz: logged {} tree polygons, {} sequence polygons, {} trajectory frames ({} messages refused)",
         counts.tree, counts.sequence, counts.frames, counts.rejected
     ));
+    if let Mode::Serve(server) = &mode {
+        linger(ctx, &server.url(), ctx.param("linger_s")?)?;
+    }
     Ok(())
+}
+
+/// Mode serve: keeps the server, with the whole recording, up after the run for `linger_s`
+/// seconds (negative: until the launch is stopped), saying where to connect.
+fn linger(ctx: &NodeContext, url: &str, linger_s: f64) -> Result<(), SdkError> {
+    let how_long = if linger_s < 0.0 {
+        "until Ctrl-C".to_string()
+    } else {
+        format!("for {linger_s} s (Ctrl-C ends it sooner)")
+    };
+    ctx.info(&format!(
+        "viz: the run is done; its recording is served {how_long}: rerun --connect {url}"
+    ));
+    ctx.linger((linger_s >= 0.0).then(|| Duration::from_secs_f64(linger_s)))
 }
 
 /// Logs the terrain, then everything that arrives until the last trajectory frame.

@@ -68,8 +68,10 @@ impl Scene {
     }
 
     /// `terrain`, static: one Mesh3D, vertices repeated per triangle so each triangle has
-    /// its class colour and flat normal.
+    /// its class colour and flat normal; and the world's axes at the root, z up.
     pub fn terrain(&self, mesh: &TerrainMesh) -> rerun::RecordingStreamResult<()> {
+        self.rec
+            .log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
         let n = mesh.triangles.len();
         let mut positions = Vec::with_capacity(3 * n);
         let mut normals = Vec::with_capacity(3 * n);

@@ -17,8 +17,26 @@ pub enum Mode {
     Connect(String),
     /// Start the `rerun` viewer found on PATH and stream to it.
     Spawn,
-    /// Host a gRPC server that viewers connect to (`rerun --connect`): address, port.
-    Serve(String, u16),
+    /// Host a gRPC server that viewers connect to (`rerun --connect`).
+    Serve(Server),
+}
+
+/// A gRPC server of the recording.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Server {
+    /// Address it listens on.
+    pub bind: String,
+    /// TCP port.
+    pub port: u16,
+    /// How much it keeps for late viewers ("2GB", "25%" of the machine's memory).
+    pub memory_limit: String,
+}
+
+impl Server {
+    /// The URL a viewer connects to.
+    pub fn url(&self) -> String {
+        format!("rerun+http://{}:{}/proxy", self.bind, self.port)
+    }
 }
 
 /// Why no recording stream could be opened.
@@ -27,6 +45,9 @@ pub enum SinkError {
     /// `mode` is not one of the four.
     #[error("unknown viz mode {0:?}: expected save, connect, spawn or serve")]
     UnknownMode(String),
+    /// The server memory limit does not parse.
+    #[error("memory_limit {0:?}: {1}")]
+    MemoryLimit(String, String),
     /// Rerun refused.
     #[error("rerun ({what}): {source}")]
     Rerun {
@@ -47,21 +68,27 @@ impl Mode {
         mode: &str,
         file: &str,
         url: &str,
-        (bind, port): (&str, u16),
+        server: Server,
         out_dir: &Path,
     ) -> Result<Self, SinkError> {
         Ok(match mode {
             "save" => Mode::Save(out_dir.join(file)),
             "connect" => Mode::Connect(url.into()),
             "spawn" => Mode::Spawn,
-            "serve" => Mode::Serve(bind.into(), port),
+            "serve" => {
+                rerun::MemoryLimit::parse(&server.memory_limit)
+                    .map_err(|e| SinkError::MemoryLimit(server.memory_limit.clone(), e))?;
+                Mode::Serve(server)
+            }
             other => return Err(SinkError::UnknownMode(other.into())),
         })
     }
 
     /// Opens a recording stream for this mode.
     pub fn open(&self, recording_id: &str) -> Result<RecordingStream, SinkError> {
-        let builder = RecordingStreamBuilder::new(APPLICATION_ID).recording_id(recording_id);
+        let builder = RecordingStreamBuilder::new(APPLICATION_ID)
+            .recording_id(recording_id)
+            .with_blueprint(crate::layout::blueprint());
         let err = |what: &str| {
             let what = what.to_string();
             move |source| SinkError::Rerun { what, source }
@@ -77,16 +104,24 @@ impl Mode {
                 }
                 builder.spawn().map_err(err("spawn"))
             }
-            Mode::Serve(bind, port) => builder
-                .serve_grpc_opts(bind, *port, rerun::ServerOptions::default())
-                .map_err(err("serve")),
+            Mode::Serve(server) => {
+                let options = rerun::ServerOptions {
+                    memory_limit: rerun::MemoryLimit::parse(&server.memory_limit)
+                        .map_err(|e| SinkError::MemoryLimit(server.memory_limit.clone(), e))?,
+                    ..Default::default()
+                };
+                builder
+                    .serve_grpc_opts(&server.bind, server.port, options)
+                    .map_err(err("serve"))
+            }
         }
     }
 
     /// True for a server reachable from other machines (bound beyond loopback).
     pub fn exposed(&self) -> bool {
         match self {
-            Mode::Serve(bind, _) => !bind
+            Mode::Serve(server) => !server
+                .bind
                 .parse::<std::net::IpAddr>()
                 .is_ok_and(|a| a.is_loopback()),
             _ => false,
@@ -99,7 +134,11 @@ impl Mode {
             Mode::Save(p) => format!("saving to {}", p.display()),
             Mode::Connect(u) => format!("streaming to {u}"),
             Mode::Spawn => "streaming to a spawned viewer".into(),
-            Mode::Serve(bind, p) => format!("serving on rerun+http://{bind}:{p}/proxy"),
+            Mode::Serve(server) => format!(
+                "serving on {} (keeping up to {})",
+                server.url(),
+                server.memory_limit
+            ),
         }
     }
 }

@@ -391,6 +391,26 @@ impl NodeContext {
         self.wait_for_stop()
     }
 
+    /// For task nodes that serve people after their work (a viewer's server): reports the
+    /// work done and that the node lingers, then sleeps until `for_at_most` has passed (`None`:
+    /// forever) or a stop is requested. The launcher counts the node as done, keeps the
+    /// launch up meanwhile, and an interrupt then ends the launch as completed.
+    pub fn linger(&self, for_at_most: Option<Duration>) -> Result<(), SdkError> {
+        self.event(NodeEventKind::Linger, LogLevel::Info, "lingering");
+        let deadline = for_at_most.map(|d| std::time::Instant::now() + d);
+        loop {
+            let left = deadline.map(|d| d.saturating_duration_since(std::time::Instant::now()));
+            if left == Some(Duration::ZERO) {
+                return Ok(());
+            }
+            match self.wait(&[], left) {
+                Err(SdkError::StopRequested) => return Ok(()),
+                Err(e) => return Err(e),
+                Ok(_) => {}
+            }
+        }
+    }
+
     /// Sleeps until a stop is requested.
     pub fn wait_for_stop(&self) -> Result<(), SdkError> {
         loop {

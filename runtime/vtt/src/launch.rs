@@ -5,6 +5,9 @@
 //! - the graph is done when every task node has reported done (it may hold its publishers
 //!   until stopped, so that readers miss nothing) or exited 0, and every service node has
 //!   reported ready (or exited 0); then everything still running is stopped;
+//! - a task node that reported `linger` (done, and serving people: a viewer's server) keeps
+//!   the completed graph up until it exits or the launcher is interrupted, which then ends
+//!   the launch as completed, not as interrupted;
 //! - a node that crashes or exits non-zero is named with its last log lines, the others are
 //!   stopped and the launch fails, unless the node has `restart = "on-failure"` and restarts
 //!   left; a node past its `timeout` fails the launch the same way;
@@ -131,6 +134,7 @@ struct Proc<'a> {
     restarts: u32,
     ready: bool,
     done: bool,
+    lingering: bool,
     failure: Option<String>,
     msgs_in: u64,
     msgs_out: u64,
@@ -311,6 +315,7 @@ fn supervise(
             restarts: 0,
             ready: false,
             done: false,
+            lingering: false,
             failure: None,
             msgs_in: 0,
             msgs_out: 0,
@@ -420,6 +425,37 @@ fn supervise(
             });
             if finished {
                 outcome = Some(Outcome::Completed);
+            }
+        }
+    }
+
+    if matches!(outcome, Some(Outcome::Completed)) {
+        let lingering: Vec<String> = procs
+            .iter()
+            .filter(|p| p.lingering && p.child.is_some())
+            .map(|p| format!("`{}`", p.node.entry.id))
+            .collect();
+        if !lingering.is_empty() {
+            eprintln!(
+                "vtt: the graph is done; {} stays up (Ctrl-C ends the launch)",
+                lingering.join(", ")
+            );
+        }
+        // Until every lingering node has exited, or the launcher is interrupted.
+        while procs.iter().any(|p| p.lingering && p.child.is_some()) {
+            let r = waitset
+                .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, REAP_PERIOD);
+            if matches!(
+                r,
+                Ok(WaitSetRunResult::Interrupt) | Ok(WaitSetRunResult::TerminationRequest)
+            ) {
+                break;
+            }
+            read_status(&mut procs);
+            for p in procs.iter_mut().filter(|p| p.lingering) {
+                if let Some(Ok(Some(st))) = p.child.as_mut().map(Child::try_wait) {
+                    (p.child, p.status, p.ended) = (None, Some(st), Some(Instant::now()));
+                }
             }
         }
     }
@@ -558,6 +594,11 @@ fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) -> Option<usize> 
         }
         Some(NodeEventKind::Done) => {
             p.done = true;
+            return Some(index);
+        }
+        Some(NodeEventKind::Linger) => {
+            p.done = true;
+            p.lingering = true;
             return Some(index);
         }
         None => {}
