@@ -180,8 +180,9 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         "viz: logged {} tree polygons, {} sequence polygons, {} trajectory frames ({} messages refused)",
         counts.tree, counts.sequence, counts.frames, counts.rejected
     ));
-    if let Mode::Serve(server) = &mode {
-        linger(ctx, &server.url(), ctx.param("linger_s")?)?;
+    let linger_s: f64 = ctx.param("linger_s")?;
+    if let (Mode::Serve(server), true) = (&mode, linger_s != 0.0) {
+        linger(ctx, &server.url(), linger_s)?;
     }
     Ok(())
 }
