@@ -5,13 +5,13 @@
 //! limits the plan records: those may only be as tight or tighter. Checks that the trajectory
 //! is the sequence's ([`chain`]): frame 0 in S_0's pose, each polygon stood on in order,
 //! consecutive polygons sharing an edge, the last frame on the last polygon with the goal
-//! inside. Every frame against every constraint of Table I and the stability margin (the
-//! robot model's margins; statics re-solved by eq. (4) as written, the full program, with the
-//! exact friction cone), the member forces it re-derives compared with the plan's
-//! `member_forces`; ground nodes stay fixed while in contact, no node moves more than
-//! `max_frame_step` between frames, and the lengths written (plan.json, lengths.csv: one row
-//! per frame) are those of the node positions. With a graph, `terrain.obj` must be the
-//! graph's terrain rebuilt.
+//! inside. Every frame against every constraint of Table I and the stability margin with
+//! the judge's own code ([`geometry`], [`statics`]: eq. (4) as written, the full program, its
+//! least-norm solution where no friction cone binds and Clarabel with the exact cone where one
+//! does), the member forces it derives compared with the plan's `member_forces`; ground nodes
+//! stay fixed while in contact, no node moves more than `max_frame_step` between frames, and
+//! the lengths written (plan.json, lengths.csv: one row per frame) are those of the node
+//! positions. With a graph, `terrain.obj` must be the graph's terrain rebuilt.
 
 pub mod chain;
 pub mod geometry;
@@ -195,8 +195,8 @@ struct FrameFindings {
     worst_force: f64,
 }
 
-/// What the judge needs for every frame: the robot, the limits, the terrain and (for frames
-/// where a friction cone binds) the cone program.
+/// What the judge needs for every frame: the robot, the limits and the terrain (the cone
+/// program for frames where a friction cone binds is each worker's own).
 struct Frames<'a> {
     model: &'a Model,
     cons: &'a ConstraintsConfig,
