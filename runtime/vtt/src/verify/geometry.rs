@@ -57,9 +57,12 @@ impl Model {
 
     /// Total weight, newtons.
     pub fn weight(&self) -> f64 {
-        let mass =
-            self.nodes as f64 * self.node_mass + self.members.len() as f64 * self.member_mass;
-        mass * self.gravity
+        self.mass() * self.gravity
+    }
+
+    /// Total mass, kg.
+    fn mass(&self) -> f64 {
+        self.nodes as f64 * self.node_mass + self.members.len() as f64 * self.member_mass
     }
 
     /// Centre of mass, each member's mass at its own centre of mass.
@@ -70,8 +73,7 @@ impl Model {
             .iter()
             .map(|&[i, j]| p[i].lerp(p[j], self.com_fraction) * self.member_mass)
             .sum();
-        let mass = p.len() as f64 * self.node_mass + self.members.len() as f64 * self.member_mass;
-        (nodes + members) / mass
+        (nodes + members) / self.mass()
     }
 }
 
@@ -129,15 +131,13 @@ impl Surface {
     }
 
     /// How deep segment `a`-`b` goes under the surface, metres (0 when it is clear), at
-    /// least the true depth and the true depth whenever that exceeds `limit`; `None` when
-    /// part of it is outside the terrain. The greatest vertical depth is exact (each
+    /// least the true depth and the true depth whenever that exceeds `limit`; `None` when a
+    /// point it samples is outside the terrain (the caller checks that both ends are on it). The greatest vertical depth is exact (each
     /// triangle under the segment is a plane, so the depth over it is linear and greatest at
     /// an end of the piece over it), and the depth to the nearest surface point is never more.
     /// Beyond `limit` the true depth is sampled every `limit / 2` and the deepest sample
     /// refined by golden-section search between its neighbours.
     pub fn segment_depth(&self, a: DVec3, b: DVec3, limit: f64) -> Option<f64> {
-        self.top(a.x, a.y)?;
-        self.top(b.x, b.y)?;
         let vertical = self.vertical_depth(a, b);
         if vertical <= limit {
             return Some(vertical.max(0.0));
@@ -170,7 +170,10 @@ impl Surface {
         for t in self.mesh.bvh().intersect_aabb(&column) {
             let tri = self.mesh.triangle(t);
             let c = [tri.a, tri.b, tri.c].map(|q| DVec3::new(q.x, q.y, q.z));
-            for s in span_over(&c, a.truncate(), b.truncate()) {
+            let Some((s0, s1)) = span_over(&c, a.truncate(), b.truncate()) else {
+                continue;
+            };
+            for s in [s0, s1] {
                 let q = a.lerp(b, s);
                 if let Some(z) = plane_height(&c, q.truncate()) {
                     deepest = deepest.max(z - q.z);
@@ -182,13 +185,13 @@ impl Surface {
 }
 
 /// The segment parameters where the (x, y) path `a`-`b` enters and leaves triangle `c`'s
-/// (x, y) projection (both ends of the piece over it), or nothing when it misses it or the
+/// (x, y) projection (both ends of the piece over it); `None` when it misses it or the
 /// triangle stands vertical.
-fn span_over(c: &[DVec3; 3], a: DVec2, b: DVec2) -> Vec<f64> {
+fn span_over(c: &[DVec3; 3], a: DVec2, b: DVec2) -> Option<(f64, f64)> {
     let p = c.map(|q| q.truncate());
     let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
     if area.abs() < 1e-12 {
-        return vec![];
+        return None;
     }
     let (mut s0, mut s1) = (0.0f64, 1.0f64);
     let d = b - a;
@@ -199,7 +202,7 @@ fn span_over(c: &[DVec3; 3], a: DVec2, b: DVec2) -> Vec<f64> {
         let df = area.signum() * e.perp_dot(d);
         if df.abs() < 1e-15 {
             if f0 < 0.0 {
-                return vec![];
+                return None;
             }
         } else if df > 0.0 {
             s0 = s0.max(-f0 / df);
@@ -207,11 +210,7 @@ fn span_over(c: &[DVec3; 3], a: DVec2, b: DVec2) -> Vec<f64> {
             s1 = s1.min(-f0 / df);
         }
     }
-    if s0 > s1 {
-        vec![]
-    } else {
-        vec![s0, s1]
-    }
+    (s0 <= s1).then_some((s0, s1))
 }
 
 /// Height of triangle `c`'s plane over (x, y); `None` for a vertical triangle.
@@ -263,20 +262,25 @@ pub fn margins(
             segment_distance(model, p, x, y) - model.diameter,
         );
     }
-    for (node, q) in p.iter().enumerate() {
-        let Some((z, _)) = surface.top(q.x, q.y) else {
-            check("node_clearance", -1.0);
-            continue;
-        };
-        if ground.contains(&node) {
-            check("ground_contact", cons.contact_tolerance - (q.z - z).abs());
-        } else {
-            check("node_clearance", q.z - z);
+    // The surface height under each node, found once.
+    let tops: Vec<Option<f64>> = p
+        .iter()
+        .map(|q| surface.top(q.x, q.y).map(|t| t.0))
+        .collect();
+    for (node, (q, top)) in p.iter().zip(&tops).enumerate() {
+        match (top, ground.contains(&node)) {
+            (None, _) => check("node_clearance", -1.0),
+            (Some(z), true) => check("ground_contact", cons.contact_tolerance - (q.z - z).abs()),
+            (Some(z), false) => check("node_clearance", q.z - z),
         }
     }
     let radius = model.diameter / 2.0;
     for &[i, j] in &model.members {
-        match surface.segment_depth(p[i], p[j], radius) {
+        let on_terrain = tops[i].is_some() && tops[j].is_some();
+        match on_terrain
+            .then(|| surface.segment_depth(p[i], p[j], radius))
+            .flatten()
+        {
             Some(depth) => check("member_clearance", radius - depth),
             None => check("member_clearance", -1.0),
         }

@@ -280,7 +280,7 @@ impl Frames<'_> {
         if worst_ratio > 1.0 + FRICTION_RATIO_TOLERANCE || worst_ratio.is_nan() {
             add("friction", 1.0 - worst_ratio);
         }
-        let worst = force_difference(&f.member_forces, Some(&forces));
+        let worst = force_difference(&f.member_forces, &forces);
         if worst > FORCE_TOLERANCE * (1.0 + self.model.weight()) {
             add("member_force_mismatch", worst);
         }
@@ -329,19 +329,16 @@ fn continuity(n: usize, cons: &ConstraintsConfig, frames: &[PlanFrame], r: &mut 
 }
 
 /// Largest difference between the plan's member forces and the judge's, newtons; infinite
-/// when one has forces and the other none, or they differ in count.
-fn force_difference(plan: &[f64], judge: Option<&[f64]>) -> f64 {
-    match judge {
-        Some(j) if j.len() == plan.len() => {
-            plan.iter()
-                .zip(j)
-                .map(|(a, b)| (a - b).abs())
-                .fold(
-                    0.0,
-                    |w, d| if d.is_nan() { f64::INFINITY } else { w.max(d) },
-                )
-        }
-        None if plan.is_empty() => 0.0,
-        _ => f64::INFINITY,
+/// when they differ in count or one is NaN.
+fn force_difference(plan: &[f64], judge: &[f64]) -> f64 {
+    if plan.len() != judge.len() {
+        return f64::INFINITY;
     }
+    plan.iter()
+        .zip(judge)
+        .map(|(a, b)| (a - b).abs())
+        .fold(
+            0.0,
+            |w, d| if d.is_nan() { f64::INFINITY } else { w.max(d) },
+        )
 }

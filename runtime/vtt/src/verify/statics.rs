@@ -11,7 +11,7 @@
 //! The program minimises ||X|| subject to A X = b and the friction cones. Its least-norm
 //! solution without the cones, X = A^T (A A^T)^-1 b (Cholesky, nalgebra), is therefore its
 //! optimum whenever that X lies inside every cone; only when a cone binds is the cone program
-//! itself needed ([`Equilibrium::cone_binds`]).
+//! itself needed ([`solve`]).
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
@@ -48,12 +48,6 @@ impl Equilibrium {
                 }
             })
             .collect()
-    }
-
-    /// True when this solution leaves some friction cone, so the optimum of eq. (4) lies on a
-    /// cone's boundary and must be found by the cone program.
-    pub fn cone_binds(&self, normals: &[DVec3], mu: f64) -> bool {
-        self.friction_ratios(normals, mu).iter().any(|&r| r > 1.0)
     }
 }
 
@@ -180,10 +174,13 @@ pub fn solve(
         .ok_or("ground_node_off_terrain")?;
     let exact = least_norm(model, p, ground)
         .filter(|e| e.residual <= 1e-9 * (1.0 + model.weight()))
-        .filter(|e| !e.cone_binds(&normals, mu));
-    if let Some(e) = exact {
-        let ratios = e.friction_ratios(&normals, mu);
-        return Ok((e.member_forces, ratios));
+        .map(|e| {
+            let ratios = e.friction_ratios(&normals, mu);
+            (e.member_forces, ratios)
+        })
+        .filter(|(_, ratios)| !ratios.iter().any(|&r| r > 1.0));
+    if let Some(solved) = exact {
+        return Ok(solved);
     }
     let problem = StaticsProblem {
         pose: p.to_vec(),
