@@ -71,7 +71,7 @@ const SCAN_STEPS: usize = 66;
 /// FootGen for one edge: the point on the terrain at distance `l` from both `a` and `b`, on
 /// the far side of the edge from `c`. The points at distance `l` from both ends form a circle
 /// around the edge; it is scanned from above the outward horizontal downward and the first
-/// crossing of the terrain surface is refined by bisection (to 1e-9 rad). `None` when the
+/// crossing of the terrain surface is refined by [`crossing`]. `None` when the
 /// circle does not meet the terrain on that side (outside the terrain, or a wall too close).
 pub fn foot_candidate(
     terrain: &TerrainQuery,
@@ -99,33 +99,60 @@ pub fn foot_candidate(
     let up = if up.z < 0.0 { -up } else { up };
     let point = |phi: f64| m + (w * phi.cos() + up * phi.sin()) * r;
     let height = |phi: f64| terrain.height_above(point(phi).to_array());
-    let mut prev_phi = SCAN_FROM.to_radians();
-    if height(prev_phi)? < 0.0 {
+    let mut prev = (SCAN_FROM.to_radians(), height(SCAN_FROM.to_radians())?);
+    if prev.1 < 0.0 {
         return None;
     }
     for k in 1..=SCAN_STEPS {
         let phi = (SCAN_FROM + (SCAN_TO - SCAN_FROM) * k as f64 / SCAN_STEPS as f64).to_radians();
         let h = height(phi)?;
         if h <= 0.0 {
-            let (mut hi, mut lo) = (prev_phi, phi);
-            for _ in 0..60 {
-                let mid = 0.5 * (hi + lo);
-                match height(mid) {
-                    Some(v) if v > 0.0 => hi = mid,
-                    Some(_) => lo = mid,
-                    None => return None,
-                }
-                if (hi - lo).abs() < 1e-9 {
-                    break;
-                }
-            }
-            let q = point(0.5 * (hi + lo));
+            let phi = crossing(&height, prev, (phi, h))?;
+            let q = point(phi);
             let s = terrain.surface_at(q.x, q.y)?;
             return Some(DVec3::from_array(s.p));
         }
-        prev_phi = phi;
+        prev = (phi, h);
     }
     None
+}
+
+/// The angle between `above` (height >= 0) and `below` (height <= 0), each given with its
+/// height in metres, where `height` crosses zero: the Illinois variant of false position,
+/// to 1e-9 m of height or 1e-9 rad (a handful of evaluations on ground that is smooth at
+/// the scale of the bracket, never more than 60). `None` where `height` is.
+fn crossing(
+    height: &dyn Fn(f64) -> Option<f64>,
+    above: (f64, f64),
+    below: (f64, f64),
+) -> Option<f64> {
+    let ((mut hi, mut h_hi), (mut lo, mut h_lo)) = (above, below);
+    let mut last_above = None;
+    for _ in 0..60 {
+        let phi = if h_hi > h_lo {
+            hi + h_hi * (lo - hi) / (h_hi - h_lo)
+        } else {
+            0.5 * (hi + lo)
+        };
+        let v = height(phi)?;
+        if v.abs() < 1e-9 || (hi - lo).abs() < 1e-9 {
+            return Some(phi);
+        }
+        // Illinois: an end kept twice running has its height halved, so it moves too.
+        if v > 0.0 {
+            (hi, h_hi) = (phi, v);
+            if last_above == Some(true) {
+                h_lo *= 0.5;
+            }
+        } else {
+            (lo, h_lo) = (phi, v);
+            if last_above == Some(false) {
+                h_hi *= 0.5;
+            }
+        }
+        last_above = Some(v > 0.0);
+    }
+    Some(0.5 * (hi + lo))
 }
 
 /// The start polygon's feet: the nominal octahedron's bottom face around `start`, turned so
@@ -284,6 +311,35 @@ mod tests {
             ..TerrainConfig::default()
         };
         TerrainQuery::new(generate(&cfg, &[]).unwrap()).unwrap()
+    }
+
+    /// `crossing` finds the root of a smooth and of a kinked height, in a few evaluations.
+    #[test]
+    fn crossing_finds_the_root_in_few_evaluations() {
+        let calls = std::cell::Cell::new(0);
+        let smooth = |phi: f64| {
+            calls.set(calls.get() + 1);
+            Some(0.3 - phi.sin())
+        };
+        let root = crossing(&smooth, (0.0, 0.3), (0.5, 0.3 - 0.5f64.sin())).unwrap();
+        assert!((root - 0.3f64.asin()).abs() < 1e-8, "{root}");
+        assert!(calls.get() <= 10, "{} evaluations", calls.get());
+        // Piecewise linear, as heights over a mesh are: a kink between the ends.
+        calls.set(0);
+        let kinked = |phi: f64| {
+            calls.set(calls.get() + 1);
+            Some(if phi < 0.1 {
+                1.0 - 5.0 * phi
+            } else {
+                0.5 - 0.1 * (phi - 0.1) * 50.0
+            })
+        };
+        let root = crossing(&kinked, (0.0, 1.0), (0.3, kinked(0.3).unwrap())).unwrap();
+        assert!((root - 0.2).abs() < 1e-8, "{root}");
+        assert!(calls.get() <= 20, "{} evaluations", calls.get());
+        // Both ends at zero height: the bracket's middle, no division by zero.
+        assert_eq!(crossing(&|_| Some(0.0), (0.0, 0.0), (1.0, 0.0)), Some(0.5));
+        assert_eq!(crossing(&|_| None, (0.0, 1.0), (1.0, -1.0)), None);
     }
 
     #[test]

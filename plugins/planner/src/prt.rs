@@ -76,8 +76,8 @@ pub fn plan(
     let root = ex.start(start, goal)?;
     on_add(&root);
     let (lo, hi) = ex.validity.terrain.mesh().bounds();
-    let mut cands: Vec<Candidate> = ex.candidates(&root);
-    let mut used: Vec<Candidate> = Vec::new();
+    let mut cands = Candidates::from(ex.candidates(&root));
+    let mut used = Candidates::default();
     let mut tree = vec![root];
     let mut iterations = 0u64;
     let done = |tree: &Vec<Polygon>, last: u32, iterations, ex: &Expander| Plan {
@@ -94,7 +94,11 @@ pub fn plan(
             cands = std::mem::take(&mut used);
         }
         if cands.is_empty() && ex.widen() {
-            cands = tree.iter().flat_map(|p| ex.candidates(p)).collect();
+            cands = Candidates::from(
+                tree.iter()
+                    .flat_map(|p| ex.candidates(p))
+                    .collect::<Vec<_>>(),
+            );
         }
         let spent = iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds;
         if spent || cands.is_empty() {
@@ -119,13 +123,14 @@ pub fn plan(
         } else {
             goal
         };
-        let ci = nearest(&cands, obj);
-        let parent = tree[cands[ci].parent as usize].clone();
-        let foot = if cands[ci].attempts < params.max_candidate_attempts {
-            cands[ci].attempts += 1;
-            ex.distort(cands[ci].foot, obj, params.distortion_margin)
+        let ci = cands.nearest(obj);
+        let c = &mut cands.items[ci];
+        let parent = &tree[c.parent as usize];
+        let foot = if c.attempts < params.max_candidate_attempts {
+            c.attempts += 1;
+            ex.distort(c.foot, obj, params.distortion_margin)
         } else {
-            match ex.next_variant(&mut cands[ci], &parent, params.distortion_margin) {
+            match ex.next_variant(c, parent, params.distortion_margin) {
                 Some(f) => Some(f),
                 None => {
                     cands.remove(ci);
@@ -133,9 +138,9 @@ pub fn plan(
                 }
             }
         };
-        let (edge, node) = (cands[ci].edge, cands[ci].node);
+        let (edge, node) = (cands.items[ci].edge, cands.items[ci].node);
         let made = match foot {
-            Some(foot) => ex.make(&parent, edge, foot, node, tree.len() as u32)?,
+            Some(foot) => ex.make(parent, edge, foot, node, tree.len() as u32)?,
             None => Err(crate::expand::Rejection::Ground),
         };
         if let Ok(p) = made {
@@ -152,12 +157,50 @@ pub fn plan(
     }
 }
 
-/// FindNextFoot: the candidate nearest `obj` (the first of equals, for determinism).
-fn nearest(cands: &[Candidate], obj: DVec2) -> usize {
-    cands
-        .iter()
-        .enumerate()
-        .map(|(i, c)| (i, c.foot.truncate().distance_squared(obj)))
-        .fold((0, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b })
-        .0
+/// The live candidates, with their feet in a plain array beside them: FindNextFoot scans
+/// every candidate every iteration, and the scan is the planner's hottest loop.
+#[derive(Default)]
+struct Candidates {
+    items: Vec<Candidate>,
+    /// `items[i].foot` in the ground plane.
+    feet: Vec<DVec2>,
+}
+
+impl From<Vec<Candidate>> for Candidates {
+    fn from(items: Vec<Candidate>) -> Self {
+        let feet = items.iter().map(|c| c.foot.truncate()).collect();
+        Self { items, feet }
+    }
+}
+
+impl Candidates {
+    fn is_empty(&self) -> bool {
+        self.items.is_empty()
+    }
+
+    fn remove(&mut self, i: usize) -> Candidate {
+        self.feet.remove(i);
+        self.items.remove(i)
+    }
+
+    fn push(&mut self, c: Candidate) {
+        self.feet.push(c.foot.truncate());
+        self.items.push(c);
+    }
+
+    fn extend(&mut self, cs: Vec<Candidate>) {
+        cs.into_iter().for_each(|c| self.push(c));
+    }
+
+    /// FindNextFoot: the candidate nearest `obj` (the first of equals, for determinism).
+    fn nearest(&self, obj: DVec2) -> usize {
+        let mut best = (0, f64::INFINITY);
+        for (i, f) in self.feet.iter().enumerate() {
+            let d = f.distance_squared(obj);
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        best.0
+    }
 }

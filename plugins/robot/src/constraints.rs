@@ -145,6 +145,18 @@ pub trait Ground {
             s,
         })
     }
+
+    /// [`Self::segment_clearance`] for a caller that already has the surface under each end
+    /// (as [`Self::surface`] gives it: height and normal), so that a pose's members do not
+    /// ask again for the surface under its nodes. The default does not use them.
+    fn segment_clearance_over(
+        &self,
+        a: DVec3,
+        b: DVec3,
+        _under: [(f64, DVec3); 2],
+    ) -> Option<Clearance> {
+        self.segment_clearance(a, b)
+    }
 }
 
 /// How far a segment is from the terrain surface ([`Ground::segment_clearance`]).
@@ -288,8 +300,9 @@ pub fn geometric_margins(
     }
 
     if let Some(t) = terrain {
+        let under: Vec<Option<(f64, DVec3)>> = p.iter().map(|q| t.surface(q.x, q.y)).collect();
         for node in 0..n {
-            let Some((h, g)) = height(t, p[node]) else {
+            let Some((h, g)) = under[node].map(|s| height(s, p[node])) else {
                 acc.push(Kind::NodeClearance, node, -1.0, &[]);
                 continue;
             };
@@ -307,7 +320,11 @@ pub fn geometric_margins(
         }
         let radius = robot.config.member_diameter / 2.0;
         for (m, &[a, b]) in topo.members.iter().enumerate() {
-            match t.segment_clearance(p[a], p[b]) {
+            let clearance = match (under[a], under[b]) {
+                (Some(ua), Some(ub)) => t.segment_clearance_over(p[a], p[b], [ua, ub]),
+                _ => None,
+            };
+            match clearance {
                 Some(c) => acc.push(
                     Kind::MemberClearance,
                     m,
@@ -323,11 +340,11 @@ pub fn geometric_margins(
     out
 }
 
-/// Height of `q` above the terrain and its gradient in q.
-fn height(t: &dyn Ground, q: DVec3) -> Option<(f64, DVec3)> {
-    let (z, nrm) = t.surface(q.x, q.y)?;
+/// Height of `q` above `surface` (the terrain's height and normal under it) and its
+/// gradient in q.
+fn height((z, nrm): (f64, DVec3), q: DVec3) -> (f64, DVec3) {
     let nz = nrm.z.max(1e-6);
-    Some((q.z - z, DVec3::new(nrm.x / nz, nrm.y / nz, 1.0)))
+    (q.z - z, DVec3::new(nrm.x / nz, nrm.y / nz, 1.0))
 }
 
 fn manipulability(

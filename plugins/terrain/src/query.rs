@@ -119,13 +119,17 @@ fn dvec(v: Vector) -> DVec3 {
     DVec3::new(v.x, v.y, v.z)
 }
 
+/// Normal distance of `q` from the facet at height `z` with unit normal `n` under it, and `n`.
+fn normal_height(q: DVec3, (z, n): (f64, DVec3)) -> (f64, DVec3) {
+    ((q.z - z) * n.z, n)
+}
+
 impl TerrainQuery {
     /// Normal distance of `q` from the surface under it (height x n_z, exact on the facet
     /// below) and that facet's normal; `None` outside.
     fn normal_height(&self, q: DVec3) -> Option<(f64, DVec3)> {
         let s = self.surface_at(q.x, q.y)?;
-        let n = DVec3::from_array(s.normal);
-        Some(((q.z - s.p[2]) * n.z, n))
+        Some(normal_height(q, (s.p[2], DVec3::from_array(s.normal))))
     }
 
     /// Signed distance of `q` from the surface, with the unit vector along which it grows:
@@ -223,16 +227,26 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
             .map(|s| (s.p[2], DVec3::from_array(s.normal)))
     }
 
+    fn segment_clearance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
+        let under = |q: DVec3| self.surface(q.x, q.y);
+        self.segment_clearance_over(a, b, [under(a)?, under(b)?])
+    }
+
     /// On the mesh: a segment above the surface (no crossing inside, its start above, and
     /// not buried between two resting ends) gets the clearance of an end resting on the
-    /// surface (within [`TOUCH_M`]), else parry's closest points (within [`EXACT_WITHIN_M`]; farther, a sampled vertical height that is farther
-    /// too); otherwise the surface crossings (ray casts along it) split it
-    /// into pieces, and the deepest point of each piece below the surface is found by
-    /// golden-section search on its distance to the nearest surface point (to 1e-3 of the
-    /// length; pieces under 2 % of it at their middle).
-    fn segment_clearance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
-        let (ha, na) = self.normal_height(a)?;
-        let (hb, nb) = self.normal_height(b)?;
+    /// surface (within [`TOUCH_M`]), else parry's closest points (within [`EXACT_WITHIN_M`];
+    /// farther, a sampled vertical height that is farther too); otherwise the surface
+    /// crossings (ray casts along it) split it into pieces, and the deepest point of each
+    /// piece below the surface is found by golden-section search on its distance to the
+    /// nearest surface point (to 1e-3 of the length; pieces under 2 % of it at their middle).
+    fn segment_clearance_over(
+        &self,
+        a: DVec3,
+        b: DVec3,
+        under: [(f64, DVec3); 2],
+    ) -> Option<Clearance> {
+        let (ha, na) = normal_height(a, under[0]);
+        let (hb, nb) = normal_height(b, under[1]);
         let cuts = self.crossings(a, b);
         let at = |s: f64| self.signed_distance(a.lerp(b, s));
         let depth = |s: f64| at(s).map_or(f64::INFINITY, |v| v.0);

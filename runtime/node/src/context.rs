@@ -3,7 +3,7 @@
 use std::fmt::Debug;
 use std::path::PathBuf;
 use std::rc::Rc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -54,7 +54,14 @@ pub struct NodeContext {
     counters: Rc<Counters>,
     /// Latched once a stop was seen (the signal flag is consumed when read).
     stopped: std::cell::Cell<bool>,
+    /// When [`Self::stop_requested`] last drained the control listener.
+    last_poll: std::cell::Cell<Instant>,
 }
+
+/// Longest a stop request goes unseen by [`NodeContext::stop_requested`]: it drains the
+/// control listener at most this often (draining costs about a microsecond, which a search
+/// that polls every iteration would pay 100 000 times).
+const STOP_POLL: Duration = Duration::from_millis(1);
 
 /// True once SIGINT or SIGTERM has reached this process. iceoryx2's flag is consumed when
 /// read; it is latched here so that every part of the SDK that asks (the context, a writer
@@ -123,6 +130,7 @@ impl NodeContext {
             control,
             counters: Rc::new(Counters::default()),
             stopped: std::cell::Cell::new(signalled),
+            last_poll: std::cell::Cell::new(Instant::now()),
         })
     }
 
@@ -329,9 +337,18 @@ impl NodeContext {
     }
 
     /// True when a stop has been requested (non-blocking; for long computations to poll
-    /// between iterations).
+    /// between iterations). A request is seen within [`STOP_POLL`] (1 ms) of arriving.
     pub fn stop_requested(&self) -> bool {
+        if !self.stopped.get() && self.last_poll.get().elapsed() >= STOP_POLL {
+            self.poll_stop();
+        }
+        self.stopped.get()
+    }
+
+    /// Like [`Self::stop_requested`] but always looks (for loops about to sleep).
+    pub(crate) fn poll_stop(&self) -> bool {
         // No syscall: the control listener is drained and iceoryx2's signal flag read.
+        self.last_poll.set(Instant::now());
         if !self.stopped.get() && (drain(&self.control) || termination_signalled()) {
             self.stopped.set(true);
         }

@@ -186,7 +186,7 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
         if left.is_zero() {
             return Err(None);
         }
-        if ctx.stop_requested() {
+        if ctx.poll_stop() {
             return Err(Some(SdkError::StopRequested));
         }
         self.responses
@@ -269,7 +269,7 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
             if answered {
                 let _ = self.responses.notify();
             }
-            if ctx.stop_requested() {
+            if ctx.poll_stop() {
                 return Ok(());
             }
             if spin_until(|| self.server.has_requests().unwrap_or(true)) {
