@@ -104,7 +104,15 @@ pub const EXACT_WITHIN_M: f64 = 0.2;
 /// Samples of the vertical height of a segment farther than [`EXACT_WITHIN_M`].
 const FAR_SAMPLES: usize = 9;
 /// Precision of the deepest point along a segment, as a fraction of its length.
-const GOLDEN_TOLERANCE: f64 = 1e-3;
+const GOLDEN_TOLERANCE: f64 = 1e-5;
+/// Spacing of the samples of a piece below the surface before the deepest is refined,
+/// metres. Under uneven ground the depth along a member dips more than once: it is piecewise
+/// linear between the triangle edges the member passes under, and a quarter of the shipped
+/// terrains' 0.25 m grid sees each piece (at 25 cm, an fBm-rough plan passed the planner
+/// with a member 0.2 mm deeper than its radius).
+const PIECE_SPACING_M: f64 = 0.0625;
+/// Fewest and most samples of one piece.
+const PIECE_SAMPLES: (usize, usize) = (8, 64);
 /// A piece below the surface shorter than this fraction of the segment is measured at its
 /// middle.
 const SHORT_PIECE: f64 = 0.02;
@@ -221,6 +229,20 @@ impl TerrainQuery {
     }
 }
 
+/// Where `depth` is least on [lo, hi] of a segment `len` metres long: the least of inner
+/// samples about [`PIECE_SPACING_M`] apart, refined by golden-section search between its
+/// neighbours (to [`GOLDEN_TOLERANCE`]).
+fn deepest(depth: &dyn Fn(f64) -> f64, lo: f64, hi: f64, len: f64) -> f64 {
+    let n = ((hi - lo) * len / PIECE_SPACING_M).ceil() as usize;
+    let n = n.clamp(PIECE_SAMPLES.0, PIECE_SAMPLES.1);
+    let step = (hi - lo) / n as f64;
+    let (k, _) = (1..n)
+        .map(|k| (k, depth(lo + step * k as f64)))
+        .fold((1, f64::INFINITY), |b, x| if x.1 < b.1 { x } else { b });
+    let at = lo + step * k as f64;
+    golden_min(depth, at - step, at + step, GOLDEN_TOLERANCE)
+}
+
 impl vtt_robot::constraints::Ground for TerrainQuery {
     fn surface(&self, x: f64, y: f64) -> Option<(f64, DVec3)> {
         self.surface_at(x, y)
@@ -237,8 +259,8 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
     /// surface (within [`TOUCH_M`]), else parry's closest points (within [`EXACT_WITHIN_M`];
     /// farther, a sampled vertical height that is farther too); otherwise the surface
     /// crossings (ray casts along it) split it into pieces, and the deepest point of each
-    /// piece below the surface is found by golden-section search on its distance to the
-    /// nearest surface point (to 1e-3 of the length; pieces under 2 % of it at their middle).
+    /// piece below the surface is found by [`deepest`] on its distance to the nearest
+    /// surface point (to 1e-5 of the length; pieces under 2 % of it at their middle).
     fn segment_clearance_over(
         &self,
         a: DVec3,
@@ -286,7 +308,7 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
             let s = if w[1] - w[0] < SHORT_PIECE {
                 mid
             } else {
-                golden_min(&depth, w[0], w[1], GOLDEN_TOLERANCE)
+                deepest(&depth, w[0], w[1], a.distance(b))
             };
             let (distance, normal) = at(s)?;
             if best.is_none_or(|c| distance < c.distance) {
@@ -326,6 +348,28 @@ mod tests {
             })
             .collect();
         TerrainQuery::new(TerrainMesh::from_heightmap(n, n, res, [0.0, 0.0], &h).unwrap()).unwrap()
+    }
+
+    /// A member wholly under ground that rises in two bumps: a wide low one where the
+    /// golden-section search looks first and a narrow high one near the far end. The member's
+    /// deepest point is under the high one (0.12 m bump, member 1 cm below the base).
+    #[test]
+    fn the_deepest_of_two_dips_is_found() {
+        let (nx, ny, res) = (201, 51, 0.02);
+        let bump = |x: f64, c: f64, h: f64, s: f64| h * (-0.5 * ((x - c) / s).powi(2)).exp();
+        let h: Vec<f64> = (0..nx * ny)
+            .map(|k| {
+                let x = (k % nx) as f64 * res;
+                bump(x, 1.65, 0.06, 0.4) + bump(x, 3.05, 0.12, 0.12)
+            })
+            .collect();
+        let t =
+            TerrainQuery::new(TerrainMesh::from_heightmap(nx, ny, res, [0.0, 0.0], &h).unwrap())
+                .unwrap();
+        let (a, b) = (DVec3::new(0.5, 0.5, -0.01), DVec3::new(3.5, 0.5, -0.01));
+        let c = t.segment_clearance(a, b).unwrap();
+        assert!(c.distance < -0.11 && c.distance > -0.135, "{c:?}");
+        assert!((a.lerp(b, c.s).x - 3.05).abs() < 0.1, "{c:?}");
     }
 
     #[test]
