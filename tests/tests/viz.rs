@@ -7,7 +7,7 @@
 //! CLI fails the test instead.
 
 use std::net::{TcpListener, TcpStream};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -383,4 +383,219 @@ fn serve_keeps_the_whole_run_for_a_viewer_that_comes_late() {
     );
     let r = Recording::read_rrd(&dir.join("output.rrd")).unwrap();
     assert_matches_plan(&r, &out);
+}
+
+/// Python with Playwright (`VTT_BROWSER_PYTHON`) and Chromium (`/usr/bin/chromium` or
+/// `$CHROMIUM`) for the browser test, or `None` after saying why; with
+/// `VTT_REQUIRE_BROWSER=1` (set by .ci/run) their absence fails the test instead.
+fn browser_python() -> Option<String> {
+    let chromium = std::env::var("CHROMIUM").unwrap_or_else(|_| "/usr/bin/chromium".into());
+    let python = std::env::var("VTT_BROWSER_PYTHON").ok();
+    let playwright = python.as_ref().is_some_and(|py| {
+        Command::new(py)
+            .args(["-c", "import playwright.sync_api"])
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    let why = match (&python, playwright, Path::new(&chromium).exists()) {
+        (Some(py), true, true) => return Some(py.clone()),
+        (None, _, _) => "VTT_BROWSER_PYTHON is not set".to_string(),
+        (Some(py), false, _) => format!("{py} has no playwright"),
+        (_, _, false) => format!("no Chromium at {chromium}"),
+    };
+    let msg = format!(
+        "{why}: the browser test was NOT run (apt install chromium; pip install playwright)"
+    );
+    if std::env::var_os("VTT_REQUIRE_BROWSER").is_some() {
+        panic!("{msg}");
+    }
+    eprintln!("NOTE: {msg}");
+    None
+}
+
+/// Waits (up to 60 s) for a line of `log` containing `marker`; returns that line.
+fn wait_for_line(log: &Path, marker: &str, launch: &mut Child) -> String {
+    let t = Instant::now();
+    loop {
+        let text = std::fs::read_to_string(log).unwrap_or_default();
+        if let Some(l) = text.lines().find(|l| l.contains(marker)) {
+            return l.to_string();
+        }
+        assert!(
+            t.elapsed() < Duration::from_secs(60),
+            "no {marker:?} in {}",
+            log.display()
+        );
+        assert!(
+            launch.try_wait().unwrap().is_none(),
+            "the launch ended: {text}"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+/// `--viewer web`: the page the launch prints opens in a real headless Chromium during the
+/// run, the recording streams into it from the gRPC server (counted by the browser's own
+/// network events), both servers listen on loopback only, and Ctrl-C ends the launch and the
+/// web viewer with it. The screenshot (docs/web-viewer.png is one) is left in the scratch dir.
+#[test]
+fn a_browser_opens_the_web_viewer_and_the_run_streams_in() {
+    let Some(_) = rerun_cli() else { return };
+    let Some(python) = browser_python() else {
+        return;
+    };
+    let dir = scratch("viz_web");
+    let out = dir.join("out");
+    let (grpc, web) = (free_port(), free_port());
+    let mut launch = Server(
+        launch_command(
+            Path::new("graphs/holes.toml"),
+            &out,
+            &[
+                "--viewer",
+                &format!("web={web}"),
+                "--set",
+                &format!("node.viz.params.port={grpc}"),
+            ],
+        )
+        .spawn()
+        .unwrap(),
+    );
+    let line = wait_for_line(&out.join("logs/viz.log"), "in a browser", &mut launch.0);
+    let url = line
+        .split_whitespace()
+        .find(|w| w.starts_with("http://"))
+        .unwrap();
+    assert!(
+        url.starts_with(&format!("http://127.0.0.1:{web}/?url=")),
+        "{line}"
+    );
+    let loopback = "0100007F";
+    for port in [grpc, web] {
+        let l = listeners(port);
+        assert!(
+            !l.is_empty() && l.iter().all(|a| a == loopback),
+            "port {port}: {l:?}"
+        );
+    }
+    let shot = dir.join("web-viewer.png");
+    let o = Command::new(&python)
+        .arg(workspace().join("scripts/browser_watch.py"))
+        .args([url, shot.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let seen: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let reads = seen["grpc_requests"].as_array().unwrap();
+    assert!(
+        reads.iter().any(|r| r
+            .as_str()
+            .unwrap()
+            .ends_with("MessageProxyService/ReadMessages")),
+        "{seen}"
+    );
+    // At least the terrain's vertex positions (3 x f32 per corner) came through.
+    let triangles = std::fs::read_to_string(out.join("terrain.obj"))
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .count() as u64;
+    assert!(
+        seen["grpc_bytes"].as_u64().unwrap() >= triangles * 36,
+        "{seen}"
+    );
+    assert!(std::fs::metadata(&shot).unwrap().len() > 10_000);
+    let child = &mut launch.0;
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    assert!(child.wait().unwrap().success());
+    assert!(
+        listeners(web).is_empty(),
+        "the web viewer outlived the launch"
+    );
+}
+
+/// Live means live: tree polygons reach a connected viewer while the planner is still
+/// searching, spread over the search, not in one batch at the end. The trench's search runs
+/// for seconds (about 1 900 polygons, then exhausted); the viewer is a headless Rerun server
+/// saving what it receives, and its file is copied whenever the planner has not yet said
+/// that it is done.
+#[test]
+fn tree_polygons_reach_a_viewer_while_the_planner_searches() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = scratch("viz_live");
+    let (out, live) = (dir.join("out"), dir.join("live.rrd"));
+    let port = free_port();
+    let mut server = Server(
+        Command::new(cli)
+            .args(["--port", &port.to_string(), "--save"])
+            .arg(&live)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    let t = Instant::now();
+    while TcpStream::connect(("127.0.0.1", port)).is_err() {
+        assert!(
+            t.elapsed() < Duration::from_secs(20),
+            "rerun server did not listen"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
+    let mut launch = Server(
+        launch_command(Path::new("graphs/trench.toml"), &out, &["--viewer", &url])
+            .spawn()
+            .unwrap(),
+    );
+    let planner_log = out.join("logs/planner.log");
+    let searching =
+        || !std::fs::read_to_string(&planner_log).is_ok_and(|l| l.contains("exhausted"));
+    // (seconds since the launch, copy of what the viewer had), taken while searching.
+    let mut snaps = Vec::new();
+    let mut search_end = None;
+    let t = Instant::now();
+    while launch.0.try_wait().unwrap().is_none() {
+        let snap = dir.join(format!("snap-{}.rrd", snaps.len()));
+        let before = searching();
+        if before && std::fs::copy(&live, &snap).is_ok() && searching() {
+            snaps.push((t.elapsed().as_secs_f64(), snap));
+        } else if !before && search_end.is_none() {
+            search_end = Some(t.elapsed().as_secs_f64());
+        }
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    // The planner's last line may come with its exit, just before the launch ends.
+    let search_end = search_end.unwrap_or(t.elapsed().as_secs_f64());
+    assert!(!searching(), "the planner never said it was done");
+    std::thread::sleep(Duration::from_secs(1));
+    unsafe { libc::kill(server.0.id() as i32, libc::SIGINT) };
+    let _ = server.0.wait();
+    let total = Recording::read_rrd(&live)
+        .unwrap()
+        .entities_under("prt/tree")
+        .len();
+    assert!(total > 1000, "{total} tree polygons");
+    // Polygons the viewer had at least half a second before the planner was done, in eight
+    // copies spread over the search (each read decodes megabytes).
+    let early: Vec<&(f64, PathBuf)> = snaps
+        .iter()
+        .filter(|(at, _)| *at < search_end - 0.5)
+        .collect();
+    let early: Vec<(f64, usize)> = (0..8)
+        .filter_map(|k| early.get(k * early.len() / 8))
+        .map(|(at, s)| {
+            let r = Recording::read_rrd_prefix(s).unwrap();
+            (*at, r.entities_under("prt/tree").len())
+        })
+        .collect();
+    let mid: std::collections::BTreeSet<usize> = early
+        .iter()
+        .map(|&(_, k)| k)
+        .filter(|&k| k > 0 && k < total)
+        .collect();
+    assert!(
+        mid.len() >= 2,
+        "(s, tree polygons the viewer had) during the search: {early:?} of {total} (done at {search_end:.1} s)"
+    );
 }

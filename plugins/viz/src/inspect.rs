@@ -77,6 +77,16 @@ impl Recording {
 
     /// From an .rrd file.
     pub fn read_rrd(path: &Path) -> Result<Self, InspectError> {
+        Self::read(path, false)
+    }
+
+    /// What a file still being written holds so far: every message up to the first that
+    /// does not decode (the one cut off at the end).
+    pub fn read_rrd_prefix(path: &Path) -> Result<Self, InspectError> {
+        Self::read(path, true)
+    }
+
+    fn read(path: &Path, prefix: bool) -> Result<Self, InspectError> {
         let name = path.display().to_string();
         let file = std::fs::File::open(path).map_err(|source| InspectError::Io {
             path: name.clone(),
@@ -86,9 +96,14 @@ impl Recording {
             path: name.clone(),
             reason,
         };
-        let msgs = DecoderApp::decode_lazy(std::io::BufReader::new(file))
-            .collect::<Result<Vec<_>, _>>()
-            .map_err(|e| decode(e.to_string()))?;
+        let decoded = DecoderApp::decode_lazy(std::io::BufReader::new(file));
+        let msgs = if prefix {
+            decoded.map_while(Result::ok).collect()
+        } else {
+            decoded
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| decode(e.to_string()))?
+        };
         Self::from_messages(msgs).map_err(decode)
     }
 

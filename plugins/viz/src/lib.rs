@@ -30,6 +30,7 @@ pub mod layout;
 pub mod plugin;
 pub mod scene;
 pub mod sink;
+pub mod web;
 
 /// The Rerun version this crate links; viewers must match it.
 pub const RERUN_VERSION: &str = "0.36.3";

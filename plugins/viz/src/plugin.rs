@@ -13,6 +13,7 @@ use vtt_terrain::TerrainQuery;
 
 use crate::scene::Scene;
 use crate::sink::{Mode, Server};
+use crate::web::WebViewer;
 
 /// Default gRPC URL of a viewer (Rerun's default port).
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
@@ -37,14 +38,15 @@ pub fn descriptor() -> PluginDescriptor {
             .collect(),
         outputs: vec![],
         params: vec![
-            ParamDecl::string("mode", "save", &["save", "connect", "spawn", "serve"], "where the recording goes: an .rrd file, a running viewer, a spawned viewer, or a gRPC server viewers connect to"),
+            ParamDecl::string("mode", "save", &["save", "connect", "spawn", "serve", "web"], "where the recording goes: an .rrd file, a running viewer, a spawned viewer, a gRPC server viewers connect to, or that server with Rerun's web viewer beside it (a URL for a browser)"),
             ParamDecl::string("file", "recording.rrd", &[], "mode save: the .rrd file, relative to the out dir"),
             ParamDecl::string("url", DEFAULT_URL, &[], "mode connect: gRPC URL of the viewer"),
-            ParamDecl::int("port", 9876, 1, 65535, "mode serve: TCP port of the gRPC server"),
-            ParamDecl::string("bind", "127.0.0.1", &[], "mode serve: address the gRPC server listens on; 0.0.0.0 exposes it on every interface, without authentication"),
+            ParamDecl::int("port", 9876, 1, 65535, "modes serve and web: TCP port of the gRPC server"),
+            ParamDecl::string("bind", "127.0.0.1", &[], "modes serve and web: address the servers listen on; 0.0.0.0 exposes them on every interface, without authentication"),
+            ParamDecl::int("web_port", 9090, 1, 65535, "mode web: TCP port of the web viewer's HTTP server"),
             ParamDecl::float("flush_timeout_s", 10.0, 0.0, 600.0, "how long to wait at the end for the viewer to take the data, s"),
-            ParamDecl::float("linger_s", -1.0, -1.0, 1e9, "mode serve: how long the server (and so the launch) stays up after the run, s; -1: until Ctrl-C"),
-            ParamDecl::string("memory_limit", "25%", &[], "mode serve: how much of the recording the server keeps for late viewers, as Rerun parses it (\"2GB\", \"25%\"); beyond it the oldest data goes"),
+            ParamDecl::float("linger_s", -1.0, -1.0, 1e9, "modes serve and web: how long the server (and so the launch) stays up after the run, s; -1: until Ctrl-C"),
+            ParamDecl::string("memory_limit", "25%", &[], "modes serve and web: how much of the recording the server keeps for late viewers, as Rerun parses it (\"2GB\", \"25%\"); beyond it the oldest data goes"),
         ],
     }
 }
@@ -139,6 +141,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
             port: ctx.param::<i64>("port")? as u16,
             memory_limit: ctx.param("memory_limit")?,
         },
+        ctx.param::<i64>("web_port")? as u16,
         &ctx.out_dir(),
     )?;
     if mode.exposed() {
@@ -163,6 +166,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     if let Mode::Connect(u) = &mode {
         probe_viewer(ctx, u);
     }
+    let web = web_viewer(ctx, &mode);
     let scene = Scene::new(rec, robot.clone(), cons);
     ctx.ready();
     let result = listen(ctx, &scene, &plan, &mesh_in, &tree_in, &seq_in, &traj_in);
@@ -181,22 +185,47 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         counts.tree, counts.sequence, counts.frames, counts.rejected
     ));
     let linger_s: f64 = ctx.param("linger_s")?;
-    if let (Mode::Serve(server), true) = (&mode, linger_s != 0.0) {
-        linger(ctx, &server.url(), linger_s)?;
+    if let (Some(server), true) = (mode.server(), linger_s != 0.0) {
+        let mut to = format!("rerun --connect {}", server.url());
+        if let Some(w) = &web {
+            to = format!("open {} in a browser, or {to}", w.url);
+        }
+        linger(ctx, &to, linger_s)?;
     }
     Ok(())
 }
 
-/// Mode serve: keeps the server, with the whole recording, up after the run for `linger_s`
-/// seconds (negative: until the launch is stopped), saying where to connect.
-fn linger(ctx: &NodeContext, url: &str, linger_s: f64) -> Result<(), SdkError> {
+/// Mode web: starts the web viewer and says which page to open; without it the gRPC server
+/// still serves (`rerun --connect`), and the warning says why.
+fn web_viewer(ctx: &NodeContext, mode: &Mode) -> Option<WebViewer> {
+    let Mode::Web { server, web_port } = mode else {
+        return None;
+    };
+    match WebViewer::start(server, *web_port, &ctx.out_dir().join("web-viewer.log")) {
+        Ok(w) => {
+            ctx.info(&format!("viz: open {} in a browser", w.url));
+            Some(w)
+        }
+        Err(e) => {
+            ctx.warn(&format!(
+                "viz: {e}; the recording is still served at {}",
+                server.url()
+            ));
+            None
+        }
+    }
+}
+
+/// Modes serve and web: keeps the server, with the whole recording, up after the run for
+/// `linger_s` seconds (negative: until the launch is stopped), saying how to look (`to`).
+fn linger(ctx: &NodeContext, to: &str, linger_s: f64) -> Result<(), SdkError> {
     let how_long = if linger_s < 0.0 {
         "until Ctrl-C".to_string()
     } else {
         format!("for {linger_s} s (Ctrl-C ends it sooner)")
     };
     ctx.info(&format!(
-        "viz: the run is done; its recording is served {how_long}: rerun --connect {url}"
+        "viz: the run is done; its recording is served {how_long}: {to}"
     ));
     ctx.linger((linger_s >= 0.0).then(|| Duration::from_secs_f64(linger_s)))
 }

@@ -1,4 +1,5 @@
-//! Where the recording goes: an .rrd file, a running viewer, a spawned viewer or a gRPC server.
+//! Where the recording goes: an .rrd file, a running viewer, a spawned viewer, a gRPC server,
+//! or a gRPC server with Rerun's web viewer beside it for a browser.
 
 use std::path::{Path, PathBuf};
 
@@ -19,6 +20,14 @@ pub enum Mode {
     Spawn,
     /// Host a gRPC server that viewers connect to (`rerun --connect`).
     Serve(Server),
+    /// Host a gRPC server and, on `web_port` of the same address, Rerun's web viewer pointed
+    /// at it ([`crate::web::WebViewer`]).
+    Web {
+        /// The gRPC server.
+        server: Server,
+        /// TCP port of the web viewer's HTTP server.
+        web_port: u16,
+    },
 }
 
 /// A gRPC server of the recording.
@@ -35,15 +44,32 @@ pub struct Server {
 impl Server {
     /// The URL a viewer connects to.
     pub fn url(&self) -> String {
-        format!("rerun+http://{}:{}/proxy", self.bind, self.port)
+        format!("rerun+http://{}:{}/proxy", self.host(), self.port)
+    }
+
+    /// The bind address as a URL host (an IPv6 address in brackets).
+    pub fn host(&self) -> String {
+        if self.bind.contains(':') {
+            format!("[{}]", self.bind)
+        } else {
+            self.bind.clone()
+        }
+    }
+
+    fn options(&self) -> Result<rerun::ServerOptions, SinkError> {
+        Ok(rerun::ServerOptions {
+            memory_limit: rerun::MemoryLimit::parse(&self.memory_limit)
+                .map_err(|e| SinkError::MemoryLimit(self.memory_limit.clone(), e))?,
+            ..Default::default()
+        })
     }
 }
 
 /// Why no recording stream could be opened.
 #[derive(Debug, thiserror::Error)]
 pub enum SinkError {
-    /// `mode` is not one of the four.
-    #[error("unknown viz mode {0:?}: expected save, connect, spawn or serve")]
+    /// `mode` is not one of the five.
+    #[error("unknown viz mode {0:?}: expected save, connect, spawn, serve or web")]
     UnknownMode(String),
     /// The server memory limit does not parse.
     #[error("memory_limit {0:?}: {1}")]
@@ -59,6 +85,9 @@ pub enum SinkError {
     /// The viewer executable is missing.
     #[error("spawn: no `rerun` viewer on PATH; install it with `pip install rerun-sdk=={}` or use mode = \"save\"", crate::RERUN_VERSION)]
     NoViewer,
+    /// The web viewer did not start.
+    #[error("web: {0}")]
+    Web(String),
 }
 
 impl Mode {
@@ -69,19 +98,28 @@ impl Mode {
         file: &str,
         url: &str,
         server: Server,
+        web_port: u16,
         out_dir: &Path,
     ) -> Result<Self, SinkError> {
+        if matches!(mode, "serve" | "web") {
+            server.options()?;
+        }
         Ok(match mode {
             "save" => Mode::Save(out_dir.join(file)),
             "connect" => Mode::Connect(url.into()),
             "spawn" => Mode::Spawn,
-            "serve" => {
-                rerun::MemoryLimit::parse(&server.memory_limit)
-                    .map_err(|e| SinkError::MemoryLimit(server.memory_limit.clone(), e))?;
-                Mode::Serve(server)
-            }
+            "serve" => Mode::Serve(server),
+            "web" => Mode::Web { server, web_port },
             other => return Err(SinkError::UnknownMode(other.into())),
         })
+    }
+
+    /// The gRPC server this mode hosts, if it hosts one.
+    pub fn server(&self) -> Option<&Server> {
+        match self {
+            Mode::Serve(server) | Mode::Web { server, .. } => Some(server),
+            _ => None,
+        }
     }
 
     /// Opens a recording stream for this mode.
@@ -104,28 +142,20 @@ impl Mode {
                 }
                 builder.spawn().map_err(err("spawn"))
             }
-            Mode::Serve(server) => {
-                let options = rerun::ServerOptions {
-                    memory_limit: rerun::MemoryLimit::parse(&server.memory_limit)
-                        .map_err(|e| SinkError::MemoryLimit(server.memory_limit.clone(), e))?,
-                    ..Default::default()
-                };
-                builder
-                    .serve_grpc_opts(&server.bind, server.port, options)
-                    .map_err(err("serve"))
-            }
+            Mode::Serve(server) | Mode::Web { server, .. } => builder
+                .serve_grpc_opts(&server.bind, server.port, server.options()?)
+                .map_err(err("serve")),
         }
     }
 
     /// True for a server reachable from other machines (bound beyond loopback).
     pub fn exposed(&self) -> bool {
-        match self {
-            Mode::Serve(server) => !server
+        self.server().is_some_and(|server| {
+            !server
                 .bind
                 .parse::<std::net::IpAddr>()
-                .is_ok_and(|a| a.is_loopback()),
-            _ => false,
-        }
+                .is_ok_and(|a| a.is_loopback())
+        })
     }
 
     /// A one-line description for logs.
@@ -139,12 +169,17 @@ impl Mode {
                 server.url(),
                 server.memory_limit
             ),
+            Mode::Web { server, web_port } => format!(
+                "serving on {} (keeping up to {}), web viewer on port {web_port}",
+                server.url(),
+                server.memory_limit
+            ),
         }
     }
 }
 
 /// True when an executable called `name` is on PATH.
-fn on_path(name: &str) -> bool {
+pub(crate) fn on_path(name: &str) -> bool {
     std::env::var_os("PATH").is_some_and(|paths| {
         std::env::split_paths(&paths).any(|d| {
             let p = d.join(name);

@@ -3,7 +3,8 @@
 //!
 //! MODE is `spawn`, `connect` or `connect=URL`, `save` or `save=FILE` (relative to the out
 //! dir), `serve`, `serve=PORT` or `serve=ADDR:PORT` (the server binds 127.0.0.1 unless ADDR
-//! says otherwise).
+//! says otherwise), `web`, `web=PORT` or `web=ADDR:PORT` (serve, plus Rerun's web viewer on
+//! PORT, 9090 by default: a page for a browser).
 
 use crate::graph::{GraphFile, NodeEntry};
 
@@ -20,38 +21,43 @@ pub fn viewer_params(spec: &str) -> Result<toml::Table, String> {
     t.insert("mode".into(), mode.into());
     match (mode, arg) {
         ("spawn", None) => {}
-        ("connect" | "save" | "serve", None) => {}
+        ("connect" | "save" | "serve" | "web", None) => {}
         ("connect", Some(url)) => {
             t.insert("url".into(), url.into());
         }
         ("save", Some(file)) => {
             t.insert("file".into(), file.into());
         }
-        ("serve", Some(arg)) => {
-            let (bind, port) = match arg.rsplit_once(':') {
-                Some((b, p)) => (Some(b), p),
-                None => (None, arg),
-            };
-            let p: u16 = port
-                .parse()
-                .ok()
-                .filter(|&p| p > 0)
-                .ok_or_else(|| format!("--viewer serve={arg}: the port must be 1-65535"))?;
-            t.insert("port".into(), i64::from(p).into());
-            if let Some(b) = bind {
-                let b = b.trim_start_matches('[').trim_end_matches(']');
-                b.parse::<std::net::IpAddr>()
-                    .map_err(|_| format!("--viewer serve={arg}: {b:?} is not an IP address"))?;
-                t.insert("bind".into(), b.into());
-            }
-        }
+        ("serve", Some(arg)) => bind_port(&mut t, "port", spec, arg)?,
+        ("web", Some(arg)) => bind_port(&mut t, "web_port", spec, arg)?,
         _ => {
             return Err(format!(
-            "--viewer {spec:?}: expected spawn, connect[=URL], save[=FILE] or serve[=[ADDR:]PORT]"
+            "--viewer {spec:?}: expected spawn, connect[=URL], save[=FILE], serve[=[ADDR:]PORT] or web[=[ADDR:]PORT]"
         ))
         }
     }
     Ok(t)
+}
+
+/// `[ADDR:]PORT` of `--viewer spec` into `t`: the port as `port_param`, ADDR as `bind`.
+fn bind_port(t: &mut toml::Table, port_param: &str, spec: &str, arg: &str) -> Result<(), String> {
+    let (bind, port) = match arg.rsplit_once(':') {
+        Some((b, p)) => (Some(b), p),
+        None => (None, arg),
+    };
+    let p: u16 = port
+        .parse()
+        .ok()
+        .filter(|&p| p > 0)
+        .ok_or_else(|| format!("--viewer {spec}: the port must be 1-65535"))?;
+    t.insert(port_param.into(), i64::from(p).into());
+    if let Some(b) = bind {
+        let b = b.trim_start_matches('[').trim_end_matches(']');
+        b.parse::<std::net::IpAddr>()
+            .map_err(|_| format!("--viewer {spec}: {b:?} is not an IP address"))?;
+        t.insert("bind".into(), b.into());
+    }
+    Ok(())
 }
 
 /// Sets the viewer of every `viz-rerun` node of `file` (adding node `viz` if there is none).
@@ -97,7 +103,13 @@ mod tests {
         assert!(viewer_params("serve=here:9000").is_err());
         assert!(viewer_params("serve=x").is_err());
         assert!(viewer_params("spawn=1").is_err());
-        assert!(viewer_params("web").is_err());
+        assert_eq!(viewer_params("web").unwrap()["mode"].as_str(), Some("web"));
+        let t = viewer_params("web=[::1]:8080").unwrap();
+        assert_eq!(t["web_port"].as_integer(), Some(8080));
+        assert_eq!(t["bind"].as_str(), Some("::1"));
+        assert!(t.get("port").is_none());
+        assert!(viewer_params("web=0").is_err());
+        assert!(viewer_params("browser").is_err());
     }
 
     #[test]
