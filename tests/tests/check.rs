@@ -221,3 +221,75 @@ fn overrides_are_checked_too() {
         "is not a TOML value",
     );
 }
+
+/// Swapping the plugin of a shipped graph is one `--set`: a plugin's own params sit in a
+/// section named for it (`params.planner-prt = { ... }`), applied only while that plugin runs.
+#[test]
+fn a_plugin_swap_is_one_set() {
+    let graphs: Vec<_> = std::fs::read_dir(workspace().join("graphs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    assert!(graphs.len() >= 15);
+    for g in &graphs {
+        for swap in [
+            "node.planner.plugin=planner-astar",
+            "node.statics.plugin=statics-pyramid",
+            "node.terrain.plugin=terrain-none",
+        ] {
+            let o = run_vtt(&["check", g.to_str().unwrap(), "--set", swap]);
+            let err = String::from_utf8_lossy(&o.stderr);
+            assert!(o.status.success(), "{} --set {swap}: {err}", g.display());
+        }
+    }
+    let sectioned = |params: &str| {
+        format!("[terrain]\ngenerator = \"flat\"\n\n[[node]]\nid = \"terrain\"\nplugin = \"terrain-slope\"\nparams = {params}\n")
+    };
+    let two = sectioned("{ terrain-slope = { keep_band_fraction = 0.3 }, terrain-none = {} }");
+    for set in [&[][..], &["node.terrain.plugin=terrain-none"][..]] {
+        let (ok, err) = check_text("sections", &two, set);
+        assert!(ok, "{set:?}: {err}");
+    }
+    expect_error(
+        "section_value",
+        &sectioned("{ terrain-slope = { keep_band_fraction = 9.0 } }"),
+        &[],
+        "g.toml:7:51: node.terrain.params.terrain-slope.keep_band_fraction: must be <= 2",
+    );
+    expect_error(
+        "section_name",
+        &sectioned("{ terrain-slop = {} }"),
+        &[],
+        "node.terrain.params.terrain-slop: params section `terrain-slop` names no plugin",
+    );
+    expect_error(
+        "shared_unknown",
+        &sectioned("{ facets = 8 }"),
+        &[],
+        "a param of another plugin goes in a section named for that plugin",
+    );
+}
+
+/// A section's params reach the plugin it names, and only it: one PRT iteration is a budget
+/// PRT runs out of, and A* never sees it.
+#[test]
+fn a_section_reaches_its_plugin_only() {
+    let one = "node.planner.params.planner-prt.max_iterations=1";
+    let out = scratch("section_prt");
+    let o = launch(
+        std::path::Path::new("graphs/holes.toml"),
+        &out,
+        &["--set", one],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("budget spent"), "{err}");
+    let out = scratch("section_astar");
+    let swap = "node.planner.plugin=planner-astar";
+    let o = launch(
+        std::path::Path::new("graphs/holes.toml"),
+        &out,
+        &["--set", one, "--set", swap],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -12,6 +12,78 @@ use vtt_node::{Lifetime, PluginDescriptor};
 use crate::graph::{Graph, GraphError, NodeEntry, Step};
 use crate::registry;
 
+/// The params of node `i` for its plugin `d`: known and well-typed, defaults filled in.
+/// A table-valued entry is a section for one plugin (`planner-astar = { ... }`): the node's
+/// own plugin's section is applied over the shared entries; another plugin's is kept for a
+/// swap (`--set node.ID.plugin=...`) and only checked to name a plugin that exists.
+fn node_params(
+    graph: &Graph,
+    i: usize,
+    n: &NodeEntry,
+    d: &PluginDescriptor,
+    errors: &mut Vec<GraphError>,
+) -> BTreeMap<String, serde_json::Value> {
+    let mut entries: Vec<(Vec<Step>, &String, &toml::Value)> = Vec::new();
+    for (k, v) in &n.params {
+        match v.as_table() {
+            Some(section) if *k == d.name => entries.extend(
+                section
+                    .iter()
+                    .map(|(sk, sv)| (node_steps(i, &["params", k, sk]), sk, sv)),
+            ),
+            Some(_) => {
+                if registry::resolve(k, None, &graph.dir()).is_err() {
+                    errors.push(graph.error(
+                        &node_steps(i, &["params", k]),
+                        format!("params section `{k}` names no plugin (a section holds the params of the plugin it is named for)"),
+                    ));
+                }
+            }
+            None => entries.push((node_steps(i, &["params", k]), k, v)),
+        }
+    }
+    let mut params = BTreeMap::new();
+    for (steps, k, v) in entries {
+        match d.params.iter().find(|p| &p.name == k) {
+            None => errors.push(graph.error(&steps, no_such_param(d, k))),
+            Some(decl) => {
+                let mut j = toml_to_json(v);
+                // An integer literal is a fine float.
+                if decl.ty == vtt_node::ParamType::Float {
+                    if let Some(x) = v.as_integer() {
+                        j = (x as f64).into();
+                    }
+                }
+                match decl.check(&j) {
+                    Ok(()) => {
+                        params.insert(k.clone(), j);
+                    }
+                    Err(m) => errors.push(graph.error(&steps, m)),
+                }
+            }
+        }
+    }
+    for p in &d.params {
+        params
+            .entry(p.name.clone())
+            .or_insert_with(|| p.default.clone());
+    }
+    params
+}
+
+fn no_such_param(d: &PluginDescriptor, k: &str) -> String {
+    let names: Vec<&str> = d.params.iter().map(|p| p.name.as_str()).collect();
+    let has = if names.is_empty() {
+        "none".to_string()
+    } else {
+        names.join(", ")
+    };
+    format!(
+        "plugin {} has no param `{k}` (it has: {has}; a param of another plugin goes in a section named for that plugin: `params.PLUGIN = {{ {k} = ... }}`)",
+        d.name
+    )
+}
+
 /// One node, ready to start.
 #[derive(Debug, Clone)]
 pub struct CheckedNode {
@@ -176,49 +248,7 @@ pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
     let mut nodes = Vec::new();
     for (i, (n, d)) in f.node.iter().zip(described).enumerate() {
         let Some((exe, d)) = d else { continue };
-        // Parameters: known and well-typed; defaults filled in.
-        let mut params = BTreeMap::new();
-        for (k, v) in &n.params {
-            let steps = node_steps(i, &["params", k]);
-            match d.params.iter().find(|p| &p.name == k) {
-                None => errors.push(graph.error(
-                    &steps,
-                    format!(
-                        "plugin {} has no param `{k}` (it has: {})",
-                        d.name,
-                        if d.params.is_empty() {
-                            "none".to_string()
-                        } else {
-                            d.params
-                                .iter()
-                                .map(|p| p.name.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        }
-                    ),
-                )),
-                Some(decl) => {
-                    let mut j = toml_to_json(v);
-                    // An integer literal is a fine float.
-                    if decl.ty == vtt_node::ParamType::Float {
-                        if let Some(x) = v.as_integer() {
-                            j = (x as f64).into();
-                        }
-                    }
-                    match decl.check(&j) {
-                        Ok(()) => {
-                            params.insert(k.clone(), j);
-                        }
-                        Err(m) => errors.push(graph.error(&steps, m)),
-                    }
-                }
-            }
-        }
-        for p in &d.params {
-            params
-                .entry(p.name.clone())
-                .or_insert_with(|| p.default.clone());
-        }
+        let params = node_params(&graph, i, n, &d, &mut errors);
         // Wiring: each input has exactly one producer of its message type.
         let mut inputs = BTreeMap::new();
         for (port, _) in &n.inputs {

@@ -82,12 +82,16 @@ pub fn outcome(error: Option<&str>) -> &'static str {
     let Some(e) = error else {
         return "failed";
     };
+    // The planners' own phrases, and a failed node of kind mpt (plugin `mpt-...`); anything
+    // else (a graph that does not check, a crash) is `failed`.
     let kinds = [
-        ("exhausted:", "exhausted"),
-        ("budget spent", "budget"),
-        ("start pose cannot stand", "start"),
-        ("goal", "goal"),
-        ("mpt", "mpt"),
+        ("exhausted: every polygon", "exhausted"),
+        ("budget spent:", "budget"),
+        ("the start pose cannot stand", "start"),
+        ("the start [", "start"),
+        ("no pose containing the goal", "goal"),
+        ("the goal [", "goal"),
+        ("(mpt-", "mpt"),
     ];
     kinds
         .iter()
@@ -145,10 +149,8 @@ pub fn case_graph(
     overrides: &[String],
 ) -> Result<CheckedGraph, String> {
     let mut set = overrides.to_vec();
+    // One line swaps the planner: its own params sit in a section named for it.
     set.push(format!("node.planner.plugin={}", opts.planner));
-    if opts.planner != "planner-prt" {
-        set.push("node.planner.params={}".into());
-    }
     let mut g = envs::load(&opts.graphs, env, tc, &set)?;
     // The bench times planning: a viewer node is left out.
     g.file
@@ -472,4 +474,30 @@ pub fn write(path: &Path, text: &str) -> std::io::Result<()> {
         std::fs::create_dir_all(d)?;
     }
     crate::launch::write_atomic(path, text.as_bytes())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::outcome;
+
+    #[test]
+    fn outcomes_come_from_the_true_cause() {
+        let planner = "node `planner` (planner-prt) failed: exit code 1: planner-prt: ";
+        let cases = [
+            ("exhausted: every polygon reachable from the start was tried (9 polygons, nearest 3.00 m from the goal; 9 iterations, 0.01 s)", "exhausted"),
+            ("budget spent: no polygon reached the goal within the budget (1 iterations, 0.00 s, tree of 1 polygons; nearest polygon 9.00 m from the goal)", "budget"),
+            ("the start pose cannot stand: member_clearance #3 by 0.087", "start"),
+            ("no pose containing the goal can stand: friction", "goal"),
+            ("the goal [40.0, 10.0] is outside the terrain", "goal"),
+        ];
+        for (e, kind) in cases {
+            assert_eq!(outcome(Some(&format!("{planner}{e}"))), kind, "{e}");
+        }
+        let mpt = "node `mpt` (mpt-primitive) failed: exit code 1: mpt-primitive: step 3 ...";
+        assert_eq!(outcome(Some(mpt)), "mpt");
+        // A graph that does not check names params such as `max_candidate_attempts`.
+        let check = "graphs/g.toml:51:79: node.planner.params.x: plugin planner-prt has no param `x` (it has: mixing_factor, max_candidate_attempts)";
+        assert_eq!(outcome(Some(check)), "failed");
+        assert_eq!(outcome(None), "failed");
+    }
 }
