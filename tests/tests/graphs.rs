@@ -99,7 +99,6 @@ fn swapping_the_planner_is_one_override() {
         &out,
         &[
             "node.planner.plugin=planner-astar",
-            "node.planner.params={}",
             "node.statics.plugin=statics-pyramid",
         ],
     );

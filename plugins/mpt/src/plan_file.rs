@@ -13,6 +13,7 @@ use std::io::Write;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use vtt_node::files::write_atomic;
 use vtt_planner::Polygon;
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 
@@ -268,10 +269,4 @@ impl PlanFile {
         }
         write_atomic(&dir.join("lengths.csv"), &csv)
     }
-}
-
-fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(tmp, path)
 }

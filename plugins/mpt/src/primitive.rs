@@ -16,6 +16,7 @@
 //!    `stability_margin + margin_buffer` inside the new polygon (1, 2, 3);
 //! 4. returning: nodes 0, 4, 5 move straight toward the nominal pose on the new face at up to
 //!    `node_speed`.
+//!
 //! The last pose is the first one relabelled (0 <-> 3) and mirrored across the edge, so
 //! primitives chain.
 

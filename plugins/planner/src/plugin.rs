@@ -322,11 +322,6 @@ fn write_sequence(ctx: &NodeContext, plan: &Plan, seconds: f64) -> std::io::Resu
         "statics_calls": plan.statics_calls,
         "sequence": sequence,
     });
-    let path = ctx.out_dir().join("sequence.json");
-    let tmp = path.with_extension("json.tmp");
-    std::fs::write(
-        &tmp,
-        serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?,
-    )?;
-    std::fs::rename(tmp, path)
+    let json = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;
+    vtt_node::files::write_atomic(&ctx.out_dir().join("sequence.json"), json.as_bytes())
 }

@@ -113,7 +113,8 @@ impl ConstraintsConfig {
     /// Checks the section; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         positive("l_min", self.l_min)?;
-        if !(self.l_max > self.l_min) {
+        // NaN compares as nothing, so it fails too.
+        if self.l_max.partial_cmp(&self.l_min) != Some(std::cmp::Ordering::Greater) {
             return Err("`l_max` must exceed `l_min`".into());
         }
         if !(0.0 < self.theta_min_deg

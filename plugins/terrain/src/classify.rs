@@ -61,8 +61,8 @@ pub fn characterize(mesh: &mut TerrainMesh, rule: &SlopeRule) {
     let usable: Vec<[f64; 3]> = (0..n).filter(|&t| !steep[t]).map(centroid).collect();
     let grid = Buckets::new(&usable, radius);
     let mut classes = Vec::with_capacity(n);
-    for t in 0..n {
-        if !steep[t] {
+    for (t, &is_steep) in steep.iter().enumerate() {
+        if !is_steep {
             classes.push(TriangleClass::Usable);
             continue;
         }

@@ -1,6 +1,5 @@
 //! The terrain mesh: vertices, counter-clockwise triangles and a class per triangle.
 
-use std::io::Write;
 use std::path::Path;
 
 use vtt_schemas::{
@@ -75,7 +74,8 @@ impl TerrainMesh {
             let [a, b, c] = tri.map(|i| vertices[i as usize]);
             let n = cross(sub(b, a), sub(c, a));
             let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            if !(area > MIN_TRIANGLE_AREA) {
+            // A NaN area compares as nothing and is degenerate too.
+            if area.partial_cmp(&MIN_TRIANGLE_AREA) != Some(std::cmp::Ordering::Greater) {
                 return Err(TerrainError::Mesh(format!(
                     "triangle {t} is degenerate (area {area:e} m^2)"
                 )));
@@ -183,30 +183,30 @@ impl TerrainMesh {
         )
     }
 
-    /// Writes the mesh as Wavefront OBJ, with one group per triangle class.
+    /// Writes the mesh as Wavefront OBJ, with one group per triangle class, whole or not at
+    /// all ([`vtt_node::files::write_atomic`]).
     pub fn write_obj(&self, path: &Path) -> Result<(), TerrainError> {
-        let io = |e| TerrainError::Io {
-            path: path.display().to_string(),
-            source: e,
-        };
-        let mut w = std::io::BufWriter::new(std::fs::File::create(path).map_err(io)?);
-        writeln!(w, "# vtt terrain: metres, z up").map_err(io)?;
+        use std::fmt::Write as _;
+        let mut w = String::from("# vtt terrain: metres, z up\n");
         for v in &self.vertices {
-            writeln!(w, "v {} {} {}", v[0], v[1], v[2]).map_err(io)?;
+            let _ = writeln!(w, "v {} {} {}", v[0], v[1], v[2]);
         }
         for (class, name) in [
             (TriangleClass::Usable, "usable"),
             (TriangleClass::ExcludedSteep, "excluded_steep"),
             (TriangleClass::KeptNearBase, "kept_near_base"),
         ] {
-            writeln!(w, "g {name}").map_err(io)?;
+            let _ = writeln!(w, "g {name}");
             for (t, tri) in self.triangles.iter().enumerate() {
                 if self.classes[t] == class {
-                    writeln!(w, "f {} {} {}", tri[0] + 1, tri[1] + 1, tri[2] + 1).map_err(io)?;
+                    let _ = writeln!(w, "f {} {} {}", tri[0] + 1, tri[1] + 1, tri[2] + 1);
                 }
             }
         }
-        w.flush().map_err(io)
+        vtt_node::files::write_atomic(path, w.as_bytes()).map_err(|source| TerrainError::Io {
+            path: path.display().to_string(),
+            source,
+        })
     }
 
     /// The wire form: header, vertex slice and triangle slice.

@@ -472,8 +472,8 @@ mod tests {
         let s = q.surface_at(1.3, 2.7).unwrap();
         assert!((s.p[2] - 0.65).abs() < 1e-12);
         let expect = [-0.5 / 1.25f64.sqrt(), 0.0, 1.0 / 1.25f64.sqrt()];
-        for k in 0..3 {
-            assert!((s.normal[k] - expect[k]).abs() < 1e-12);
+        for (got, want) in s.normal.iter().zip(expect) {
+            assert!((got - want).abs() < 1e-12);
         }
         assert!(q.surface_at(5.0, 1.0).is_none());
         assert!((q.height_above([2.0, 2.0, 2.0]).unwrap() - 1.0).abs() < 1e-12);

@@ -36,7 +36,7 @@ fn obj_is_loaded_and_queried() {
 #[test]
 fn broken_obj_files_are_refused() {
     assert!(err_of("nan.obj", b"v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").contains("not finite"));
-    assert!(err_of("index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").len() > 0);
+    assert!(!err_of("index.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").is_empty());
     assert!(
         err_of("degenerate.obj", b"v 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n").contains("degenerate")
     );

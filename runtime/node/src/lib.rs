@@ -10,6 +10,7 @@
 mod context;
 mod descriptor;
 mod error;
+pub mod files;
 mod ports;
 mod rpc;
 mod spec;

@@ -251,7 +251,7 @@ pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
         let params = node_params(&graph, i, n, &d, &mut errors);
         // Wiring: each input has exactly one producer of its message type.
         let mut inputs = BTreeMap::new();
-        for (port, _) in &n.inputs {
+        for port in n.inputs.keys() {
             if !d.inputs.iter().any(|p| &p.name == port) {
                 errors.push(graph.error(
                     &node_steps(i, &["inputs", port]),

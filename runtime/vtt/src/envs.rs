@@ -69,7 +69,7 @@ pub fn random_pair(
     let mesh = vtt_terrain::plugin::build(&g.file.terrain, &g.file.plan, &g.dir())
         .map_err(|e| e.to_string())?;
     let (lo, hi) = mesh.bounds();
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_9a15);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5e_ed0f_9a15);
     let mut unit = || (rng.next_u64() >> 11) as f64 / (1u64 << 53) as f64;
     let mut point = || {
         let m = EDGE_MARGIN_M;

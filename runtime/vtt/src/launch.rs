@@ -225,15 +225,8 @@ pub fn launch(cg: &CheckedGraph, opts: &LaunchOptions) -> Result<LaunchReport, L
     report.wall_s = t0.elapsed().as_secs_f64();
     let path = opts.out_dir.join("summary.json");
     let json = serde_json::to_string_pretty(&report).expect("report serialises");
-    write_atomic(&path, json.as_bytes()).map_err(io_err(&path))?;
+    vtt_node::files::write_atomic(&path, json.as_bytes()).map_err(io_err(&path))?;
     Ok(report)
-}
-
-/// Writes a file whole or not at all (write to a temporary name, then rename).
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
 }
 
 fn supervise(

@@ -1,6 +1,6 @@
 //! `vtt`: the command-line front of the runtime. Everything it does lives in the `vtt` library.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -110,7 +110,7 @@ enum Cmd {
 }
 
 fn load_checked(
-    graph: &PathBuf,
+    graph: &Path,
     set: &[String],
     viewer: Option<&str>,
 ) -> Result<vtt::check::CheckedGraph, ExitCode> {
@@ -142,7 +142,7 @@ fn main() -> ExitCode {
             for (name, d) in registry::builtins() {
                 match d {
                     Ok(d) if json => all.push(d),
-                    Ok(d) => print!("{}\n", registry::render(&d)),
+                    Ok(d) => println!("{}", registry::render(&d)),
                     Err(e) => {
                         ok = false;
                         eprintln!("{name}: {e}");
@@ -293,7 +293,7 @@ fn bench(
                         }
                         cases.push(c);
                     }
-                    Err(()) => {
+                    Err(vtt::bench::Interrupted) => {
                         interrupted = true;
                         break 'all;
                     }
@@ -333,7 +333,7 @@ fn bench(
     if scaling && !interrupted {
         match vtt::bench::scaling(opts, &|m| eprintln!("scaling: {m}")) {
             Ok(t) => println!("{t}"),
-            Err(()) => interrupted = true,
+            Err(vtt::bench::Interrupted) => interrupted = true,
         }
     }
     let failed = cases.iter().any(|c| !c.success || c.violations > 0);

@@ -31,6 +31,6 @@ proptest! {
     fn arbitrary_overrides_never_panic(key in "[a-z_.]{0,30}", value in "\\PC{0,30}") {
         let set = vec![format!("{key}={value}")];
         let _ = Graph::parse(Path::new("g.toml"), GOOD.to_string(), &set);
-        let _ = Graph::parse(Path::new("g.toml"), GOOD.to_string(), &[key.clone()]);
+        let _ = Graph::parse(Path::new("g.toml"), GOOD.to_string(), std::slice::from_ref(&key));
     }
 }

@@ -286,6 +286,10 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     Ok((t.elapsed().as_secs_f64(), plan))
 }
 
+/// The bench was stopped (Ctrl-C) in the middle of a launch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Interrupted;
+
 /// Runs one case through the real process graph (then in-process, for the overhead ratio).
 /// `Err` only when the launch was interrupted.
 pub fn run_case(
@@ -294,7 +298,7 @@ pub fn run_case(
     seed: u64,
     tc: bool,
     extra: &[String],
-) -> Result<CaseResult, ()> {
+) -> Result<CaseResult, Interrupted> {
     let mut r = case(opts, env, seed, tc, extra)?;
     r.outcome = if r.success {
         "planned".into()
@@ -310,7 +314,7 @@ fn case(
     seed: u64,
     tc: bool,
     extra: &[String],
-) -> Result<CaseResult, ()> {
+) -> Result<CaseResult, Interrupted> {
     let mut r = CaseResult {
         env: env.into(),
         seed,
@@ -370,7 +374,7 @@ fn case(
         .as_deref()
         .is_some_and(|e| e.starts_with("interrupted"))
     {
-        return Err(());
+        return Err(Interrupted);
     }
     r.wall_s = report.wall_s;
     if !report.success {
@@ -432,7 +436,7 @@ fn planner_counts(path: &Path) -> Result<(u64, u64), String> {
 }
 
 /// The scaling cases: goal distance on the first environment, then terrain resolution.
-pub fn scaling(opts: &BenchOptions, progress: &dyn Fn(&str)) -> Result<String, ()> {
+pub fn scaling(opts: &BenchOptions, progress: &dyn Fn(&str)) -> Result<String, Interrupted> {
     let env = opts.envs.first().cloned().unwrap_or_else(|| "holes".into());
     let mut s = format!("Scaling on {env} (seed 1, TC on): distance\n   goal m | PRT s | MPT s | steps | MPT s/step\n");
     for d in [10.0, 20.0, 40.0, 80.0] {
@@ -473,7 +477,7 @@ pub fn write(path: &Path, text: &str) -> std::io::Result<()> {
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d)?;
     }
-    crate::launch::write_atomic(path, text.as_bytes())
+    vtt_node::files::write_atomic(path, text.as_bytes())
 }
 
 #[cfg(test)]
