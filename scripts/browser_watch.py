@@ -1,13 +1,14 @@
 """Opens a vtt web-viewer page in headless Chromium and watches the recording stream arrive.
 
-Usage: python browser_watch.py URL SCREENSHOT.png [--settle S] [--timeout S]
+Usage: python browser_watch.py URL SCREENSHOT.png [--settle S] [--min-bytes N] [--timeout S]
 
 URL is the page `vtt launch ... --viewer web` prints ("viz: open URL in a browser"). The
 browser is Debian's Chromium (/usr/bin/chromium, or $CHROMIUM), driven by Playwright
 (`pip install playwright`; no browser download needed). Every byte the page receives from the
 recording's gRPC server (the host in the page's `url=` parameter) is counted through the
 DevTools protocol. The script waits until bytes have arrived and then stopped arriving for
-`--settle` seconds, takes a screenshot, and prints one JSON line:
+`--settle` seconds (or, with `--min-bytes`, until that many have arrived, then `--settle`
+seconds more for the page to draw), takes a screenshot, and prints one JSON line:
 
   {"grpc_bytes": N, "grpc_requests": [...], "first_byte_s": T, "seconds": T}
 
@@ -30,7 +31,7 @@ def grpc_origin(page_url: str) -> str:
     return urlparse(target.replace("rerun+http", "http", 1)).netloc
 
 
-def watch(url: str, screenshot: str, settle: float, timeout: float) -> dict:
+def watch(url: str, screenshot: str, settle: float, min_bytes: int, timeout: float) -> dict:
     origin = grpc_origin(url)
     seen = {"bytes": 0, "requests": {}, "first": None, "last": None}
     t0 = time.monotonic()
@@ -62,6 +63,9 @@ def watch(url: str, screenshot: str, settle: float, timeout: float) -> dict:
             now = time.monotonic() - t0
             if seen["last"] is not None and now - seen["last"] > settle:
                 break
+            if min_bytes and seen["bytes"] >= min_bytes:
+                page.wait_for_timeout(settle * 1000)
+                break
         page.screenshot(path=screenshot)
         browser.close()
     return {
@@ -77,9 +81,10 @@ def main() -> int:
     ap.add_argument("url")
     ap.add_argument("screenshot")
     ap.add_argument("--settle", type=float, default=3.0)
+    ap.add_argument("--min-bytes", type=int, default=0)
     ap.add_argument("--timeout", type=float, default=90.0)
     a = ap.parse_args()
-    result = watch(a.url, a.screenshot, a.settle, a.timeout)
+    result = watch(a.url, a.screenshot, a.settle, a.min_bytes, a.timeout)
     print(json.dumps(result))
     return 0 if result["grpc_bytes"] > 0 else 1
 

@@ -478,10 +478,24 @@ fn a_browser_opens_the_web_viewer_and_the_run_streams_in() {
             "port {port}: {l:?}"
         );
     }
+    // At least the terrain's vertex positions (3 x f32 per corner) must come through; the
+    // terrain node writes its mesh whole (write, then rename) as the run begins.
+    let obj = out.join("terrain.obj");
+    let t = Instant::now();
+    while !obj.exists() {
+        assert!(t.elapsed() < Duration::from_secs(60), "no terrain.obj");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let triangles = std::fs::read_to_string(&obj)
+        .unwrap()
+        .lines()
+        .filter(|l| l.starts_with("f "))
+        .count() as u64;
     let shot = dir.join("web-viewer.png");
     let o = Command::new(&python)
         .arg(workspace().join("scripts/browser_watch.py"))
-        .args([url, shot.to_str().unwrap()])
+        .args([url, shot.to_str().unwrap(), "--min-bytes"])
+        .arg((triangles * 36).to_string())
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -494,12 +508,6 @@ fn a_browser_opens_the_web_viewer_and_the_run_streams_in() {
             .ends_with("MessageProxyService/ReadMessages")),
         "{seen}"
     );
-    // At least the terrain's vertex positions (3 x f32 per corner) came through.
-    let triangles = std::fs::read_to_string(out.join("terrain.obj"))
-        .unwrap()
-        .lines()
-        .filter(|l| l.starts_with("f "))
-        .count() as u64;
     assert!(
         seen["grpc_bytes"].as_u64().unwrap() >= triangles * 36,
         "{seen}"
