@@ -59,8 +59,8 @@ pub struct NodeContext {
 }
 
 /// Longest a stop request goes unseen by [`NodeContext::stop_requested`]: it drains the
-/// control listener at most this often (draining costs about a microsecond, which a search
-/// that polls every iteration would pay 100 000 times).
+/// control listener at most this often (a drain costs a few microseconds: 14 % of a trench
+/// search of 159 000 iterations that polled every iteration).
 const STOP_POLL: Duration = Duration::from_millis(1);
 
 /// True once SIGINT or SIGTERM has reached this process. iceoryx2's flag is consumed when
