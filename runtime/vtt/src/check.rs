@@ -158,175 +158,14 @@ pub fn toml_to_json(v: &toml::Value) -> serde_json::Value {
 /// Runs every check; `Err` holds all the errors found.
 pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
     let mut errors = Vec::new();
-    let f = &graph.file;
-    let sections: [(&str, Result<(), String>); 4] = [
-        ("robot", f.robot.validate()),
-        ("constraints", f.constraints.validate()),
-        ("terrain", f.terrain.validate()),
-        ("plan", f.plan.validate()),
-    ];
-    for (name, r) in sections {
-        if let Err(m) = r {
-            errors.push(graph.error(&[Step::Key(name.into())], m));
-        }
-    }
-    if f.node.is_empty() {
-        errors.push(graph.error(&[Step::Key("node".into())], "the graph has no [[node]]"));
-    }
-
-    let mut ids = BTreeSet::new();
-    let mut described: Vec<Option<(PathBuf, PluginDescriptor)>> = Vec::new();
-    for (i, n) in f.node.iter().enumerate() {
-        let valid_id = !n.id.is_empty()
-            && n.id.len() <= MAX_NODE_ID_LEN
-            && n.id
-                .chars()
-                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-');
-        if !valid_id {
-            errors.push(graph.error(
-                &node_steps(i, &["id"]),
-                format!(
-                    "node id {:?} must be 1-{MAX_NODE_ID_LEN} characters of a-z, 0-9, _ or -",
-                    n.id
-                ),
-            ));
-        }
-        if !ids.insert(n.id.clone()) {
-            errors.push(graph.error(
-                &node_steps(i, &["id"]),
-                format!("duplicate node id {:?}", n.id),
-            ));
-        }
-        if let Some(t) = n.timeout {
-            if !(t.is_finite() && t > 0.0) {
-                errors.push(graph.error(
-                    &node_steps(i, &["timeout"]),
-                    "must be a positive number of seconds",
-                ));
-            }
-        }
-        let d = registry::resolve(&n.plugin, n.exec.as_deref(), &graph.dir())
-            .and_then(|exe| registry::describe(&exe).map(|d| (exe, d)));
-        match d {
-            Ok((exe, d)) if d.name != n.plugin => {
-                errors.push(graph.error(
-                    &node_steps(i, &["plugin"]),
-                    format!(
-                        "{} describes itself as {:?}, not {:?}",
-                        exe.display(),
-                        d.name,
-                        n.plugin
-                    ),
-                ));
-                described.push(None);
-            }
-            Ok(x) => described.push(Some(x)),
-            Err(m) => {
-                let field = if n.exec.is_some() { "exec" } else { "plugin" };
-                errors.push(graph.error(&node_steps(i, &[field]), m));
-                described.push(None);
-            }
-        }
-    }
-
-    // Outputs of every node: (node, port) -> (message, pattern, service name).
-    let mut outputs: Vec<(String, String, String, String, String)> = Vec::new();
-    for (n, d) in f.node.iter().zip(&described) {
-        if let Some((_, d)) = d {
-            for p in &d.outputs {
-                outputs.push((
-                    n.id.clone(),
-                    p.name.clone(),
-                    p.message.clone(),
-                    p.pattern.clone(),
-                    format!("{}/{}", n.id, p.name),
-                ));
-            }
-        }
-    }
-
+    check_sections(&graph, &mut errors);
+    let described = describe_nodes(&graph, &mut errors);
+    let outputs = all_outputs(&graph, &described);
     let mut nodes = Vec::new();
-    for (i, (n, d)) in f.node.iter().zip(described).enumerate() {
+    for (i, (n, d)) in graph.file.node.iter().zip(described).enumerate() {
         let Some((exe, d)) = d else { continue };
         let params = node_params(&graph, i, n, &d, &mut errors);
-        // Wiring: each input has exactly one producer of its message type.
-        let mut inputs = BTreeMap::new();
-        for port in n.inputs.keys() {
-            if !d.inputs.iter().any(|p| &p.name == port) {
-                errors.push(graph.error(
-                    &node_steps(i, &["inputs", port]),
-                    format!("plugin {} has no input `{port}`", d.name),
-                ));
-            }
-        }
-        for p in &d.inputs {
-            let steps = node_steps(i, &["inputs", &p.name]);
-            let candidates: Vec<_> = match n.inputs.get(&p.name) {
-                Some(target) => {
-                    let Some((tn, tp)) = target.split_once('.') else {
-                        errors.push(
-                            graph.error(&steps, format!("remap {target:?} must be node_id.port")),
-                        );
-                        continue;
-                    };
-                    let found: Vec<_> = outputs.iter().filter(|o| o.0 == tn && o.1 == tp).collect();
-                    if found.is_empty() {
-                        errors.push(graph.error(
-                            &steps,
-                            format!(
-                                "input `{}` of node `{}` maps to {target:?}, which no node outputs",
-                                p.name, n.id
-                            ),
-                        ));
-                        continue;
-                    }
-                    if found[0].2 != p.message || found[0].3 != p.pattern {
-                        errors.push(graph.error(
-                            &steps,
-                            format!(
-                                "input `{}` of node `{}` takes {}, but {target} carries {}",
-                                p.name, n.id, p.message, found[0].2
-                            ),
-                        ));
-                        continue;
-                    }
-                    found
-                }
-                None => {
-                    let typed: Vec<_> = outputs
-                        .iter()
-                        .filter(|o| o.2 == p.message && o.3 == p.pattern && o.0 != n.id)
-                        .collect();
-                    // Several of the type: the one whose port has the input's name wins.
-                    let named: Vec<_> = typed.iter().copied().filter(|o| o.1 == p.name).collect();
-                    if typed.len() > 1 && named.len() == 1 {
-                        named
-                    } else {
-                        typed
-                    }
-                }
-            };
-            match candidates.len() {
-                1 => {
-                    inputs.insert(p.name.clone(), candidates[0].4.clone());
-                }
-                0 => errors.push(graph.error(
-                    &node_steps(i, &["plugin"]),
-                    format!("input `{}` of node `{}` ({}) has no producer in the graph", p.name, n.id, p.message),
-                )),
-                _ => errors.push(graph.error(
-                    &node_steps(i, &["plugin"]),
-                    format!(
-                        "input `{}` of node `{}` ({}) has several producers ({}); choose one with inputs = {{ {} = \"node.port\" }}",
-                        p.name,
-                        n.id,
-                        p.message,
-                        candidates.iter().map(|c| format!("{}.{}", c.0, c.1)).collect::<Vec<_>>().join(", "),
-                        p.name
-                    ),
-                )),
-            }
-        }
+        let inputs = wire_inputs(&graph, i, n, &d, &outputs, &mut errors);
         let outputs = d
             .outputs
             .iter()
@@ -345,5 +184,221 @@ pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
         Ok(CheckedGraph { graph, nodes })
     } else {
         Err(errors)
+    }
+}
+
+/// The `[robot]`, `[constraints]`, `[terrain]` and `[plan]` sections, and at least one node.
+fn check_sections(graph: &Graph, errors: &mut Vec<GraphError>) {
+    let f = &graph.file;
+    let sections: [(&str, Result<(), String>); 4] = [
+        ("robot", f.robot.validate()),
+        ("constraints", f.constraints.validate()),
+        ("terrain", f.terrain.validate()),
+        ("plan", f.plan.validate()),
+    ];
+    for (name, r) in sections {
+        if let Err(m) = r {
+            errors.push(graph.error(&[Step::Key(name.into())], m));
+        }
+    }
+    if f.node.is_empty() {
+        errors.push(graph.error(&[Step::Key("node".into())], "the graph has no [[node]]"));
+    }
+}
+
+/// Each node's entry checked and its plugin found and described (`None` where it cannot be).
+fn describe_nodes(
+    graph: &Graph,
+    errors: &mut Vec<GraphError>,
+) -> Vec<Option<(PathBuf, PluginDescriptor)>> {
+    let mut ids = BTreeSet::new();
+    let mut described = Vec::new();
+    for (i, n) in graph.file.node.iter().enumerate() {
+        check_entry(graph, i, n, &mut ids, errors);
+        let d = registry::resolve(&n.plugin, n.exec.as_deref(), &graph.dir())
+            .and_then(|exe| registry::describe(&exe).map(|d| (exe, d)));
+        described.push(match d {
+            Ok((exe, d)) if d.name != n.plugin => {
+                let m = format!(
+                    "{} describes itself as {:?}, not {:?}",
+                    exe.display(),
+                    d.name,
+                    n.plugin
+                );
+                errors.push(graph.error(&node_steps(i, &["plugin"]), m));
+                None
+            }
+            Ok(x) => Some(x),
+            Err(m) => {
+                let field = if n.exec.is_some() { "exec" } else { "plugin" };
+                errors.push(graph.error(&node_steps(i, &[field]), m));
+                None
+            }
+        });
+    }
+    described
+}
+
+/// Node `i`'s id (well-formed, unique so far in `ids`) and timeout.
+fn check_entry(
+    graph: &Graph,
+    i: usize,
+    n: &NodeEntry,
+    ids: &mut BTreeSet<String>,
+    errors: &mut Vec<GraphError>,
+) {
+    let valid_id = !n.id.is_empty()
+        && n.id.len() <= MAX_NODE_ID_LEN
+        && n.id
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_' || c == '-');
+    if !valid_id {
+        let m = format!(
+            "node id {:?} must be 1-{MAX_NODE_ID_LEN} characters of a-z, 0-9, _ or -",
+            n.id
+        );
+        errors.push(graph.error(&node_steps(i, &["id"]), m));
+    }
+    if !ids.insert(n.id.clone()) {
+        let m = format!("duplicate node id {:?}", n.id);
+        errors.push(graph.error(&node_steps(i, &["id"]), m));
+    }
+    if let Some(t) = n.timeout {
+        if !(t.is_finite() && t > 0.0) {
+            errors.push(graph.error(
+                &node_steps(i, &["timeout"]),
+                "must be a positive number of seconds",
+            ));
+        }
+    }
+}
+
+/// One output port of one node of the graph.
+struct OutputPort {
+    node: String,
+    port: String,
+    message: String,
+    pattern: String,
+    /// Its service name, `node/port`.
+    service: String,
+}
+
+fn all_outputs(
+    graph: &Graph,
+    described: &[Option<(PathBuf, PluginDescriptor)>],
+) -> Vec<OutputPort> {
+    let mut outputs = Vec::new();
+    for (n, d) in graph.file.node.iter().zip(described) {
+        let Some((_, d)) = d else { continue };
+        outputs.extend(d.outputs.iter().map(|p| OutputPort {
+            node: n.id.clone(),
+            port: p.name.clone(),
+            message: p.message.clone(),
+            pattern: p.pattern.clone(),
+            service: format!("{}/{}", n.id, p.name),
+        }));
+    }
+    outputs
+}
+
+/// Node `i`'s inputs, each to the service of its one producer: the remapped output, or the
+/// one output of its message type (of several, the one whose port has the input's name).
+fn wire_inputs(
+    graph: &Graph,
+    i: usize,
+    n: &NodeEntry,
+    d: &PluginDescriptor,
+    outputs: &[OutputPort],
+    errors: &mut Vec<GraphError>,
+) -> BTreeMap<String, String> {
+    for port in n.inputs.keys() {
+        if !d.inputs.iter().any(|p| &p.name == port) {
+            let m = format!("plugin {} has no input `{port}`", d.name);
+            errors.push(graph.error(&node_steps(i, &["inputs", port]), m));
+        }
+    }
+    let mut inputs = BTreeMap::new();
+    for p in &d.inputs {
+        let found = match n.inputs.get(&p.name) {
+            Some(target) => remapped(n, p, target, outputs),
+            None => Ok(typed_producers(n, p, outputs)),
+        };
+        let candidates = match found {
+            Ok(c) => c,
+            Err(m) => {
+                errors.push(graph.error(&node_steps(i, &["inputs", &p.name]), m));
+                continue;
+            }
+        };
+        let m = match candidates.as_slice() {
+            [one] => {
+                inputs.insert(p.name.clone(), one.service.clone());
+                continue;
+            }
+            [] => format!(
+                "input `{}` of node `{}` ({}) has no producer in the graph",
+                p.name, n.id, p.message
+            ),
+            several => format!(
+                "input `{}` of node `{}` ({}) has several producers ({}); choose one with inputs = {{ {} = \"node.port\" }}",
+                p.name,
+                n.id,
+                p.message,
+                several
+                    .iter()
+                    .map(|c| format!("{}.{}", c.node, c.port))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                p.name
+            ),
+        };
+        errors.push(graph.error(&node_steps(i, &["plugin"]), m));
+    }
+    inputs
+}
+
+/// The output `target` (`node_id.port`) that input `p` of node `n` is remapped to.
+fn remapped<'a>(
+    n: &NodeEntry,
+    p: &vtt_node::PortDecl,
+    target: &str,
+    outputs: &'a [OutputPort],
+) -> Result<Vec<&'a OutputPort>, String> {
+    let Some((tn, tp)) = target.split_once('.') else {
+        return Err(format!("remap {target:?} must be node_id.port"));
+    };
+    let found: Vec<_> = outputs
+        .iter()
+        .filter(|o| o.node == tn && o.port == tp)
+        .collect();
+    match found.first() {
+        None => Err(format!(
+            "input `{}` of node `{}` maps to {target:?}, which no node outputs",
+            p.name, n.id
+        )),
+        Some(o) if o.message != p.message || o.pattern != p.pattern => Err(format!(
+            "input `{}` of node `{}` takes {}, but {target} carries {}",
+            p.name, n.id, p.message, o.message
+        )),
+        Some(_) => Ok(found),
+    }
+}
+
+/// The other nodes' outputs of input `p`'s message type; of several, the one whose port has
+/// the input's name if exactly one has.
+fn typed_producers<'a>(
+    n: &NodeEntry,
+    p: &vtt_node::PortDecl,
+    outputs: &'a [OutputPort],
+) -> Vec<&'a OutputPort> {
+    let typed: Vec<_> = outputs
+        .iter()
+        .filter(|o| o.message == p.message && o.pattern == p.pattern && o.node != n.id)
+        .collect();
+    let named: Vec<_> = typed.iter().copied().filter(|o| o.port == p.name).collect();
+    if typed.len() > 1 && named.len() == 1 {
+        named
+    } else {
+        typed
     }
 }
