@@ -17,6 +17,9 @@ use std::time::{Duration, Instant};
 use crate::transport::{self, Svc, MAX_GRAPH_NODES};
 use crate::SdkError;
 
+/// Items a slice publisher's first data segment holds (a 65 536-vertex mesh is 1.5 MiB).
+const INITIAL_SLICE_LEN: usize = 1 << 16;
+
 /// Buffering of one topic. Writer and readers of a topic must use the same value; each
 /// message type's helpers fix it in one place.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -302,7 +305,11 @@ impl<
             .map_err(|e| open_err(service, e))?;
         let publisher = topic
             .publisher_builder()
-            .initial_max_slice_len(1)
+            // Room for a 65 536-item slice from the start: a first send that outgrows the
+            // segment reallocates it, and a reader still mapping the old one loses the chunk
+            // (iceoryx2's "Lost chunk"; seen as a viewer that never got the terrain).
+            // Larger slices still grow the segment, by powers of two.
+            .initial_max_slice_len(INITIAL_SLICE_LEN)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| SdkError::transport("create slice publisher", e))?;
