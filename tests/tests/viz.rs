@@ -153,17 +153,12 @@ impl Drop for Server {
     }
 }
 
-#[test]
-fn connect_mode_streams_live_into_a_headless_server() {
-    let Some(cli) = rerun_cli() else { return };
-    let dir = scratch("viz_connect");
-    let out = dir.join("out");
-    let live = dir.join("live.rrd");
-    let port = free_port();
-    let mut server = Server(
+/// A headless Rerun server on `port` that saves what it receives to `live`, once it listens.
+fn saving_server(cli: &str, port: u16, live: &Path) -> Server {
+    let server = Server(
         Command::new(cli)
             .args(["--port", &port.to_string(), "--save"])
-            .arg(&live)
+            .arg(live)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -177,6 +172,17 @@ fn connect_mode_streams_live_into_a_headless_server() {
         );
         std::thread::sleep(Duration::from_millis(100));
     }
+    server
+}
+
+#[test]
+fn connect_mode_streams_live_into_a_headless_server() {
+    let Some(cli) = rerun_cli() else { return };
+    let dir = scratch("viz_connect");
+    let out = dir.join("out");
+    let live = dir.join("live.rrd");
+    let port = free_port();
+    let mut server = saving_server(cli, port, &live);
     let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
     let o = launch(Path::new("graphs/holes.toml"), &out, &["--viewer", &url]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -533,23 +539,7 @@ fn tree_polygons_reach_a_viewer_while_the_planner_searches() {
     let dir = scratch("viz_live");
     let (out, live) = (dir.join("out"), dir.join("live.rrd"));
     let port = free_port();
-    let mut server = Server(
-        Command::new(cli)
-            .args(["--port", &port.to_string(), "--save"])
-            .arg(&live)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
-    let t = Instant::now();
-    while TcpStream::connect(("127.0.0.1", port)).is_err() {
-        assert!(
-            t.elapsed() < Duration::from_secs(20),
-            "rerun server did not listen"
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
+    let mut server = saving_server(cli, port, &live);
     let url = format!("connect=rerun+http://127.0.0.1:{port}/proxy");
     let mut launch = Server(
         launch_command(Path::new("graphs/trench.toml"), &out, &["--viewer", &url])
