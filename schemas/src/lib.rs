@@ -17,6 +17,7 @@
 //! [`SCHEMA_ATTRIBUTE`] = [`SCHEMA_VERSION`]; opening a service with another version fails at
 //! connect time instead of misreading bytes. Bump [`SCHEMA_VERSION`] on any layout change.
 
+pub mod config;
 mod events;
 mod plan;
 mod statics;

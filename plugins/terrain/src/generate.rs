@@ -20,11 +20,7 @@
 use crate::rng::Rand;
 use crate::{TerrainConfig, TerrainError, TerrainMesh};
 
-/// Names accepted by `[terrain] generator`.
-/// The suite generators of [`crate::suite`] are accepted too.
-pub const GENERATORS: [&str; 10] = [
-    "holes", "spikes", "hills", "flat", "ramp", "fbm", "stairs", "rubble", "wall_gap", "trench",
-];
+pub use vtt_schemas::config::GENERATORS;
 
 /// Spacing of the rough-ground noise lattice, metres.
 pub(crate) const ROUGH_CELL_M: f64 = 1.0;

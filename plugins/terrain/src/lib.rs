@@ -1,6 +1,6 @@
 //! Terrain for vtt: where it comes from, what of it a foot may use, and how it is queried.
 //!
-//! - [`config::TerrainConfig`] is the graph's `[terrain]` section.
+//! - [`TerrainConfig`] is the graph's `[terrain]` section (defined in the contract).
 //! - [`generate`] builds the paper's three environments (holes, spikes, hills) and `flat` and
 //!   `ramp` from a seed, [`suite`] ground like users bring (fBm landscapes, stairs, rubble, a
 //!   wall with a gap, a trench); [`load`] reads OBJ, STL, ESRI ASCII grids and 16-bit PNG heightmaps.
@@ -13,7 +13,6 @@
 //! World frame, metres, z up, everywhere.
 
 pub mod classify;
-pub mod config;
 pub mod error;
 pub mod generate;
 pub mod load;
@@ -23,7 +22,7 @@ pub mod query;
 mod rng;
 pub mod suite;
 
-pub use config::TerrainConfig;
 pub use error::TerrainError;
 pub use mesh::TerrainMesh;
 pub use query::TerrainQuery;
+pub use vtt_schemas::config::TerrainConfig;

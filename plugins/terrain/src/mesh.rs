@@ -8,10 +8,7 @@ use vtt_schemas::{
 
 use crate::TerrainError;
 
-/// Largest number of vertices accepted from any source.
-pub const MAX_VERTICES: usize = 4_000_000;
-/// Largest number of triangles accepted from any source.
-pub const MAX_TRIANGLES: usize = 8_000_000;
+pub use vtt_schemas::config::{MAX_TRIANGLES, MAX_VERTICES};
 /// Smallest triangle area accepted, m^2 (anything smaller is degenerate).
 pub const MIN_TRIANGLE_AREA: f64 = 1e-10;
 

@@ -10,8 +10,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
-use vtt_robot::{ConstraintsConfig, PlanConfig, RobotConfig};
-use vtt_terrain::TerrainConfig;
+use vtt_schemas::config::{ConstraintsConfig, PlanConfig, RobotConfig, TerrainConfig};
 
 /// The whole graph file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -2,12 +2,9 @@
 //!
 //! The `vtt` binary only parses arguments and calls into here (see `main.rs`).
 
-pub mod bench;
 pub mod check;
 pub mod cleanup;
-pub mod envs;
 pub mod graph;
 pub mod launch;
 pub mod registry;
-pub mod verify;
 pub mod viewer;

@@ -1,9 +1,10 @@
 //! `vtt`: the command-line front of the runtime. Everything it does lives in the `vtt` library.
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use vtt::check::check;
 use vtt::graph::Graph;
 use vtt::launch::{launch, LaunchOptions};
@@ -54,59 +55,10 @@ enum Cmd {
         #[arg(long, value_name = "MODE")]
         viewer: Option<String>,
     },
-    /// Run the benchmark: every (environment, seed, TC mode) case through the process graph.
-    Bench {
-        /// Environments: shipped graph names (the paper's holes, spikes, hills; the terrain
-        /// suite fbm-smooth, fbm-medium, fbm-rough, stairs, stairs-15, stairs-35, rubble,
-        /// wall-gap, trench) or file:PATH (a terrain file on the holes pipeline).
-        #[arg(long, default_value = "holes,spikes,hills", value_delimiter = ',')]
-        envs: Vec<String>,
-        /// Start-goal pairs: graph (the graph's own) or random (drawn per seed, every heading).
-        #[arg(long, default_value = "graph")]
-        pairs: String,
-        /// Smallest start-goal distance of random pairs, metres.
-        #[arg(long = "min-distance", default_value_t = 12.0)]
-        min_distance: f64,
-        /// Seeds 1..=N per environment and TC mode.
-        #[arg(long, default_value_t = 10)]
-        seeds: u64,
-        /// TC modes: on, off or both.
-        #[arg(long, default_value = "both")]
-        tc: String,
-        /// Planner plugin.
-        #[arg(long, default_value = "planner-prt")]
-        planner: String,
-        /// Write the cases as JSON here.
-        #[arg(long)]
-        json: Option<PathBuf>,
-        /// Write an OMPL benchmark log here (for Planner Arena); with several environments,
-        /// one file per environment, `<stem>-<env>.<ext>` beside it (OMPL reads one
-        /// experiment per file).
-        #[arg(long = "ompl-log")]
-        ompl_log: Option<PathBuf>,
-        /// Also run the scaling cases (goal distance, terrain resolution).
-        #[arg(long)]
-        scaling: bool,
-        /// Directory of the graphs.
-        #[arg(long, default_value = "graphs")]
-        graphs: PathBuf,
-        /// Where the cases' outputs go.
-        #[arg(long, default_value = "out/bench")]
-        out: PathBuf,
-    },
-    /// Re-check a written plan (plan.json, lengths.csv, terrain.obj in DIR) against every
-    /// constraint; exits non-zero if anything is violated.
-    Verify {
-        /// The output directory of a launch.
-        dir: PathBuf,
-        /// Judge by this graph's [robot], [constraints] and terrain (default: the paper's
-        /// Table I, the default robot and the written terrain.obj).
-        #[arg(long)]
-        graph: Option<PathBuf>,
-        /// Print the counts as JSON.
-        #[arg(long)]
-        json: bool,
-    },
+    /// Any other verb runs the executable `vtt-<verb>` beside vtt with the remaining
+    /// arguments (this workspace builds `vtt-bench` and `vtt-verify`; `vtt bench --help`).
+    #[command(external_subcommand)]
+    External(Vec<OsString>),
 }
 
 fn load_checked(
@@ -134,7 +86,12 @@ fn load_checked(
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let help = format!(
+        "Other commands (vtt-<verb> beside vtt): {}",
+        external_verbs().join(", ")
+    );
+    let matches = Cli::command().after_help(help).get_matches();
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
         Cmd::Plugins { json } => {
             let mut ok = true;
@@ -177,48 +134,7 @@ fn main() -> ExitCode {
             }
             Err(code) => code,
         },
-        Cmd::Bench {
-            envs,
-            pairs,
-            min_distance,
-            seeds,
-            tc,
-            planner,
-            json,
-            ompl_log,
-            scaling,
-            graphs,
-            out,
-        } => {
-            let tc = match tc.as_str() {
-                "both" => vec![true, false],
-                "on" => vec![true],
-                "off" => vec![false],
-                other => {
-                    eprintln!("vtt bench: --tc must be on, off or both, not {other:?}");
-                    return ExitCode::from(2);
-                }
-            };
-            let pairs = match pairs.as_str() {
-                "graph" => vtt::envs::Pairs::Graph,
-                "random" => vtt::envs::Pairs::Random { min_distance },
-                other => {
-                    eprintln!("vtt bench: --pairs must be graph or random, not {other:?}");
-                    return ExitCode::from(2);
-                }
-            };
-            let opts = vtt::bench::BenchOptions {
-                graphs,
-                envs: envs.clone(),
-                seeds,
-                tc: tc.clone(),
-                planner,
-                out_dir: out,
-                pairs,
-            };
-            bench(&opts, json, ompl_log, scaling)
-        }
-        Cmd::Verify { dir, graph, json } => verify(&dir, graph.as_deref(), json),
+        Cmd::External(args) => external(&args),
         Cmd::Launch {
             graph,
             out,
@@ -267,132 +183,47 @@ fn main() -> ExitCode {
     }
 }
 
-fn bench(
-    opts: &vtt::bench::BenchOptions,
-    json: Option<PathBuf>,
-    ompl_log: Option<PathBuf>,
-    scaling: bool,
-) -> ExitCode {
-    use indicatif::{ProgressBar, ProgressStyle};
-    let machine = vtt::bench::machine();
-    let total = opts.envs.len() as u64 * opts.seeds * opts.tc.len() as u64;
-    let bar = ProgressBar::new(total);
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]") {
-        bar.set_style(style);
-    }
-    let mut cases = Vec::new();
-    let mut interrupted = false;
-    'all: for env in &opts.envs {
-        for &tc in &opts.tc {
-            for seed in 1..=opts.seeds {
-                bar.set_message(format!("{env} tc={tc} seed {seed}"));
-                match vtt::bench::run_case(opts, env, seed, tc, &[]) {
-                    Ok(c) => {
-                        if let Some(e) = &c.error {
-                            bar.println(format!("{env} tc={tc} seed {seed}: {e}"));
-                        }
-                        cases.push(c);
-                    }
-                    Err(vtt::bench::Interrupted) => {
-                        interrupted = true;
-                        break 'all;
-                    }
-                }
-                bar.inc(1);
-            }
-        }
-    }
-    bar.finish_and_clear();
-    println!(
-        "vtt bench on {machine} ({} cases{})",
-        cases.len(),
-        if interrupted { ", interrupted" } else { "" }
-    );
-    println!("{}", vtt::bench::table(&cases, &opts.envs));
-    let mut unwritten = false;
-    if let Some(p) = &json {
-        let doc = serde_json::json!({ "machine": machine, "cases": cases });
-        if let Err(e) =
-            vtt::bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default())
-        {
-            eprintln!("vtt bench: {}: {e}", p.display());
-            unwritten = true;
-        }
-    }
-    if let Some(p) = &ompl_log {
-        for (file, text) in vtt::bench::ompl_logs(p, &cases, &opts.envs, &machine) {
-            match vtt::bench::write(&file, &text) {
-                Ok(()) => println!("OMPL benchmark log: {}", file.display()),
-                Err(e) => {
-                    eprintln!("vtt bench: {}: {e}", file.display());
-                    unwritten = true;
-                }
-            }
-        }
-    }
-    if scaling && !interrupted {
-        match vtt::bench::scaling(opts, &|m| eprintln!("scaling: {m}")) {
-            Ok(t) => println!("{t}"),
-            Err(vtt::bench::Interrupted) => interrupted = true,
-        }
-    }
-    let failed = cases.iter().any(|c| !c.success || c.violations > 0);
-    if interrupted || failed || unwritten {
-        ExitCode::FAILURE
-    } else {
-        ExitCode::SUCCESS
-    }
+/// `vtt`'s own directory, where its verbs and the built-in plugins are.
+fn own_dir() -> PathBuf {
+    std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf))
+        .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// `vtt verify`: exit 0 when clean, 1 with violations, 2 when the plan cannot be judged.
-fn verify(dir: &std::path::Path, graph: Option<&std::path::Path>, json: bool) -> ExitCode {
-    let judge = match graph {
-        None => Ok(vtt::verify::Judge::table_one()),
-        Some(g) => vtt::graph::Graph::load(g, &[])
-            .map_err(|e| e.to_string())
-            .and_then(|g| vtt::verify::Judge::from_graph(&g)),
+/// The verbs found as `vtt-<verb>` executables in [`own_dir`], sorted.
+fn external_verbs() -> Vec<String> {
+    let mut verbs: Vec<String> = std::fs::read_dir(own_dir())
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let verb = name.strip_prefix("vtt-")?.to_string();
+            (!verb.contains('.') && e.path().is_file()).then_some(verb)
+        })
+        .collect();
+    verbs.sort();
+    verbs
+}
+
+/// Replaces this process by `vtt-<verb>` from `vtt`'s own directory with the rest
+/// of `args`: same pid, signals and exit status, as git and cargo run their external verbs.
+fn external(args: &[OsString]) -> ExitCode {
+    use std::os::unix::process::CommandExt;
+    let Some((verb, rest)) = args.split_first() else {
+        return ExitCode::from(2);
     };
-    let r = match judge.and_then(|j| vtt::verify::verify(dir, &j)) {
-        Ok(r) => r,
-        Err(e) => {
-            eprintln!("vtt verify: {e}");
-            return ExitCode::from(2);
-        }
-    };
-    if json {
-        let v = serde_json::json!({
-            "frames": r.frames,
-            "violations": r.violations,
-            "total": r.total(),
-            "findings": r.findings,
-            "worst_member_force_difference_n": r.worst_force_difference,
-        });
-        println!("{v}");
-    } else {
-        println!("{}: {} frames checked", dir.display(), r.frames);
-        for line in &r.findings {
-            println!("  {line}");
-        }
-        for (kind, count) in &r.violations {
-            println!("  {kind}: {count}");
-        }
-        for (kind, frame, value) in &r.examples {
-            let at = if *frame == usize::MAX {
-                "plan".to_string()
-            } else {
-                format!("frame {frame}")
-            };
-            println!("  e.g. {kind} at {at} (margin {value:.3e})");
-        }
-        println!(
-            "worst member force difference {:.2e} N",
-            r.worst_force_difference
+    let exe = own_dir().join(format!("vtt-{}", verb.to_string_lossy()));
+    if !exe.is_file() {
+        eprintln!(
+            "vtt: unknown command {:?} (no {}); see vtt --help",
+            verb.to_string_lossy(),
+            exe.display()
         );
-        println!("{} violation(s)", r.total());
+        return ExitCode::from(2);
     }
-    if r.total() == 0 {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    }
+    let e = std::process::Command::new(&exe).args(rest).exec();
+    eprintln!("vtt: cannot run {}: {e}", exe.display());
+    ExitCode::FAILURE
 }

@@ -2,6 +2,17 @@
 
 use serde::{Deserialize, Serialize};
 
+/// Names accepted by `generator`: the paper's environments, two test surfaces and the suite
+/// of ground like users bring (see the terrain plugin's `generate` and `suite`).
+pub const GENERATORS: [&str; 10] = [
+    "holes", "spikes", "hills", "flat", "ramp", "fbm", "stairs", "rubble", "wall_gap", "trench",
+];
+
+/// Largest number of vertices a terrain may have, from any source.
+pub const MAX_VERTICES: usize = 4_000_000;
+/// Largest number of triangles a terrain may have, from any source.
+pub const MAX_TRIANGLES: usize = 8_000_000;
+
 /// Where the terrain comes from: a seeded generator or a file. Sizes in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -107,10 +118,10 @@ impl TerrainConfig {
         match (&self.generator, &self.file) {
             (Some(_), Some(_)) => return Err("give either `generator` or `file`, not both".into()),
             (None, None) => return Err("give `generator` or `file`".into()),
-            (Some(g), None) if !crate::generate::GENERATORS.contains(&g.as_str()) => {
+            (Some(g), None) if !GENERATORS.contains(&g.as_str()) => {
                 return Err(format!(
                     "`generator` must be one of {:?}, got {g:?}",
-                    crate::generate::GENERATORS
+                    GENERATORS
                 ))
             }
             _ => {}
@@ -130,10 +141,10 @@ impl TerrainConfig {
             return Err("`resolution` must be smaller than the terrain".into());
         }
         let cells = (self.size_x / self.resolution) * (self.size_y / self.resolution);
-        if cells > crate::mesh::MAX_TRIANGLES as f64 / 2.0 {
+        if cells > MAX_TRIANGLES as f64 / 2.0 {
             return Err(format!(
                 "{cells:.0} grid cells exceed the cap of {}; use a coarser `resolution`",
-                crate::mesh::MAX_TRIANGLES / 2
+                MAX_TRIANGLES / 2
             ));
         }
         for (name, v) in [

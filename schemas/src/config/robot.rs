@@ -57,7 +57,7 @@ impl RobotConfig {
         if !(0.0..=1.0).contains(&self.member_com_fraction) {
             return Err("`member_com_fraction` must be in [0, 1]".into());
         }
-        crate::Topology::from_config(self).map(|_| ())
+        super::Topology::from_config(self).map(|_| ())
     }
 }
 

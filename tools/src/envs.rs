@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 
-use crate::graph::Graph;
+use vtt::graph::Graph;
 
 /// Distance kept between a random start or goal and the terrain's edge, metres.
 pub const EDGE_MARGIN_M: f64 = 2.5;
@@ -107,7 +107,7 @@ mod tests {
     use super::*;
 
     fn graphs() -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../graphs")
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../graphs")
     }
 
     fn terrain_plugin(g: &Graph) -> &str {
@@ -133,8 +133,7 @@ mod tests {
 
     #[test]
     fn a_file_environment_runs_the_file_on_the_base_pipeline() {
-        let asc =
-            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/landscape.asc");
+        let asc = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../tests/fixtures/landscape.asc");
         let env = format!("{FILE_PREFIX}{}", asc.display());
         let g = load(&graphs(), &env, true, &[]).unwrap();
         assert_eq!(g.file.terrain.generator, None);

@@ -1,4 +1,4 @@
-//! The judge's own geometry and statics (`vtt::verify::{geometry, statics}`) against the
+//! The judge's own geometry and statics (`vtt_tools::verify::{geometry, statics}`) against the
 //! robot model's margins and the statics plugin's solver, frame by frame, on a real holes plan
 //! made in-process and on the same frames disturbed: where the two implementations disagree,
 //! one of them is wrong.
@@ -9,12 +9,12 @@ use std::path::Path;
 use glam::DVec3;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
-use vtt::verify::geometry::{margins, Model, Surface};
 use vtt_mpt::plan_file::PlanFile;
 use vtt_robot::constraints::geometric_margins;
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_statics::{Formulation, FrictionModel, StaticsSolver};
 use vtt_terrain::TerrainQuery;
+use vtt_tools::verify::geometry::{margins, Model, Surface};
 
 /// A holes plan (seed 1), made in this process, and its terrain. The graph check asks the
 /// built plugin executables (`cargo build --release --workspace --bins`) for their ports.
@@ -22,10 +22,10 @@ fn holes_plan() -> (PlanFile, vtt_terrain::TerrainMesh, ConstraintsConfig, Robot
     let exe = std::env::current_exe().unwrap();
     let release = exe.parent().and_then(Path::parent).unwrap();
     std::env::set_var(vtt::registry::PLUGIN_DIR_ENV, release);
-    let g = vtt::graph::Graph::load(Path::new("../../graphs/holes.toml"), &[]).unwrap();
+    let g = vtt::graph::Graph::load(Path::new("../graphs/holes.toml"), &[]).unwrap();
     let cg = vtt::check::check(g).map_err(|e| format!("{e:?}")).unwrap();
     let out = std::env::temp_dir().join(format!("vtt-judge-agrees-{}", std::process::id()));
-    let (_, plan) = vtt::bench::in_process(&cg, &out).unwrap();
+    let (_, plan) = vtt_tools::bench::in_process(&cg, &out).unwrap();
     std::fs::remove_dir_all(&out).unwrap();
     let f = &cg.graph.file;
     let mesh = vtt_terrain::plugin::build(&f.terrain, &f.plan, &cg.graph.dir()).unwrap();
@@ -127,7 +127,8 @@ fn the_judge_and_the_planners_agree_on_every_margin_and_force() {
             normals,
             mu: cons.mu,
         });
-        let mine = vtt::verify::statics::solve(&model, &surface, cons.mu, &mut cones, &p, &ground);
+        let mine =
+            vtt_tools::verify::statics::solve(&model, &surface, cons.mu, &mut cones, &p, &ground);
         match (mine, theirs.ok().and_then(|r| r.member_forces)) {
             (Ok((forces, _)), Some(other)) => {
                 for (a, b) in forces.iter().zip(&other) {

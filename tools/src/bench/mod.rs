@@ -18,9 +18,9 @@ use vtt_statics::{FrictionModel, StaticsSolver};
 use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
 
-use crate::check::{check, CheckedGraph};
 use crate::envs::{self, Pairs};
-use crate::launch::{launch, LaunchOptions};
+use vtt::check::{check, CheckedGraph};
+use vtt::launch::{launch, LaunchOptions};
 
 mod ompl;
 mod stats;
@@ -153,9 +153,7 @@ pub fn case_graph(
     set.push(format!("node.planner.plugin={}", opts.planner));
     let mut g = envs::load(&opts.graphs, env, tc, &set)?;
     // The bench times planning: a viewer node is left out.
-    g.file
-        .node
-        .retain(|n| n.plugin != crate::viewer::VIZ_PLUGIN);
+    g.file.node.retain(|n| n.plugin != vtt::viewer::VIZ_PLUGIN);
     check(g).map_err(|es| {
         es.iter()
             .map(|e| e.to_string())
@@ -181,10 +179,7 @@ fn case_overrides(
     Ok(set)
 }
 
-fn node_params<'a>(
-    cg: &'a CheckedGraph,
-    id: &str,
-) -> Result<&'a crate::check::CheckedNode, String> {
+fn node_params<'a>(cg: &'a CheckedGraph, id: &str) -> Result<&'a vtt::check::CheckedNode, String> {
     cg.nodes
         .iter()
         .find(|n| n.entry.id == id)

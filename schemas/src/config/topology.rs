@@ -1,6 +1,6 @@
 //! The truss as data: nodes, members, triangular faces.
 
-use crate::RobotConfig;
+use super::RobotConfig;
 
 /// Members of the default octahedron: every pair of its six nodes except the opposite pairs
 /// (0,3), (1,4), (2,5).
@@ -44,11 +44,11 @@ impl Topology {
     /// Validates a topology: indices in range, no self or duplicate members, at most the wire
     /// capacity, every node in at least one face.
     pub fn new(node_count: usize, members: Vec<[usize; 2]>) -> Result<Self, String> {
-        if node_count > vtt_wire::MAX_NODES || members.len() > vtt_wire::MAX_MEMBERS {
+        if node_count > crate::MAX_NODES || members.len() > crate::MAX_MEMBERS {
             return Err(format!(
                 "at most {} nodes and {} members travel on the wire",
-                vtt_wire::MAX_NODES,
-                vtt_wire::MAX_MEMBERS
+                crate::MAX_NODES,
+                crate::MAX_MEMBERS
             ));
         }
         let mut seen = std::collections::BTreeSet::new();
@@ -106,12 +106,6 @@ impl Topology {
             })
             .collect()
     }
-}
-
-/// Wire capacities (mirrors `vtt_schemas`, which this crate does not link).
-mod vtt_wire {
-    pub const MAX_NODES: usize = 6;
-    pub const MAX_MEMBERS: usize = 12;
 }
 
 #[cfg(test)]

@@ -5,7 +5,7 @@
 use vtt_robot::{ConstraintsConfig, RobotConfig};
 use vtt_terrain::TerrainMesh;
 
-use crate::graph::Graph;
+use vtt::graph::Graph;
 
 /// The limits, robot and (when known) terrain a plan is checked against.
 #[derive(Debug, Clone)]
@@ -164,7 +164,7 @@ mod tests {
 
     #[test]
     fn a_written_terrain_reads_back_as_the_same_mesh_and_another_does_not() {
-        let g = crate::graph::Graph::load(Path::new("../../graphs/holes.toml"), &[]).unwrap();
+        let g = vtt::graph::Graph::load(Path::new("../graphs/holes.toml"), &[]).unwrap();
         let judge = Judge::from_graph(&g).unwrap();
         let built = judge.terrain.unwrap();
         let path = std::env::temp_dir().join(format!("vtt-judge-{}.obj", std::process::id()));
@@ -172,8 +172,8 @@ mod tests {
         let read = vtt_terrain::load::load(&path, 1.0, 1.0).unwrap();
         std::fs::remove_file(&path).unwrap();
         assert!(same_mesh(&built, &read));
-        let g = crate::graph::Graph::load(
-            Path::new("../../graphs/holes.toml"),
+        let g = vtt::graph::Graph::load(
+            Path::new("../graphs/holes.toml"),
             &["terrain.seed=2".into()],
         )
         .unwrap();
