@@ -11,17 +11,17 @@
 
 use glam::DVec3;
 use nalgebra::DVector;
+use vtt_ground::TerrainQuery;
 use vtt_robot::constraints::{
     force_margins, geometric_margins, numeric_gradient, ForceState, Margin, StaticsOracle,
 };
 use vtt_robot::kinematics::{from_x, to_x};
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_schemas::Phase;
-use vtt_terrain::TerrainQuery;
 
 use crate::primitive::{Frame, Primitive};
 use crate::transform::{remap, transform};
-use vtt_planner::Polygon;
+use vtt_robot::polygon::Polygon;
 
 /// Revision parameters.
 #[derive(Debug, Clone, PartialEq)]
@@ -348,7 +348,7 @@ impl Checker<'_> {
 }
 
 fn describe(v: &[Margin]) -> String {
-    vtt_planner::validity::describe(v)
+    vtt_robot::constraints::describe(v)
 }
 
 fn amount(v: &[Margin]) -> f64 {

@@ -14,7 +14,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use vtt_node::files::write_atomic;
-use vtt_planner::Polygon;
+use vtt_robot::polygon::Polygon;
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 
 use crate::mpt::MptResult;

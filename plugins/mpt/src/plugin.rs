@@ -5,15 +5,17 @@
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
+use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_node::mesh::MeshInputs;
+use vtt_node::statics::{self, StaticsClient};
 use vtt_node::{
     param_from, Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
     SdkError,
 };
-use vtt_planner::Polygon;
+use vtt_robot::polygon::Polygon;
+use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, Pose, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
-use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
-use vtt_terrain::TerrainQuery;
 
 use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
 use crate::plan_file::PlanFile;
@@ -33,8 +35,8 @@ pub fn descriptor() -> PluginDescriptor {
         lifetime: Lifetime::Task,
         inputs: [PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the sequence S, start first")]
             .into_iter()
-            .chain(vtt_terrain::plugin::mesh_ports())
-            .chain([client_port()])
+            .chain(vtt_node::mesh::ports())
+            .chain([statics::port()])
             .collect(),
         outputs: vec![PortDecl::topic(TRAJECTORY_PORT, wire_type_name::<TrajectoryFrame>(), "trajectory frames, step by step")],
         params: vec![
@@ -52,7 +54,7 @@ pub fn descriptor() -> PluginDescriptor {
 }
 
 /// Primitive parameters from an `mpt-primitive` parameter map.
-pub fn primitive_params(p: &vtt_planner::plugin::Params) -> Result<PrimitiveParams, SdkError> {
+pub fn primitive_params(p: &vtt_node::Params) -> Result<PrimitiveParams, SdkError> {
     Ok(PrimitiveParams {
         dt: param_from(p, "dt")?,
         com_speed: param_from(p, "com_speed")?,
@@ -64,7 +66,7 @@ pub fn primitive_params(p: &vtt_planner::plugin::Params) -> Result<PrimitivePara
 }
 
 /// Revision parameters from an `mpt-primitive` parameter map.
-pub fn mpt_params(p: &vtt_planner::plugin::Params) -> Result<MptParams, SdkError> {
+pub fn mpt_params(p: &vtt_node::Params) -> Result<MptParams, SdkError> {
     Ok(MptParams {
         max_revisions: param_from(p, "max_revisions")?,
         max_revision_iterations: param_from(p, "max_revision_iterations")?,
@@ -163,23 +165,28 @@ pub fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
 /// terrain and the sequence are being made.
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let cons: ConstraintsConfig = ctx.section("constraints")?;
-    let mesh_in = vtt_terrain::plugin::MeshInputs::open(ctx)?;
+    let mesh_in = MeshInputs::open(ctx)?;
     let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
     let traj_out: Output<TrajectoryFrame> = ctx.output(TRAJECTORY_PORT, Qos::STREAM)?;
     let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
-    let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
+    let mut client = StaticsClient::open(ctx, timeout)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let pp = primitive_params(&ctx.spec().params)?;
     let params = mpt_params(&ctx.spec().params)?;
     let prim = Primitive::generate(&robot, &cons, &pp)?;
-    let terrain = TerrainQuery::new(mesh_in.receive(ctx, Duration::from_secs(30))?)?;
+    let terrain = TerrainQuery::new(TerrainMesh::receive(
+        &mesh_in,
+        ctx,
+        Duration::from_secs(30),
+    )?)?;
     let (seq, tree_size, prt_s) = receive_sequence(ctx, &seq_in, robot.n())?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics {
-        client: &mut client,
-        ctx: ctx_ref,
-    };
+    let mut oracle = RemoteStatics::new(cons.mu, |req| {
+        client
+            .ask(ctx_ref, req)
+            .map_err(|e| format!("statics: {e}"))
+    });
     let mut checker = Checker {
         robot: &robot,
         cons: &cons,

@@ -183,8 +183,7 @@ impl Primitive {
     ) -> Result<Self, PrimitiveError> {
         let mut x = robot.nominal_octahedron().map_err(PrimitiveError)?;
         let landing = x[1] + x[2] - x[0];
-        let final_pose =
-            vtt_planner::polygon::find_pose(robot, &[x[1], landing, x[2]], &END_GROUND);
+        let final_pose = vtt_robot::polygon::find_pose(robot, &[x[1], landing, x[2]], &END_GROUND);
         let (p0, p1, p2) = (x[0].truncate(), x[1].truncate(), x[2].truncate());
         let next_centre = (p1 + p2 + landing.truncate()) / 3.0;
         let dir = (next_centre - robot.com(&x).truncate()).normalize();

@@ -16,7 +16,7 @@
 use glam::{DQuat, DVec3};
 
 use crate::primitive::{Frame, Primitive, FRONT};
-use vtt_planner::Polygon;
+use vtt_robot::polygon::Polygon;
 
 /// Below this net displacement (metres) a node counts as not moving.
 const STILL: f64 = 1e-9;

@@ -5,13 +5,15 @@
 use std::time::Duration;
 
 use glam::DVec2;
+use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_node::mesh::MeshInputs;
+use vtt_node::statics::{self, StaticsClient};
 use vtt_node::{
     param_from, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
 };
+use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
-use vtt_statics::plugin::{client_port, RemoteStatics, StaticsClient};
-use vtt_terrain::TerrainQuery;
 
 use crate::astar::AstarParams;
 use crate::expand::{Adapt, Expander};
@@ -130,9 +132,9 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
         kind: "planner".into(),
         summary: summary.into(),
         lifetime: Lifetime::Task,
-        inputs: vtt_terrain::plugin::mesh_ports()
+        inputs: vtt_node::mesh::ports()
             .into_iter()
-            .chain([client_port()])
+            .chain([statics::port()])
             .collect(),
         outputs: vec![
             PortDecl::topic(
@@ -150,8 +152,7 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
     }
 }
 
-/// A node's parameter map (declared defaults filled in by the launcher).
-pub type Params = std::collections::BTreeMap<String, serde_json::Value>;
+pub use vtt_node::Params;
 
 /// PRT parameters from a `planner-prt` parameter map.
 pub fn prt_params(p: &Params) -> Result<PrtParams, vtt_node::SdkError> {
@@ -216,20 +217,25 @@ pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> Sup
 /// terrain is being built.
 pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error::Error>> {
     let cons: ConstraintsConfig = ctx.section("constraints")?;
-    let mesh_in = vtt_terrain::plugin::MeshInputs::open(ctx)?;
+    let mesh_in = MeshInputs::open(ctx)?;
     let tree_out: Output<SupportPolygon> = ctx.output(TREE_PORT, Qos::STREAM)?;
     let seq_out: Output<SupportPolygon> = ctx.output(SEQUENCE_PORT, Qos::STREAM)?;
     let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
-    let mut client = StaticsClient::open(ctx, cons.mu, timeout)?;
+    let mut client = StaticsClient::open(ctx, timeout)?;
     let robot_cfg: RobotConfig = ctx.section("robot")?;
     let robot = Robot::new(&robot_cfg)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
-    let terrain = TerrainQuery::new(mesh_in.receive(ctx, Duration::from_secs(30))?)?;
+    let terrain = TerrainQuery::new(TerrainMesh::receive(
+        &mesh_in,
+        ctx,
+        Duration::from_secs(30),
+    )?)?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics {
-        client: &mut client,
-        ctx: ctx_ref,
-    };
+    let mut oracle = RemoteStatics::new(cons.mu, |req| {
+        client
+            .ask(ctx_ref, req)
+            .map_err(|e| format!("statics: {e}"))
+    });
     let validity = Validity {
         robot: &robot,
         cons: &cons,

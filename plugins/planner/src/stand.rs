@@ -11,8 +11,8 @@ use vtt_schemas::TriangleClass;
 
 use crate::expand::Expander;
 use crate::polygon::feet_around;
-use crate::validity::describe;
 use crate::{PlanError, Polygon};
+use vtt_robot::constraints::describe;
 
 /// Polygon sizes tried, as fractions of the nominal face, in order.
 pub const SCALES: [f64; 5] = [1.0, 0.85, 1.15, 0.7, 1.3];

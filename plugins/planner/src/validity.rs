@@ -2,9 +2,9 @@
 //! statics included?
 
 use glam::DVec3;
+use vtt_ground::TerrainQuery;
 use vtt_robot::constraints::{force_margins, geometric_margins, Margin, StaticsOracle};
 use vtt_robot::{ConstraintsConfig, Robot};
-use vtt_terrain::TerrainQuery;
 
 use crate::PlanError;
 
@@ -71,19 +71,4 @@ impl Validity<'_> {
         }
         Ok((forces, true))
     }
-}
-
-/// "kind #index by value" for each violation, worst first.
-pub fn describe(violations: &[Margin]) -> String {
-    let mut v: Vec<&Margin> = violations.iter().collect();
-    v.sort_by(|a, b| {
-        a.value
-            .partial_cmp(&b.value)
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
-    v.iter()
-        .take(5)
-        .map(|m| format!("{} #{} by {:.3}", m.kind.name(), m.index, -m.value))
-        .collect::<Vec<_>>()
-        .join(", ")
 }

@@ -602,6 +602,21 @@ pub fn numeric_gradient(
     g
 }
 
+/// "kind #index by value" for each violation, worst first.
+pub fn describe(violations: &[Margin]) -> String {
+    let mut v: Vec<&Margin> = violations.iter().collect();
+    v.sort_by(|a, b| {
+        a.value
+            .partial_cmp(&b.value)
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    v.iter()
+        .take(5)
+        .map(|m| format!("{} #{} by {:.3}", m.kind.name(), m.index, -m.value))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -7,11 +7,16 @@
 //!   centre-of-mass Jacobian M (eq. 2) and the inverse-kinematics Jacobian R (eq. 3).
 //! - [`constraints`]: every constraint of Table I as a signed margin (>= 0 when satisfied) with
 //!   its gradient in x.
+//! - [`polygon`]: the support polygon (three feet and the nodes on them) and FindPose, its
+//!   nominal pose.
+//! - [`wire`]: poses and force answers on the wire, and the statics service as an oracle.
 //!
 //! Frames and units: world frame, z up, metres, kilograms, newtons, radians.
 
 pub mod constraints;
 pub mod kinematics;
+pub mod polygon;
+pub mod wire;
 
 pub use kinematics::Robot;
 pub use vtt_schemas::config::Topology;

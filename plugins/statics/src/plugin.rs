@@ -1,26 +1,11 @@
-//! The statics server process (`statics-socp`, `statics-pyramid`) and the client that PRT and
-//! MPT use to ask it.
+//! The statics server process (`statics-socp`, `statics-pyramid`); its clients use the SDK's
+//! `vtt_node::statics`.
 
-use std::time::Duration;
-
-use glam::DVec3;
-use vtt_node::{Client, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, SdkError};
+use vtt_node::{statics, Lifetime, NodeContext, ParamDecl, PluginDescriptor};
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
-use vtt_schemas::{wire_type_name, StaticsRequest, StaticsResponse};
+use vtt_schemas::{StaticsRequest, StaticsResponse};
 
 use crate::{wire, Formulation, FrictionModel, StaticsSolver};
-
-/// The request-response port of every statics plugin (an output of the server, an input of
-/// its clients).
-pub const PORT: &str = "statics";
-
-fn port_doc() -> PortDecl {
-    PortDecl::service(
-        PORT,
-        wire_type_name::<StaticsRequest>(),
-        "statics requests (vtt::StaticsRequest) answered with vtt::StaticsResponse",
-    )
-}
 
 /// Descriptor of `statics-socp` (pyramid = false) or `statics-pyramid`.
 pub fn descriptor(pyramid: bool) -> PluginDescriptor {
@@ -46,7 +31,7 @@ pub fn descriptor(pyramid: bool) -> PluginDescriptor {
         summary: summary.into(),
         lifetime: Lifetime::Service,
         inputs: vec![],
-        outputs: vec![port_doc()],
+        outputs: vec![statics::port()],
         params,
     }
 }
@@ -72,11 +57,6 @@ pub fn formulation(
     )
 }
 
-/// The declaration of the statics port on the client side (for planner descriptors).
-pub fn client_port() -> PortDecl {
-    port_doc()
-}
-
 /// The server process body.
 pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::error::Error>> {
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
@@ -90,7 +70,7 @@ pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::erro
     };
     let solver =
         StaticsSolver::new(robot, limits, model).with_formulation(formulation(&ctx.spec().params)?);
-    let server = ctx.server::<StaticsRequest, StaticsResponse>(PORT)?;
+    let server = ctx.server::<StaticsRequest, StaticsResponse>(statics::PORT)?;
     ctx.ready();
     let mut served = 0u64;
     server.serve(ctx, |req| {
@@ -99,89 +79,4 @@ pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::erro
     })?;
     ctx.info(&format!("statics: served {served} requests"));
     Ok(())
-}
-
-/// A statics client: numbered requests, answers checked against their request.
-pub struct StaticsClient {
-    client: Client<StaticsRequest, StaticsResponse>,
-    next_id: u64,
-    mu: f64,
-    timeout: Duration,
-}
-
-impl StaticsClient {
-    /// Opens the client on the node's `statics` input.
-    pub fn open(ctx: &NodeContext, mu: f64, timeout: Duration) -> Result<Self, SdkError> {
-        Ok(Self {
-            client: ctx.client(PORT)?,
-            next_id: 1,
-            mu,
-            timeout,
-        })
-    }
-
-    /// Asks whether `pose` stands on `ground` (with terrain `normals` under them).
-    pub fn check(
-        &mut self,
-        ctx: &NodeContext,
-        pose: &[DVec3],
-        ground: &[usize],
-        normals: &[DVec3],
-    ) -> Result<StaticsResponse, SdkError> {
-        let mu = self.mu;
-        self.check_with_mu(ctx, pose, ground, normals, mu)
-    }
-
-    /// As [`Self::check`] with friction coefficient `mu`.
-    pub fn check_with_mu(
-        &mut self,
-        ctx: &NodeContext,
-        pose: &[DVec3],
-        ground: &[usize],
-        normals: &[DVec3],
-        mu: f64,
-    ) -> Result<StaticsResponse, SdkError> {
-        let id = self.next_id;
-        self.next_id += 1;
-        let req = wire::request(id, pose, ground, normals, mu);
-        let resp = self.client.call(ctx, &req, self.timeout)?;
-        if resp.request_id != id {
-            return Err(SdkError::BadMessage {
-                port: PORT.into(),
-                reason: format!(
-                    "response for request {} arrived for request {id}",
-                    resp.request_id
-                ),
-            });
-        }
-        Ok(resp)
-    }
-}
-
-/// A [`StaticsClient`] bound to its node, usable wherever the in-process solver is.
-pub struct RemoteStatics<'a> {
-    /// The client.
-    pub client: &'a mut StaticsClient,
-    /// The node it runs in (for stop requests while waiting).
-    pub ctx: &'a NodeContext,
-}
-
-impl vtt_robot::constraints::StaticsOracle for RemoteStatics<'_> {
-    fn mu(&self) -> f64 {
-        self.client.mu
-    }
-
-    fn forces_with_mu(
-        &mut self,
-        pose: &[DVec3],
-        ground: &[usize],
-        normals: &[DVec3],
-        mu: f64,
-    ) -> Result<vtt_robot::constraints::ForceState, String> {
-        let r = self
-            .client
-            .check_with_mu(self.ctx, pose, ground, normals, mu)
-            .map_err(|e| format!("statics: {e}"))?;
-        wire::force_state(&r)
-    }
 }

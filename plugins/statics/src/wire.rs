@@ -3,38 +3,12 @@
 
 use glam::DVec3;
 use vtt_schemas::{
-    Pose, StaticsReason, StaticsRequest, StaticsResponse, StaticsStatus, MAX_MEMBERS, MAX_NODES,
+    StaticsReason, StaticsRequest, StaticsResponse, StaticsStatus, MAX_MEMBERS, MAX_NODES,
     SCHEMA_VERSION,
 };
 
 use crate::solve::Infeasibility;
 use crate::{StaticsProblem, StaticsResult, StaticsSolver};
-
-/// Builds a request for `pose` standing on `ground` with the terrain normals under them.
-pub fn request(
-    id: u64,
-    pose: &[DVec3],
-    ground: &[usize],
-    normals: &[DVec3],
-    mu: f64,
-) -> StaticsRequest {
-    let mut r = StaticsRequest {
-        schema_version: SCHEMA_VERSION,
-        request_id: id,
-        mu,
-        ..Default::default()
-    };
-    for (i, p) in pose.iter().take(MAX_NODES).enumerate() {
-        r.pose.nodes[i] = p.to_array();
-    }
-    for (g, n) in ground.iter().zip(normals) {
-        if *g < MAX_NODES {
-            r.ground_mask |= 1 << g;
-            r.normals[*g] = n.to_array();
-        }
-    }
-    r
-}
 
 /// Decodes a request for a robot of `n` nodes; `Err` says what is malformed.
 pub fn problem(req: &StaticsRequest, n: usize) -> Result<StaticsProblem, String> {
@@ -133,35 +107,11 @@ fn fill(resp: &mut StaticsResponse, p: &StaticsProblem, r: &StaticsResult) {
     resp.set_text(&text);
 }
 
-/// What the force constraints need of a response; an invalid-request answer is an error.
-pub fn force_state(r: &StaticsResponse) -> Result<vtt_robot::constraints::ForceState, String> {
-    let status =
-        StaticsStatus::from_u32(r.status).ok_or_else(|| format!("unknown status {}", r.status))?;
-    if status == StaticsStatus::InvalidRequest {
-        return Err(format!("request refused: {}", r.text()));
-    }
-    let solved = !matches!(
-        StaticsReason::from_u32(r.reason),
-        Some(StaticsReason::Friction) | Some(StaticsReason::Solver)
-    );
-    Ok(vtt_robot::constraints::ForceState {
-        member_forces: solved.then(|| r.member_forces.to_vec()),
-        max_friction_ratio: r.max_friction_ratio,
-    })
-}
-
-/// Node positions of a wire pose.
-pub fn pose_nodes(p: &Pose, n: usize) -> Vec<DVec3> {
-    p.nodes[..n.min(MAX_NODES)]
-        .iter()
-        .map(|&q| DVec3::from_array(q))
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::FrictionModel;
+    use vtt_robot::wire::request;
     use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 
     fn solver() -> StaticsSolver {

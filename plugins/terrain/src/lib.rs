@@ -6,23 +6,18 @@
 //!   wall with a gap, a trench); [`load`] reads OBJ, STL, ESRI ASCII grids and 16-bit PNG heightmaps.
 //! - [`classify`] marks each triangle usable, excluded-steep or kept-near-base (paper
 //!   Sec. III-B, Fig. 4).
-//! - [`mesh::TerrainMesh`] holds the result; [`query::TerrainQuery`] answers height, normal and
-//!   class questions with a parry3d BVH.
+//! - [`TerrainMesh`] holds the result and [`TerrainQuery`] answers questions about it; both
+//!   are the shared library `vtt_ground`, re-exported here.
 //! - [`plugin`] is the process body shared by `terrain-slope` and `terrain-none`.
 //!
 //! World frame, metres, z up, everywhere.
 
 pub mod classify;
-pub mod error;
 pub mod generate;
 pub mod load;
-pub mod mesh;
 pub mod plugin;
-pub mod query;
 mod rng;
 pub mod suite;
 
-pub use error::TerrainError;
-pub use mesh::TerrainMesh;
-pub use query::TerrainQuery;
+pub use vtt_ground::{error, mesh, query, TerrainError, TerrainMesh, TerrainQuery};
 pub use vtt_schemas::config::TerrainConfig;

@@ -2,38 +2,14 @@
 //! once for all later nodes, write `terrain.obj` into the out dir, then serve until stopped.
 
 use std::path::Path;
-use std::time::Duration;
 
-use vtt_node::{
-    Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, Qos, SdkError, SliceInput,
-};
+use vtt_node::mesh::{self, TRIANGLES_PORT, VERTICES_PORT};
+use vtt_node::{Lifetime, NodeContext, ParamDecl, PluginDescriptor, Qos, SdkError};
 use vtt_robot::{ConstraintsConfig, PlanConfig, RobotConfig};
-use vtt_schemas::{wire_type_name, TerrainMeshHeader, TerrainTriangle, TerrainVertex};
+use vtt_schemas::{TerrainMeshHeader, TerrainTriangle, TerrainVertex};
 
 use crate::classify::{characterize, SlopeRule};
 use crate::{generate, load, TerrainConfig, TerrainError, TerrainMesh};
-
-/// Output port carrying the vertex slice.
-pub const VERTICES_PORT: &str = "vertices";
-/// Output port carrying the triangle slice.
-pub const TRIANGLES_PORT: &str = "triangles";
-
-/// The two terrain ports: outputs of the terrain plugins, and the inputs every consumer
-/// declares (the ones [`receive`] reads).
-pub fn mesh_ports() -> Vec<PortDecl> {
-    vec![
-        PortDecl::topic(
-            VERTICES_PORT,
-            wire_type_name::<TerrainVertex>(),
-            "terrain vertices (slice, header vtt::TerrainMeshHeader), history 1",
-        ),
-        PortDecl::topic(
-            TRIANGLES_PORT,
-            wire_type_name::<TerrainTriangle>(),
-            "terrain triangles with class (slice, header vtt::TerrainMeshHeader), history 1",
-        ),
-    ]
-}
 
 /// Descriptor of `terrain-slope` (characterize = true) or `terrain-none`.
 pub fn descriptor(characterize: bool) -> PluginDescriptor {
@@ -71,7 +47,7 @@ pub fn descriptor(characterize: bool) -> PluginDescriptor {
         summary: summary.into(),
         lifetime: Lifetime::Service,
         inputs: vec![],
-        outputs: mesh_ports(),
+        outputs: mesh::ports(),
         params,
     }
 }
@@ -132,52 +108,4 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     // History holds the mesh for late joiners only while the publishers live.
     ctx.serve_history(&[&v_out, &t_out])?;
     Ok(())
-}
-
-/// The consumer side of the terrain mesh: its `vertices` and `triangles` inputs. Open it
-/// before other start-up work, so that the terrain node's first send finds its readers
-/// connected.
-pub struct MeshInputs {
-    vertices: SliceInput<TerrainVertex, TerrainMeshHeader>,
-    triangles: SliceInput<TerrainTriangle, TerrainMeshHeader>,
-}
-
-impl MeshInputs {
-    /// Opens both inputs of `ctx`.
-    pub fn open(ctx: &NodeContext) -> Result<Self, SdkError> {
-        Ok(Self {
-            vertices: ctx.slice_input(VERTICES_PORT, Qos::LATEST)?,
-            triangles: ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?,
-        })
-    }
-
-    /// Waits up to `timeout` for both halves of one mesh.
-    pub fn receive(&self, ctx: &NodeContext, timeout: Duration) -> Result<TerrainMesh, SdkError> {
-        let deadline = std::time::Instant::now() + timeout;
-        let (mut verts, mut tris) = (None, None);
-        loop {
-            while let Some(v) = self.vertices.try_recv()? {
-                verts = Some(v);
-            }
-            while let Some(t) = self.triangles.try_recv()? {
-                tris = Some(t);
-            }
-            if let (Some((hv, v)), Some((ht, t))) = (&verts, &tris) {
-                if hv.mesh_id == ht.mesh_id {
-                    return TerrainMesh::from_wire(hv, v, t).map_err(|e| SdkError::BadMessage {
-                        port: "terrain".into(),
-                        reason: e.to_string(),
-                    });
-                }
-            }
-            let left = deadline.saturating_duration_since(std::time::Instant::now());
-            if left.is_zero() {
-                return Err(SdkError::Timeout {
-                    port: "vertices/triangles".into(),
-                    seconds: timeout.as_secs_f64(),
-                });
-            }
-            ctx.wait(&[&self.vertices, &self.triangles], Some(left))?;
-        }
-    }
 }

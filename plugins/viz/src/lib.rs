@@ -32,5 +32,9 @@ pub mod scene;
 pub mod sink;
 pub mod web;
 
+/// The Rerun SDK this crate links, for code that drives a [`scene::Scene`] itself (the
+/// in-memory recording tests): Rerun stays a dependency of this crate alone.
+pub use rerun;
+
 /// The Rerun version this crate links; viewers must match it.
 pub const RERUN_VERSION: &str = "0.36.3";

@@ -3,13 +3,13 @@
 use std::net::{TcpStream, ToSocketAddrs};
 use std::time::Duration;
 
+use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_node::mesh::MeshInputs;
 use vtt_node::{
     Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, Qos, SdkError,
 };
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
-use vtt_terrain::plugin::MeshInputs;
-use vtt_terrain::TerrainQuery;
 
 use crate::scene::Scene;
 use crate::sink::{Mode, Server};
@@ -28,7 +28,7 @@ pub fn descriptor() -> PluginDescriptor {
             crate::RERUN_VERSION
         ),
         lifetime: Lifetime::Task,
-        inputs: vtt_terrain::plugin::mesh_ports()
+        inputs: vtt_node::mesh::ports()
             .into_iter()
             .chain([
                 PortDecl::topic("tree", wire_type_name::<SupportPolygon>(), "polygons as the planner adds them"),
@@ -240,7 +240,7 @@ fn listen(
     seq_in: &Input<SupportPolygon>,
     traj_in: &Input<TrajectoryFrame>,
 ) -> Result<Counts, Box<dyn std::error::Error>> {
-    let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
+    let mesh = TerrainMesh::receive(mesh_in, ctx, Duration::from_secs(30))?;
     scene.terrain(&mesh)?;
     let terrain = TerrainQuery::new(mesh)?;
     let on_ground = |xy: [f64; 2]| {

@@ -4,10 +4,10 @@
 
 use glam::{DVec3, Vec3};
 use rerun::{Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars};
+use vtt_ground::TerrainMesh;
 use vtt_robot::constraints::{convex_hull, stability_distance};
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_schemas::{SupportPolygon, TrajectoryFrame, TriangleClass};
-use vtt_terrain::TerrainMesh;
 
 /// Timeline of the search: the polygon id, i.e. the order of addition to the tree.
 pub const PRT_TIMELINE: &str = "prt_iteration";

@@ -21,10 +21,7 @@ use crate::{
 
 /// Parameter `name` of a node's parameter map, deserialised (used by plugins and by tools
 /// that run a plugin's algorithm in-process with the same parameters).
-pub fn param_from<T: DeserializeOwned>(
-    params: &std::collections::BTreeMap<String, serde_json::Value>,
-    name: &str,
-) -> Result<T, SdkError> {
+pub fn param_from<T: DeserializeOwned>(params: &crate::Params, name: &str) -> Result<T, SdkError> {
     let v = params.get(name).ok_or_else(|| SdkError::Param {
         name: name.into(),
         reason: "missing".into(),

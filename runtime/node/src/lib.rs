@@ -11,9 +11,11 @@ mod context;
 mod descriptor;
 mod error;
 pub mod files;
+pub mod mesh;
 mod ports;
 mod rpc;
 mod spec;
+pub mod statics;
 pub mod transport;
 
 pub use context::{param_from, NodeContext, Wake};
@@ -21,7 +23,7 @@ pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl}
 pub use error::SdkError;
 pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, Wakeable};
 pub use rpc::{Client, Server};
-pub use spec::{NodeSpec, NODE_SPEC_ENV};
+pub use spec::{NodeSpec, Params, NODE_SPEC_ENV};
 pub use vtt_schemas as schemas;
 
 use std::process::ExitCode;

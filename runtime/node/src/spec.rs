@@ -5,6 +5,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
+/// A node's parameters: name -> JSON value (declaration defaults filled in).
+pub type Params = BTreeMap<String, serde_json::Value>;
+
 /// Environment variable holding the path of the node's spec file.
 pub const NODE_SPEC_ENV: &str = "VTT_NODE_SPEC";
 
@@ -22,7 +25,7 @@ pub struct NodeSpec {
     /// Output directory of the launch; a node writes its products here.
     pub out_dir: String,
     /// The node's parameters, declaration defaults filled in.
-    pub params: BTreeMap<String, serde_json::Value>,
+    pub params: Params,
     /// The graph's shared sections (`robot`, `constraints`, `terrain`, `plan`) as JSON.
     pub graph: BTreeMap<String, serde_json::Value>,
     /// Input port name -> service name.

@@ -5,10 +5,11 @@
 use std::time::{Duration, Instant};
 
 use glam::{DQuat, DVec3};
+use vtt_node::statics::{self, StaticsClient};
 use vtt_node::{Lifetime, ParamDecl, PluginDescriptor};
+use vtt_robot::wire::request;
 use vtt_robot::{Robot, RobotConfig};
 use vtt_schemas::StaticsResponse;
-use vtt_statics::plugin::{client_port, StaticsClient};
 
 fn descriptor() -> PluginDescriptor {
     PluginDescriptor {
@@ -16,7 +17,7 @@ fn descriptor() -> PluginDescriptor {
         kind: "test".into(),
         summary: "test plugin: asks the statics server known questions".into(),
         lifetime: Lifetime::Task,
-        inputs: vec![client_port()],
+        inputs: vec![statics::port()],
         outputs: vec![],
         params: vec![ParamDecl::int(
             "burst",
@@ -43,17 +44,17 @@ fn summary(r: &StaticsResponse) -> serde_json::Value {
 fn main() -> std::process::ExitCode {
     vtt_node::run(descriptor(), |ctx| {
         let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
-        let mut client = StaticsClient::open(ctx, 0.5, Duration::from_secs(5))?;
+        let mut client = StaticsClient::open(ctx, Duration::from_secs(5))?;
         let flat = robot.nominal_octahedron()?;
         let tilt = DQuat::from_rotation_x(30f64.to_radians());
         let steep: Vec<DVec3> = flat.iter().map(|p| tilt * *p).collect();
         let mut nan = flat.clone();
         nan[5].z = f64::NAN;
         let ground = [0, 1, 2];
-        let a = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
-        let b = client.check(ctx, &steep, &ground, &[tilt * DVec3::Z; 3])?;
-        let c = client.check(ctx, &nan, &ground, &[DVec3::Z; 3])?;
-        let after = client.check(ctx, &flat, &ground, &[DVec3::Z; 3])?;
+        let a = client.ask(ctx, request(0, &flat, &ground, &[DVec3::Z; 3], 0.5))?;
+        let b = client.ask(ctx, request(0, &steep, &ground, &[tilt * DVec3::Z; 3], 0.5))?;
+        let c = client.ask(ctx, request(0, &nan, &ground, &[DVec3::Z; 3], 0.5))?;
+        let after = client.ask(ctx, request(0, &flat, &ground, &[DVec3::Z; 3], 0.5))?;
         // The burst cycles the nominal pose through tilts of 0..=29 degrees, so every answer
         // can be checked against its own question: below atan(0.5) = 26.6 degrees it stands
         // with reactions summing to the weight, above it slips (the 8-face pyramid is
@@ -69,7 +70,7 @@ fn main() -> std::process::ExitCode {
             let q = DQuat::from_rotation_x(deg.to_radians());
             let pose: Vec<DVec3> = flat.iter().map(|p| q * *p).collect();
             let t = Instant::now();
-            let r = client.check(ctx, &pose, &ground, &[q * DVec3::Z; 3])?;
+            let r = client.ask(ctx, request(0, &pose, &ground, &[q * DVec3::Z; 3], 0.5))?;
             times.push(t.elapsed().as_secs_f64());
             solve.push(r.solve_time_s);
             let total = r.reactions[..3]

@@ -4,6 +4,7 @@
 
 use std::time::Duration;
 
+use vtt_node::mesh::MeshInputs;
 use vtt_node::{Lifetime, ParamDecl, PluginDescriptor};
 
 fn descriptor() -> PluginDescriptor {
@@ -12,7 +13,7 @@ fn descriptor() -> PluginDescriptor {
         kind: "test".into(),
         summary: "test plugin: receives the terrain and reports it".into(),
         lifetime: Lifetime::Task,
-        inputs: vtt_terrain::plugin::mesh_ports(),
+        inputs: vtt_node::mesh::ports(),
         outputs: vec![],
         params: vec![
             ParamDecl::float(
@@ -36,7 +37,7 @@ fn descriptor() -> PluginDescriptor {
 
 fn main() -> std::process::ExitCode {
     vtt_node::run(descriptor(), |ctx| {
-        let inputs = vtt_terrain::plugin::MeshInputs::open(ctx)?;
+        let inputs = MeshInputs::open(ctx)?;
         let busy: f64 = ctx.param("busy_seconds")?;
         if busy > 0.0 {
             std::thread::sleep(Duration::from_secs_f64(busy));
@@ -44,7 +45,7 @@ fn main() -> std::process::ExitCode {
                 return Err(vtt_node::SdkError::StopRequested.into());
             }
         }
-        let mesh = inputs.receive(ctx, Duration::from_secs(20))?;
+        let mesh = vtt_terrain::TerrainMesh::receive(&inputs, ctx, Duration::from_secs(20))?;
         let (usable, excluded, kept) = mesh.class_counts();
         let report = serde_json::json!({
             "vertices": mesh.vertices.len(),

@@ -235,6 +235,22 @@ impl TerrainMesh {
         (header, verts, tris)
     }
 
+    /// Waits up to `timeout` for one mesh on `inputs` and rebuilds it; a mesh that breaks
+    /// the contract is `SdkError::BadMessage`.
+    pub fn receive(
+        inputs: &vtt_node::mesh::MeshInputs,
+        ctx: &vtt_node::NodeContext,
+        timeout: std::time::Duration,
+    ) -> Result<Self, vtt_node::SdkError> {
+        let m = inputs.receive(ctx, timeout)?;
+        Self::from_wire(&m.header, &m.vertices, &m.triangles).map_err(|e| {
+            vtt_node::SdkError::BadMessage {
+                port: "terrain".into(),
+                reason: e.to_string(),
+            }
+        })
+    }
+
     /// Rebuilds a mesh from its wire form, refusing anything that breaks the contract.
     pub fn from_wire(
         header: &TerrainMeshHeader,

@@ -38,7 +38,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
     );
     let (_, excluded, kept) = mesh.class_counts();
     assert!(excluded > 0 && kept > 0, "holes terrain has every class");
-    let (rec, storage) = rerun::RecordingStreamBuilder::new("vtt-test")
+    let (rec, storage) = vtt_viz::rerun::RecordingStreamBuilder::new("vtt-test")
         .memory()
         .unwrap();
     let scene = Scene::new(rec, robot.clone(), cons.clone());

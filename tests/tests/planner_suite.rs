@@ -1,6 +1,7 @@
 //! The planners on ground they were not written around: fBm landscapes in every heading,
 //! stairs, a wall with a gap; and the paper's L_nom-only mode kept exactly.
 
+#[path = "planning/common/mod.rs"]
 mod common;
 
 use common::*;

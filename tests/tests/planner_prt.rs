@@ -1,5 +1,6 @@
 //! PRT (Algorithm 1) in-process with the real statics solver.
 
+#[path = "planning/common/mod.rs"]
 mod common;
 
 use common::*;

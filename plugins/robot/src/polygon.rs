@@ -1,0 +1,150 @@
+//! Support polygons and FindPose (paper Sec. III-C): what a planner hands MPT, part of the
+//! robot model because every stage that reads a sequence needs it. World frame, metres, z up.
+
+use glam::{DVec2, DVec3};
+use nalgebra::{DMatrix, DVector};
+
+use crate::Robot;
+
+/// A support polygon: three feet on the terrain (eq. 7), the robot nodes standing on them,
+/// its place in the tree and its nominal pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Polygon {
+    /// Id in the tree (index of addition; 0 is the start).
+    pub id: u32,
+    /// Parent id; `None` for the start.
+    pub parent: Option<u32>,
+    /// Feet, counter-clockwise seen from above.
+    pub feet: [DVec3; 3],
+    /// Robot node on each foot.
+    pub nodes: [usize; 3],
+    /// Edge k joins feet k and k+1 (mod 3); the one shared with the parent, if any.
+    pub parent_edge: Option<usize>,
+    /// Nominal pose standing on this polygon.
+    pub pose: Vec<DVec3>,
+}
+
+impl Polygon {
+    /// Centroid of the feet.
+    pub fn centroid(&self) -> DVec3 {
+        (self.feet[0] + self.feet[1] + self.feet[2]) / 3.0
+    }
+
+    /// True when `q` lies inside the polygon's ground projection (edges included).
+    pub fn contains_xy(&self, q: DVec2) -> bool {
+        (0..3).all(|k| {
+            let a = self.feet[k].truncate();
+            let b = self.feet[(k + 1) % 3].truncate();
+            (b - a).perp_dot(q - a) >= -1e-12
+        })
+    }
+}
+
+/// FindPose: the nominal pose standing on `feet` (nodes `nodes`). As in the paper, the polygon
+/// is projected onto a horizontal plane, here the one at the feet's mean height, the member
+/// length deviations from L_nom are minimised over the free nodes (Levenberg-Marquardt), and
+/// the ground nodes are then put back on the real feet.
+pub fn find_pose(robot: &Robot, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DVec3> {
+    let n = robot.n();
+    let l_nom = robot.config.l_nom;
+    let zbar = (feet[0].z + feet[1].z + feet[2].z) / 3.0;
+    let flat: Vec<DVec3> = feet.iter().map(|f| DVec3::new(f.x, f.y, zbar)).collect();
+    let centre = (flat[0] + flat[1] + flat[2]) / 3.0;
+    let height = l_nom * (2.0f64 / 3.0).sqrt();
+    let topo = &robot.topology;
+    let mut p = vec![centre + DVec3::Z * height; n];
+    for (k, &g) in nodes.iter().enumerate() {
+        p[g] = flat[k];
+    }
+    // Initial guess: each free node above the mirror of the ground node it does not touch.
+    let free: Vec<usize> = (0..n).filter(|i| !nodes.contains(i)).collect();
+    for &f in &free {
+        if let Some(k) = (0..3).find(|&k| topo.member_between(f, nodes[k]).is_none()) {
+            let mirror = centre * 2.0 - flat[k];
+            p[f] = DVec3::new(mirror.x, mirror.y, zbar + height);
+        }
+    }
+    let members: Vec<[usize; 2]> = topo
+        .members
+        .iter()
+        .copied()
+        .filter(|[a, b]| free.contains(a) || free.contains(b))
+        .collect();
+    let col = |node: usize, k: usize| free.iter().position(|&f| f == node).map(|i| 3 * i + k);
+    let cost = |p: &[DVec3]| {
+        members
+            .iter()
+            .map(|&[a, b]| (p[a].distance(p[b]) - l_nom).powi(2))
+            .sum::<f64>()
+    };
+    let mut lambda = 1e-3;
+    let mut c = cost(&p);
+    for _ in 0..100 {
+        let mut j = DMatrix::zeros(members.len(), 3 * free.len());
+        let mut r = DVector::zeros(members.len());
+        for (row, &[a, b]) in members.iter().enumerate() {
+            let d = p[b] - p[a];
+            let len = d.length();
+            let u = d / len;
+            r[row] = len - l_nom;
+            for k in 0..3 {
+                if let Some(cb) = col(b, k) {
+                    j[(row, cb)] = u[k];
+                }
+                if let Some(ca) = col(a, k) {
+                    j[(row, ca)] = -u[k];
+                }
+            }
+        }
+        if (j.transpose() * &r).amax() < 1e-12 {
+            break;
+        }
+        let Some(trial) = lm_trial(&j, &r, lambda, &free, &p) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let ct = cost(&trial);
+        if ct < c {
+            p = trial;
+            let done = c - ct < 1e-16;
+            c = ct;
+            lambda = (lambda * 0.3).max(1e-9);
+            if done {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e9 {
+                break;
+            }
+        }
+    }
+    for (k, &g) in nodes.iter().enumerate() {
+        p[g] = feet[k];
+    }
+    p
+}
+
+/// A Levenberg-Marquardt trial: `p` with its `free` nodes moved by the step that solves
+/// (J^T J + lambda diag(J^T J)) step = -J^T r (columns 3i..3i+2: free node i's x, y, z);
+/// `None` when that system is singular.
+pub fn lm_trial(
+    j: &DMatrix<f64>,
+    r: &DVector<f64>,
+    lambda: f64,
+    free: &[usize],
+    p: &[DVec3],
+) -> Option<Vec<DVec3>> {
+    let jt = j.transpose();
+    let mut h = &jt * j;
+    for d in 0..h.nrows() {
+        h[(d, d)] *= 1.0 + lambda;
+        h[(d, d)] += 1e-12;
+    }
+    let step = h.cholesky()?.solve(&(-(&jt * r)));
+    let mut trial = p.to_vec();
+    for (i, &f) in free.iter().enumerate() {
+        trial[f] += DVec3::new(step[3 * i], step[3 * i + 1], step[3 * i + 2]);
+    }
+    Some(trial)
+}

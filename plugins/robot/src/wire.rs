@@ -1,0 +1,93 @@
+//! The robot model on the wire: statics requests built from poses, answers read back as
+//! [`ForceState`], and [`RemoteStatics`], the statics service as a [`StaticsOracle`].
+
+use glam::DVec3;
+use vtt_schemas::{
+    Pose, StaticsReason, StaticsRequest, StaticsResponse, StaticsStatus, MAX_NODES, SCHEMA_VERSION,
+};
+
+use crate::constraints::{ForceState, StaticsOracle};
+
+/// Builds a request for `pose` standing on `ground` with the terrain normals under them.
+pub fn request(
+    id: u64,
+    pose: &[DVec3],
+    ground: &[usize],
+    normals: &[DVec3],
+    mu: f64,
+) -> StaticsRequest {
+    let mut r = StaticsRequest {
+        schema_version: SCHEMA_VERSION,
+        request_id: id,
+        mu,
+        ..Default::default()
+    };
+    for (i, p) in pose.iter().take(MAX_NODES).enumerate() {
+        r.pose.nodes[i] = p.to_array();
+    }
+    for (g, n) in ground.iter().zip(normals) {
+        if *g < MAX_NODES {
+            r.ground_mask |= 1 << g;
+            r.normals[*g] = n.to_array();
+        }
+    }
+    r
+}
+
+/// What the force constraints need of a response; an invalid-request answer is an error.
+pub fn force_state(r: &StaticsResponse) -> Result<ForceState, String> {
+    let status =
+        StaticsStatus::from_u32(r.status).ok_or_else(|| format!("unknown status {}", r.status))?;
+    if status == StaticsStatus::InvalidRequest {
+        return Err(format!("request refused: {}", r.text()));
+    }
+    let solved = !matches!(
+        StaticsReason::from_u32(r.reason),
+        Some(StaticsReason::Friction) | Some(StaticsReason::Solver)
+    );
+    Ok(ForceState {
+        member_forces: solved.then(|| r.member_forces.to_vec()),
+        max_friction_ratio: r.max_friction_ratio,
+    })
+}
+
+/// Node positions of a wire pose.
+pub fn pose_nodes(p: &Pose, n: usize) -> Vec<DVec3> {
+    p.nodes[..n.min(MAX_NODES)]
+        .iter()
+        .map(|&q| DVec3::from_array(q))
+        .collect()
+}
+
+/// The statics service as an oracle: `ask` sends a request and returns its answer (or why
+/// there is none); the planners and MPT wrap their SDK client in it.
+pub struct RemoteStatics<F> {
+    mu: f64,
+    ask: F,
+}
+
+impl<F: FnMut(StaticsRequest) -> Result<StaticsResponse, String>> RemoteStatics<F> {
+    /// An oracle with friction coefficient `mu` by default.
+    pub fn new(mu: f64, ask: F) -> Self {
+        Self { mu, ask }
+    }
+}
+
+impl<F: FnMut(StaticsRequest) -> Result<StaticsResponse, String>> StaticsOracle
+    for RemoteStatics<F>
+{
+    fn mu(&self) -> f64 {
+        self.mu
+    }
+
+    fn forces_with_mu(
+        &mut self,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+        mu: f64,
+    ) -> Result<ForceState, String> {
+        let r = (self.ask)(request(0, pose, ground, normals, mu))?;
+        force_state(&r)
+    }
+}

@@ -1,0 +1,92 @@
+//! The terrain mesh on the wire: the two ports a terrain plugin publishes (vertices and
+//! triangles, each a slice with a [`TerrainMeshHeader`], history 1) and [`MeshInputs`], the
+//! consumer side that waits for both halves of one mesh.
+
+use std::time::{Duration, Instant};
+
+use vtt_schemas::{wire_type_name, TerrainMeshHeader, TerrainTriangle, TerrainVertex};
+
+use crate::{NodeContext, PortDecl, Qos, SdkError, SliceInput};
+
+/// Port carrying the vertex slice.
+pub const VERTICES_PORT: &str = "vertices";
+/// Port carrying the triangle slice.
+pub const TRIANGLES_PORT: &str = "triangles";
+
+/// The two terrain ports: outputs of the terrain plugins, and the inputs every consumer
+/// declares (the ones [`MeshInputs`] reads).
+pub fn ports() -> Vec<PortDecl> {
+    vec![
+        PortDecl::topic(
+            VERTICES_PORT,
+            wire_type_name::<TerrainVertex>(),
+            "terrain vertices (slice, header vtt::TerrainMeshHeader), history 1",
+        ),
+        PortDecl::topic(
+            TRIANGLES_PORT,
+            wire_type_name::<TerrainTriangle>(),
+            "terrain triangles with class (slice, header vtt::TerrainMeshHeader), history 1",
+        ),
+    ]
+}
+
+/// One mesh as it arrived: the header (of the vertex half; both carry the same `mesh_id`),
+/// the vertices and the triangles. Nothing in it is checked yet.
+pub struct WireMesh {
+    /// Header of the vertex slice.
+    pub header: TerrainMeshHeader,
+    /// Vertices, metres, world frame.
+    pub vertices: Vec<TerrainVertex>,
+    /// Triangles (vertex indices and class).
+    pub triangles: Vec<TerrainTriangle>,
+}
+
+/// The consumer side of the terrain mesh: its `vertices` and `triangles` inputs. Open it
+/// before other start-up work, so that the terrain node's first send finds its readers
+/// connected.
+pub struct MeshInputs {
+    vertices: SliceInput<TerrainVertex, TerrainMeshHeader>,
+    triangles: SliceInput<TerrainTriangle, TerrainMeshHeader>,
+}
+
+impl MeshInputs {
+    /// Opens both inputs of `ctx`.
+    pub fn open(ctx: &NodeContext) -> Result<Self, SdkError> {
+        Ok(Self {
+            vertices: ctx.slice_input(VERTICES_PORT, Qos::LATEST)?,
+            triangles: ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?,
+        })
+    }
+
+    /// Waits up to `timeout` for both halves of one mesh (the newest of each).
+    pub fn receive(&self, ctx: &NodeContext, timeout: Duration) -> Result<WireMesh, SdkError> {
+        let deadline = Instant::now() + timeout;
+        let (mut verts, mut tris) = (None, None);
+        loop {
+            while let Some(v) = self.vertices.try_recv()? {
+                verts = Some(v);
+            }
+            while let Some(t) = self.triangles.try_recv()? {
+                tris = Some(t);
+            }
+            match (verts.take(), tris.take()) {
+                (Some((header, vertices)), Some((t, triangles))) if header.mesh_id == t.mesh_id => {
+                    return Ok(WireMesh {
+                        header,
+                        vertices,
+                        triangles,
+                    });
+                }
+                (v, t) => (verts, tris) = (v, t),
+            }
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Err(SdkError::Timeout {
+                    port: format!("{VERTICES_PORT}/{TRIANGLES_PORT}"),
+                    seconds: timeout.as_secs_f64(),
+                });
+            }
+            ctx.wait(&[&self.vertices, &self.triangles], Some(left))?;
+        }
+    }
+}
