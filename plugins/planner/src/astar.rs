@@ -18,7 +18,10 @@ use std::collections::BinaryHeap;
 
 use glam::DVec2;
 
-use crate::expand::{extract_sequence, Candidate, Expander};
+use vtt_node::{param_from, ParamDecl, Params};
+
+use crate::expand::{Candidate, Expander};
+use crate::registry::{Hooks, Planner, Problem};
 use crate::{Plan, PlanError, Polygon};
 
 /// A* parameters.
@@ -42,6 +45,59 @@ impl Default for AstarParams {
             max_iterations: 200_000,
             max_seconds: 60.0,
         }
+    }
+}
+
+impl AstarParams {
+    /// From a `planner-astar` parameter map.
+    pub fn from_params(p: &Params) -> Result<Self, vtt_node::SdkError> {
+        Ok(Self {
+            distortion_margin: param_from(p, "distortion_margin")?,
+            heuristic_weight: param_from(p, "heuristic_weight")?,
+            max_iterations: param_from(p, "max_iterations")?,
+            max_seconds: param_from(p, "max_seconds")?,
+        })
+    }
+}
+
+/// `planner-astar`: the best-first baseline as a [`Planner`].
+pub struct Astar;
+
+impl Planner for Astar {
+    fn name(&self) -> &'static str {
+        "planner-astar"
+    }
+
+    fn summary(&self) -> &'static str {
+        "deterministic best-first search over the same successors (baseline)"
+    }
+
+    fn params(&self) -> Vec<ParamDecl> {
+        vec![ParamDecl::float(
+            "heuristic_weight",
+            1.5,
+            0.0,
+            100.0,
+            "weight of remaining distance / step length",
+        )]
+    }
+
+    fn solve(
+        &self,
+        ex: &mut Expander,
+        problem: &Problem,
+        params: &Params,
+        hooks: &mut Hooks,
+    ) -> Result<Plan, PlanError> {
+        let p = AstarParams::from_params(params).map_err(|e| PlanError::Params(e.to_string()))?;
+        plan(
+            ex,
+            problem.start,
+            problem.goal,
+            &p,
+            hooks.on_add,
+            hooks.stop,
+        )
     }
 }
 
@@ -112,16 +168,10 @@ pub fn plan(
         };
         let cur = tree[e.id as usize].clone();
         if cur.contains_xy(goal) {
-            return Ok(Plan {
-                sequence: extract_sequence(&tree, cur.id),
-                tree,
-                iterations,
-                statics_calls: ex.statics_calls,
-            });
+            return Ok(ex.reached(tree, cur.id, iterations));
         }
         if iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds {
-            let t = ex.elapsed();
-            return Err(PlanError::unreached(false, &tree, goal, iterations, t));
+            return Err(ex.unreached(false, &tree, goal, iterations));
         }
         if stop() {
             return Err(PlanError::Stopped);
@@ -142,13 +192,7 @@ pub fn plan(
             }
         }
     }
-    Err(PlanError::unreached(
-        true,
-        &tree,
-        goal,
-        iterations,
-        ex.elapsed(),
-    ))
+    Err(ex.unreached(true, &tree, goal, iterations))
 }
 
 /// The new polygons rolling from `cur` over the edge of `c`: the four offsets at each reach

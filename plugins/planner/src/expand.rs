@@ -13,7 +13,7 @@ use vtt_robot::constraints::{geometric_margins, Margin, StaticsOracle};
 
 use crate::fit::{fit_margins, touches};
 use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
-use crate::{PlanError, Polygon, Validity};
+use crate::{Plan, PlanError, Polygon, Validity};
 
 /// Distortion directions of a candidate's variants besides no distortion: this many, evenly
 /// spaced, the first pointing away from the rolled edge.
@@ -135,6 +135,22 @@ impl<'a> Expander<'a> {
             cells: HashMap::new(),
             started: Instant::now(),
         }
+    }
+
+    /// The plan that ends at polygon `last` of `tree` (which holds the goal).
+    pub fn reached(&self, tree: Vec<Polygon>, last: u32, iterations: u64) -> Plan {
+        Plan {
+            sequence: extract_sequence(&tree, last),
+            tree,
+            iterations,
+            statics_calls: self.statics_calls,
+        }
+    }
+
+    /// The end of a search that did not reach `goal`: exhausted (every successor tried) or
+    /// its budget spent ([`PlanError::unreached`]).
+    pub fn unreached(&self, exhausted: bool, tree: &[Polygon], goal: DVec2, it: u64) -> PlanError {
+        PlanError::unreached(exhausted, tree, goal, it, self.elapsed())
     }
 
     /// Seconds since the search started.

@@ -8,7 +8,8 @@
 //! - [`validity`]: ConsViolation, every constraint of the robot model plus statics.
 //! - [`prt`]: the Polygon-based Random Tree search (paper Algorithm 1).
 //! - [`astar`]: a deterministic best-first search over the same successors, as a baseline.
-//! - [`plugin`]: the process body shared by `planner-prt` and `planner-astar`.
+//! - [`registry`]: the [`Planner`] trait and [`PLANNERS`], the one table of planners.
+//! - [`plugin`]: the process body every planner binary runs.
 
 pub mod astar;
 pub mod expand;
@@ -16,10 +17,12 @@ pub mod fit;
 pub mod plugin;
 pub mod polygon;
 pub mod prt;
+pub mod registry;
 pub mod stand;
 pub mod validity;
 
 pub use polygon::Polygon;
+pub use registry::{Planner, PLANNERS};
 pub use validity::{Validity, DEFAULT_FRICTION_LIMIT};
 
 use thiserror::Error;
@@ -69,6 +72,9 @@ pub enum PlanError {
     /// Statics could not be asked (transport failure, refused request).
     #[error("{0}")]
     Statics(String),
+    /// The planner's params are unusable (the message names the param).
+    #[error("{0}")]
+    Params(String),
     /// The node was asked to stop.
     #[error("stopped")]
     Stopped,

@@ -15,9 +15,8 @@ use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
 
-use crate::astar::AstarParams;
 use crate::expand::{Adapt, Expander};
-use crate::prt::PrtParams;
+use crate::registry::{self, Hooks, Planner, Problem};
 use crate::{Plan, Polygon, Validity};
 
 /// Output port with every polygon as it is added.
@@ -25,17 +24,8 @@ pub const TREE_PORT: &str = "tree";
 /// Output port with the polygons of S, in order.
 pub const SEQUENCE_PORT: &str = "sequence";
 
-/// Which planner a process runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Which {
-    /// Algorithm 1.
-    Prt,
-    /// The best-first baseline.
-    Astar,
-}
-
-/// Descriptor of `planner-prt` or `planner-astar`.
-pub fn descriptor(which: Which) -> PluginDescriptor {
+/// Descriptor of planner `p`: its own params and the ones every planner shares.
+pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
     let common = vec![
         ParamDecl::float(
             "distortion_margin",
@@ -93,44 +83,12 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
             "deadline of one statics request, s",
         ),
     ];
-    let (name, summary, mut params) = match which {
-        Which::Prt => (
-            "planner-prt",
-            "Polygon-based Random Tree search for irregular terrain (paper Algorithm 1)",
-            vec![
-                ParamDecl::float(
-                    "mixing_factor",
-                    0.1,
-                    0.0,
-                    1.0,
-                    "probability that the objective point is the goal",
-                ),
-                ParamDecl::int(
-                    "max_candidate_attempts",
-                    3,
-                    1,
-                    1000,
-                    "distortions toward objective points a candidate foot gets before its fixed variants (other reaches and directions)",
-                ),
-            ],
-        ),
-        Which::Astar => (
-            "planner-astar",
-            "deterministic best-first search over the same successors (baseline)",
-            vec![ParamDecl::float(
-                "heuristic_weight",
-                1.5,
-                0.0,
-                100.0,
-                "weight of remaining distance / step length",
-            )],
-        ),
-    };
+    let mut params = p.params();
     params.extend(common);
     PluginDescriptor {
-        name: name.into(),
+        name: p.name().into(),
         kind: "planner".into(),
-        summary: summary.into(),
+        summary: p.summary().into(),
         lifetime: Lifetime::Task,
         inputs: vtt_node::mesh::ports()
             .into_iter()
@@ -153,27 +111,6 @@ pub fn descriptor(which: Which) -> PluginDescriptor {
 }
 
 pub use vtt_node::Params;
-
-/// PRT parameters from a `planner-prt` parameter map.
-pub fn prt_params(p: &Params) -> Result<PrtParams, vtt_node::SdkError> {
-    Ok(PrtParams {
-        mixing_factor: param_from(p, "mixing_factor")?,
-        distortion_margin: param_from(p, "distortion_margin")?,
-        max_iterations: param_from(p, "max_iterations")?,
-        max_seconds: param_from(p, "max_seconds")?,
-        max_candidate_attempts: param_from(p, "max_candidate_attempts")?,
-    })
-}
-
-/// A* parameters from a `planner-astar` parameter map.
-pub fn astar_params(p: &Params) -> Result<AstarParams, vtt_node::SdkError> {
-    Ok(AstarParams {
-        distortion_margin: param_from(p, "distortion_margin")?,
-        heuristic_weight: param_from(p, "heuristic_weight")?,
-        max_iterations: param_from(p, "max_iterations")?,
-        max_seconds: param_from(p, "max_seconds")?,
-    })
-}
 
 /// How polygons adapt, from a planner's parameter map and the graph's robot and limits.
 pub fn adapt_params(
@@ -215,7 +152,7 @@ pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> Sup
 
 /// The process body. Every port is opened first, so that connections are made while the
 /// terrain is being built.
-pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error::Error>> {
+pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn std::error::Error>> {
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let mesh_in = MeshInputs::open(ctx)?;
     let tree_out: Output<SupportPolygon> = ctx.output(TREE_PORT, Qos::STREAM)?;
@@ -249,10 +186,11 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
         ctx_ref.param("duplicate_radius")?,
         adapt,
     );
-    let (start, goal) = (
-        DVec2::from_array(plan_cfg.start),
-        DVec2::from_array(plan_cfg.goal),
-    );
+    let problem = Problem {
+        start: DVec2::from_array(plan_cfg.start),
+        goal: DVec2::from_array(plan_cfg.goal),
+        seed: plan_cfg.seed,
+    };
     let mut send_error = None;
     let mut on_add = |p: &Polygon| {
         if let Err(e) = tree_out.send(&to_wire(p, None)) {
@@ -260,27 +198,12 @@ pub fn run(ctx: &mut NodeContext, which: Which) -> Result<(), Box<dyn std::error
         }
     };
     let stop = || ctx_ref.stop_requested();
-    let t = std::time::Instant::now();
-    let params = &ctx_ref.spec().params;
-    let result = match which {
-        Which::Prt => crate::prt::plan(
-            &mut ex,
-            start,
-            goal,
-            plan_cfg.seed,
-            &prt_params(params)?,
-            &mut on_add,
-            &stop,
-        ),
-        Which::Astar => crate::astar::plan(
-            &mut ex,
-            start,
-            goal,
-            &astar_params(params)?,
-            &mut on_add,
-            &stop,
-        ),
+    let mut hooks = Hooks {
+        on_add: &mut on_add,
+        stop: &stop,
     };
+    let t = std::time::Instant::now();
+    let result = planner.solve(&mut ex, &problem, &ctx_ref.spec().params, &mut hooks);
     let seconds = t.elapsed().as_secs_f64();
     if let Some(e) = send_error {
         return Err(e.into());
@@ -330,4 +253,21 @@ fn write_sequence(ctx: &NodeContext, plan: &Plan, seconds: f64) -> std::io::Resu
     });
     let json = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;
     vtt_node::files::write_atomic(&ctx.out_dir().join("sequence.json"), json.as_bytes())
+}
+
+/// The `main` of a planner binary: runs `planner` as a graph node.
+pub fn serve(planner: &dyn Planner) -> std::process::ExitCode {
+    vtt_node::run(descriptor(planner), |ctx| run(ctx, planner))
+}
+
+/// The `main` of a planner binary of this crate: [`serve`]s the planner of
+/// [`registry::PLANNERS`] called `name` (the binary's own name).
+pub fn main(name: &str) -> std::process::ExitCode {
+    match registry::find(name) {
+        Some(p) => serve(p),
+        None => {
+            eprintln!("{name}: no such planner in vtt_planner::registry::PLANNERS");
+            std::process::ExitCode::FAILURE
+        }
+    }
 }

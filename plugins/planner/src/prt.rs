@@ -27,7 +27,10 @@ use glam::DVec2;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 
+use vtt_node::{param_from, ParamDecl, Params};
+
 use crate::expand::{extract_sequence, Candidate, Expander};
+use crate::registry::{Hooks, Planner, Problem};
 use crate::{Plan, PlanError, Polygon};
 
 /// PRT parameters.
@@ -54,6 +57,63 @@ impl Default for PrtParams {
             max_seconds: 60.0,
             max_candidate_attempts: 3,
         }
+    }
+}
+
+impl PrtParams {
+    /// From a `planner-prt` parameter map.
+    pub fn from_params(p: &Params) -> Result<Self, vtt_node::SdkError> {
+        Ok(Self {
+            mixing_factor: param_from(p, "mixing_factor")?,
+            distortion_margin: param_from(p, "distortion_margin")?,
+            max_iterations: param_from(p, "max_iterations")?,
+            max_seconds: param_from(p, "max_seconds")?,
+            max_candidate_attempts: param_from(p, "max_candidate_attempts")?,
+        })
+    }
+}
+
+/// `planner-prt`: Algorithm 1 as a [`Planner`].
+pub struct Prt;
+
+impl Planner for Prt {
+    fn name(&self) -> &'static str {
+        "planner-prt"
+    }
+
+    fn summary(&self) -> &'static str {
+        "Polygon-based Random Tree search for irregular terrain (paper Algorithm 1)"
+    }
+
+    fn params(&self) -> Vec<ParamDecl> {
+        vec![
+            ParamDecl::float(
+                "mixing_factor",
+                0.1,
+                0.0,
+                1.0,
+                "probability that the objective point is the goal",
+            ),
+            ParamDecl::int(
+                "max_candidate_attempts",
+                3,
+                1,
+                1000,
+                "distortions toward objective points a candidate foot gets before its fixed variants (other reaches and directions)",
+            ),
+        ]
+    }
+
+    fn solve(
+        &self,
+        ex: &mut Expander,
+        problem: &Problem,
+        params: &Params,
+        hooks: &mut Hooks,
+    ) -> Result<Plan, PlanError> {
+        let p = PrtParams::from_params(params).map_err(|e| PlanError::Params(e.to_string()))?;
+        let Problem { start, goal, seed } = *problem;
+        plan(ex, start, goal, seed, &p, hooks.on_add, hooks.stop)
     }
 }
 
@@ -103,13 +163,7 @@ pub fn plan(
         let spent = iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds;
         if spent || cands.is_empty() {
             let exhausted = !spent;
-            return Err(PlanError::unreached(
-                exhausted,
-                &tree,
-                goal,
-                iterations,
-                ex.elapsed(),
-            ));
+            return Err(ex.unreached(exhausted, &tree, goal, iterations));
         }
         if stop() {
             return Err(PlanError::Stopped);

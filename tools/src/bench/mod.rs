@@ -11,7 +11,8 @@ use vtt_mpt::mpt::{run as mpt, Checker};
 use vtt_mpt::plan_file::PlanFile;
 use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
-use vtt_planner::plugin::{adapt_params, astar_params, prt_params};
+use vtt_planner::plugin::adapt_params;
+use vtt_planner::registry::{self, Hooks, Problem};
 use vtt_planner::Validity;
 use vtt_robot::Robot;
 use vtt_statics::{FrictionModel, StaticsSolver};
@@ -235,19 +236,21 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
             radius,
             adapt_params(&planner.params, &f.robot, cons).map_err(|e| e.to_string())?,
         );
-        let plan = match planner.descriptor.name.as_str() {
-            "planner-astar" => {
-                let p = astar_params(&planner.params).map_err(|e| e.to_string())?;
-                vtt_planner::astar::plan(&mut ex, start, goal, &p, &mut |_| {}, &|| false)
-            }
-            _ => {
-                let p = prt_params(&planner.params).map_err(|e| e.to_string())?;
-                vtt_planner::prt::plan(&mut ex, start, goal, f.plan.seed, &p, &mut |_| {}, &|| {
-                    false
-                })
-            }
-        }
-        .map_err(|e| e.to_string())?;
+        let name = planner.descriptor.name.as_str();
+        let algorithm = registry::find(name)
+            .ok_or_else(|| format!("planner {name} has no in-process implementation"))?;
+        let problem = Problem {
+            start,
+            goal,
+            seed: f.plan.seed,
+        };
+        let hooks = &mut Hooks {
+            on_add: &mut |_| {},
+            stop: &|| false,
+        };
+        let plan = algorithm
+            .solve(&mut ex, &problem, &planner.params, hooks)
+            .map_err(|e| e.to_string())?;
         let seq: Vec<_> = plan.sequence_polygons().into_iter().cloned().collect();
         (seq, plan.tree.len())
     };

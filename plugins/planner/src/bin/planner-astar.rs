@@ -1,5 +1,4 @@
-//! `planner-astar`: the best-first baseline (see `vtt_planner::astar`).
+//! `planner-astar`: runs the planner of `vtt_planner::PLANNERS` named like this binary.
 fn main() -> std::process::ExitCode {
-    use vtt_planner::plugin::{descriptor, run, Which};
-    vtt_node::run(descriptor(Which::Astar), |ctx| run(ctx, Which::Astar))
+    vtt_planner::plugin::main(env!("CARGO_BIN_NAME"))
 }

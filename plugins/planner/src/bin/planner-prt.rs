@@ -1,5 +1,4 @@
-//! `planner-prt`: the Polygon-based Random Tree search (see `vtt_planner::prt`).
+//! `planner-prt`: runs the planner of `vtt_planner::PLANNERS` named like this binary.
 fn main() -> std::process::ExitCode {
-    use vtt_planner::plugin::{descriptor, run, Which};
-    vtt_node::run(descriptor(Which::Prt), |ctx| run(ctx, Which::Prt))
+    vtt_planner::plugin::main(env!("CARGO_BIN_NAME"))
 }
