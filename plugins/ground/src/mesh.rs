@@ -206,15 +206,10 @@ impl TerrainMesh {
         })
     }
 
-    /// The wire form: header, vertex slice and triangle slice.
-    pub fn to_wire(
-        &self,
-        mesh_id: u32,
-        mu: f64,
-        characterized: bool,
-    ) -> (TerrainMeshHeader, Vec<TerrainVertex>, Vec<TerrainTriangle>) {
+    /// The header of this mesh on the wire.
+    pub fn wire_header(&self, mesh_id: u32, mu: f64, characterized: bool) -> TerrainMeshHeader {
         let (lo, hi) = self.bounds();
-        let header = TerrainMeshHeader {
+        TerrainMeshHeader {
             schema_version: SCHEMA_VERSION,
             mesh_id,
             vertex_count: self.vertices.len() as u32,
@@ -224,15 +219,22 @@ impl TerrainMesh {
             mu,
             characterized: characterized as u32,
             reserved: 0,
-        };
-        let verts = self.vertices.iter().map(|&p| TerrainVertex { p }).collect();
-        let tris = self
-            .triangles
-            .iter()
-            .zip(&self.classes)
-            .map(|(&v, &c)| TerrainTriangle { v, class: c as u32 })
-            .collect();
-        (header, verts, tris)
+        }
+    }
+
+    /// Vertex `i` on the wire.
+    pub fn wire_vertex(&self, i: usize) -> TerrainVertex {
+        TerrainVertex {
+            p: self.vertices[i],
+        }
+    }
+
+    /// Triangle `t` on the wire, with its class.
+    pub fn wire_triangle(&self, t: usize) -> TerrainTriangle {
+        TerrainTriangle {
+            v: self.triangles[t],
+            class: self.classes[t] as u32,
+        }
     }
 
     /// Waits up to `timeout` for one mesh on `inputs` and rebuilds it; a mesh that breaks
@@ -243,11 +245,10 @@ impl TerrainMesh {
         timeout: std::time::Duration,
     ) -> Result<Self, vtt_node::SdkError> {
         let m = inputs.receive(ctx, timeout)?;
-        Self::from_wire(&m.header, &m.vertices, &m.triangles).map_err(|e| {
-            vtt_node::SdkError::BadMessage {
-                port: "terrain".into(),
-                reason: e.to_string(),
-            }
+        let (header, verts, tris) = (m.vertices.header(), m.vertices.items(), m.triangles.items());
+        Self::from_wire(header, verts, tris).map_err(|e| vtt_node::SdkError::BadMessage {
+            port: "terrain".into(),
+            reason: e.to_string(),
         })
     }
 
@@ -321,7 +322,9 @@ mod tests {
     fn wire_round_trip_and_rejects_garbage() {
         let mut m = TerrainMesh::from_heightmap(3, 3, 1.0, [0.0, 0.0], &[0.0; 9]).unwrap();
         m.classes[1] = TriangleClass::ExcludedSteep;
-        let (h, v, t) = m.to_wire(7, 0.5, true);
+        let h = m.wire_header(7, 0.5, true);
+        let v: Vec<_> = (0..m.vertices.len()).map(|i| m.wire_vertex(i)).collect();
+        let t: Vec<_> = (0..m.triangles.len()).map(|i| m.wire_triangle(i)).collect();
         assert_eq!(TerrainMesh::from_wire(&h, &v, &t).unwrap(), m);
         let mut bad = t.clone();
         bad[0].class = 9;

@@ -94,9 +94,9 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     if characterized {
         characterize(&mut mesh, &slope_rule(&ctx.spec().params, &robot, &cons)?);
     }
-    let (header, verts, tris) = mesh.to_wire(1, cons.mu, characterized);
-    v_out.send(&header, &verts)?;
-    t_out.send(&header, &tris)?;
+    let header = mesh.wire_header(1, cons.mu, characterized);
+    v_out.send_from_fn(&header, mesh.vertices.len(), |i| mesh.wire_vertex(i))?;
+    t_out.send_from_fn(&header, mesh.triangles.len(), |t| mesh.wire_triangle(t))?;
     let (usable, excluded, kept) = mesh.class_counts();
     ctx.info(&format!(
         "terrain: {} vertices, {} triangles ({usable} usable, {excluded} excluded, {kept} kept near base)",

@@ -131,6 +131,12 @@ impl NodeContext {
         })
     }
 
+    /// Payload bytes this node's slice ports have copied so far (the copying `send` and
+    /// `try_recv`; loaned sends and borrowed receives copy nothing).
+    pub fn payload_bytes_copied(&self) -> u64 {
+        self.counters.bytes_copied.get()
+    }
+
     /// The node's spec.
     pub fn spec(&self) -> &NodeSpec {
         &self.spec

@@ -21,7 +21,7 @@ pub mod transport;
 pub use context::{param_from, NodeContext, Wake};
 pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl};
 pub use error::SdkError;
-pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, Wakeable};
+pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, SliceSample, Wakeable};
 pub use rpc::{Client, Server};
 pub use spec::{NodeSpec, Params, NODE_SPEC_ENV};
 pub use vtt_schemas as schemas;

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use vtt_schemas::{wire_type_name, TerrainMeshHeader, TerrainTriangle, TerrainVertex};
 
-use crate::{NodeContext, PortDecl, Qos, SdkError, SliceInput};
+use crate::{NodeContext, PortDecl, Qos, SdkError, SliceInput, SliceSample};
 
 /// Port carrying the vertex slice.
 pub const VERTICES_PORT: &str = "vertices";
@@ -30,15 +30,13 @@ pub fn ports() -> Vec<PortDecl> {
     ]
 }
 
-/// One mesh as it arrived: the header (of the vertex half; both carry the same `mesh_id`),
-/// the vertices and the triangles. Nothing in it is checked yet.
+/// One mesh as it arrived, both halves read in place in shared memory (nothing is copied
+/// and nothing in it is checked yet); the vertex half's header describes the mesh.
 pub struct WireMesh {
-    /// Header of the vertex slice.
-    pub header: TerrainMeshHeader,
-    /// Vertices, metres, world frame.
-    pub vertices: Vec<TerrainVertex>,
-    /// Triangles (vertex indices and class).
-    pub triangles: Vec<TerrainTriangle>,
+    /// The vertices (metres, world frame) and the mesh header.
+    pub vertices: SliceSample<TerrainVertex, TerrainMeshHeader>,
+    /// The triangles (vertex indices and class), with the same `mesh_id`.
+    pub triangles: SliceSample<TerrainTriangle, TerrainMeshHeader>,
 }
 
 /// The consumer side of the terrain mesh: its `vertices` and `triangles` inputs. Open it
@@ -63,16 +61,17 @@ impl MeshInputs {
         let deadline = Instant::now() + timeout;
         let (mut verts, mut tris) = (None, None);
         loop {
-            while let Some(v) = self.vertices.try_recv()? {
+            while let Some(v) = self.vertices.try_borrow()? {
                 verts = Some(v);
             }
-            while let Some(t) = self.triangles.try_recv()? {
+            while let Some(t) = self.triangles.try_borrow()? {
                 tris = Some(t);
             }
             match (verts.take(), tris.take()) {
-                (Some((header, vertices)), Some((t, triangles))) if header.mesh_id == t.mesh_id => {
+                (Some(vertices), Some(triangles))
+                    if vertices.header().mesh_id == triangles.header().mesh_id =>
+                {
                     return Ok(WireMesh {
-                        header,
                         vertices,
                         triangles,
                     });

@@ -48,6 +48,16 @@ impl Qos {
 pub(crate) struct Counters {
     pub msgs_in: Cell<u64>,
     pub msgs_out: Cell<u64>,
+    /// Payload bytes the SDK copied between the node's memory and shared memory (the copying
+    /// `send` and `try_recv` of slices; the loaned and borrowed ones copy nothing).
+    pub bytes_copied: Cell<u64>,
+}
+
+impl Counters {
+    pub fn add_copied(&self, bytes: usize) {
+        self.bytes_copied
+            .set(self.bytes_copied.get() + bytes as u64);
+    }
 }
 
 /// Something a node can sleep on until data arrives.
@@ -322,8 +332,20 @@ impl<
     }
 
     /// Sends `header` with a copy of `items` and wakes the readers (the first send waits for
-    /// them to connect).
+    /// them to connect). [`Self::send_from_fn`] writes in place instead.
     pub fn send(&self, header: &H, items: &[T]) -> Result<(), SdkError> {
+        self.counters.add_copied(std::mem::size_of_val(items));
+        self.send_from_fn(header, items.len(), |i| items[i])
+    }
+
+    /// Sends `header` with `len` items written straight into the shared-memory sample
+    /// (item `i` is `item(i)`): the payload is never staged in a buffer of the node's own.
+    pub fn send_from_fn(
+        &self,
+        header: &H,
+        len: usize,
+        item: impl FnMut(usize) -> T,
+    ) -> Result<(), SdkError> {
         self.link.await_readers(
             &|| self.topic.dynamic_config().number_of_subscribers(),
             &|| self.refresh(),
@@ -331,11 +353,11 @@ impl<
         let port = &self.link.port;
         let mut sample = self
             .publisher
-            .loan_slice_uninit(items.len())
+            .loan_slice_uninit(len)
             .map_err(|e| SdkError::transport(&format!("loan on {port}"), e))?;
         *sample.user_header_mut() = *header;
-        let sample = sample.write_from_slice(items);
         sample
+            .write_from_fn(item)
             .send()
             .map_err(|e| SdkError::transport(&format!("send on {port}"), e))?;
         self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
@@ -406,15 +428,42 @@ impl<
     }
 
     /// Takes the oldest queued message (header and a copy of the slice), if any.
+    /// [`Self::try_borrow`] reads it in place instead.
     pub fn try_recv(&self) -> Result<Option<(H, Vec<T>)>, SdkError> {
+        Ok(self.try_borrow()?.map(|s| {
+            self.counters.add_copied(std::mem::size_of_val(s.items()));
+            (*s.header(), s.items().to_vec())
+        }))
+    }
+
+    /// Takes the oldest queued message, if any, as a view of the shared-memory sample: no
+    /// copy; the writer cannot reuse the sample until the view is dropped.
+    pub fn try_borrow(&self) -> Result<Option<SliceSample<T, H>>, SdkError> {
         let sample = self
             .subscriber
             .receive()
             .map_err(|e| SdkError::transport(&format!("receive on {}", self.port), e))?;
-        Ok(sample.map(|s| {
+        if sample.is_some() {
             self.counters.msgs_in.set(self.counters.msgs_in.get() + 1);
-            (*s.user_header(), s.payload().to_vec())
-        }))
+        }
+        Ok(sample.map(|sample| SliceSample { sample }))
+    }
+}
+
+/// A received slice message, read in place in shared memory.
+pub struct SliceSample<T: Debug + ZeroCopySend + Copy + 'static, H: ZeroCopySend + 'static> {
+    sample: iceoryx2::sample::Sample<Svc, [T], H>,
+}
+
+impl<T: Debug + ZeroCopySend + Copy + 'static, H: ZeroCopySend + 'static> SliceSample<T, H> {
+    /// The user header.
+    pub fn header(&self) -> &H {
+        self.sample.user_header()
+    }
+
+    /// The items, in the shared-memory segment.
+    pub fn items(&self) -> &[T] {
+        self.sample.payload()
     }
 }
 
