@@ -61,18 +61,7 @@ fn solve(
 /// 14 m x 10 m of flat ground cut by a 3 m wide, 3 m deep trench at x = 6..9: the far side
 /// cannot be reached.
 fn moat() -> Setup {
-    let (nx, ny, res) = (57, 41, 0.25);
-    let h: Vec<f64> = (0..nx * ny)
-        .map(|k| {
-            let x = (k % nx) as f64 * res;
-            if (6.0..=9.0).contains(&x) {
-                -3.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let mesh = vtt_terrain::TerrainMesh::from_heightmap(nx, ny, res, [0.0, 0.0], &h).unwrap();
+    let mesh = common::trench_mesh(57, 41, 6.0..=9.0);
     let plan = PlanConfig {
         start: [2.5, 5.0],
         goal: [11.5, 5.0],

@@ -87,18 +87,7 @@ fn seeded_environments_with_and_without_tc() {
 
 /// 30 m x 20 m of flat ground with a 4 m wide, 3 m deep trench across it at x = 13..17.
 fn trench() -> vtt_terrain::TerrainMesh {
-    let (nx, ny, res) = (121, 81, 0.25);
-    let h: Vec<f64> = (0..nx * ny)
-        .map(|k| {
-            let x = (k % nx) as f64 * res;
-            if (13.0..=17.0).contains(&x) {
-                -3.0
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    vtt_terrain::TerrainMesh::from_heightmap(nx, ny, res, [0.0, 0.0], &h).unwrap()
+    common::trench_mesh(121, 81, 13.0..=17.0)
 }
 
 #[test]

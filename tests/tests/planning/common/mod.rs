@@ -10,7 +10,7 @@ use vtt_robot::constraints::{force_margins, geometric_margins, StaticsOracle};
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_statics::{FrictionModel, StaticsSolver};
 use vtt_terrain::classify::{characterize, SlopeRule};
-use vtt_terrain::{TerrainConfig, TerrainQuery};
+use vtt_terrain::{TerrainConfig, TerrainMesh, TerrainQuery};
 
 pub struct Setup {
     pub robot: Robot,
@@ -30,7 +30,23 @@ pub fn setup(generator: &str, seed: u64, tc: bool, plan: PlanConfig) -> Setup {
     setup_mesh(mesh, tc, plan)
 }
 
-pub fn setup_mesh(mut mesh: vtt_terrain::TerrainMesh, tc: bool, plan: PlanConfig) -> Setup {
+/// `nx` x `ny` samples of flat ground 0.25 m apart with a 3 m deep trench across it where
+/// x is in `cut` (metres).
+pub fn trench_mesh(nx: usize, ny: usize, cut: std::ops::RangeInclusive<f64>) -> TerrainMesh {
+    let res = 0.25;
+    let h: Vec<f64> = (0..nx * ny)
+        .map(|k| {
+            if cut.contains(&((k % nx) as f64 * res)) {
+                -3.0
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    TerrainMesh::from_heightmap(nx, ny, res, [0.0, 0.0], &h).unwrap()
+}
+
+pub fn setup_mesh(mut mesh: TerrainMesh, tc: bool, plan: PlanConfig) -> Setup {
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let cons = ConstraintsConfig::default();
     if tc {
