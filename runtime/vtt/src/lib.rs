@@ -7,4 +7,5 @@ pub mod cleanup;
 pub mod graph;
 pub mod launch;
 pub mod registry;
+mod supervise;
 pub mod viewer;

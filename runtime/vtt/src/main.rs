@@ -93,47 +93,8 @@ fn main() -> ExitCode {
     let matches = Cli::command().after_help(help).get_matches();
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
-        Cmd::Plugins { json } => {
-            let mut ok = true;
-            let mut all = Vec::new();
-            for (name, d) in registry::builtins() {
-                match d {
-                    Ok(d) if json => all.push(d),
-                    Ok(d) => println!("{}", registry::render(&d)),
-                    Err(e) => {
-                        ok = false;
-                        eprintln!("{name}: {e}");
-                    }
-                }
-            }
-            if json {
-                println!(
-                    "{}",
-                    serde_json::to_string_pretty(&all).expect("descriptors serialise")
-                );
-            }
-            if ok {
-                ExitCode::SUCCESS
-            } else {
-                ExitCode::FAILURE
-            }
-        }
-        Cmd::Check { graph, set } => match load_checked(&graph, &set, None) {
-            Ok(cg) => {
-                println!(
-                    "{}: ok ({} nodes: {})",
-                    graph.display(),
-                    cg.nodes.len(),
-                    cg.nodes
-                        .iter()
-                        .map(|n| format!("{}={}", n.entry.id, n.descriptor.name))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                );
-                ExitCode::SUCCESS
-            }
-            Err(code) => code,
-        },
+        Cmd::Plugins { json } => plugins(json),
+        Cmd::Check { graph, set } => check_graph(&graph, &set),
         Cmd::External(args) => external(&args),
         Cmd::Launch {
             graph,
@@ -141,44 +102,99 @@ fn main() -> ExitCode {
             set,
             quiet,
             viewer,
-        } => {
-            let cg = match load_checked(&graph, &set, viewer.as_deref()) {
-                Ok(cg) => cg,
-                Err(code) => return code,
-            };
-            let out_dir = out.unwrap_or_else(|| {
-                PathBuf::from("out").join(graph.file_stem().unwrap_or_default())
-            });
-            let opts = LaunchOptions {
-                out_dir: out_dir.clone(),
-                echo: !quiet,
-            };
-            match launch(&cg, &opts) {
-                Ok(r) if r.success => {
-                    println!(
-                        "vtt: {} finished in {:.2} s; outputs in {}",
-                        graph.display(),
-                        r.wall_s,
-                        out_dir.display()
-                    );
-                    ExitCode::SUCCESS
-                }
-                Ok(r) => {
-                    eprintln!("vtt: {}", r.error.as_deref().unwrap_or("launch failed"));
-                    if let Some(n) = r.failed_node.as_ref().and_then(|id| r.nodes.get(id)) {
-                        eprintln!("vtt: last log lines of that node ({}):", n.log_file);
-                        for l in &n.last_log {
-                            eprintln!("  | {l}");
-                        }
-                    }
-                    eprintln!("vtt: summary in {}", out_dir.join("summary.json").display());
-                    ExitCode::FAILURE
-                }
-                Err(e) => {
-                    eprintln!("vtt: cannot launch: {e}");
-                    ExitCode::FAILURE
+        } => launch_graph(&graph, out, &set, quiet, viewer.as_deref()),
+    }
+}
+
+/// `vtt plugins [--json]`.
+fn plugins(json: bool) -> ExitCode {
+    let mut ok = true;
+    let mut all = Vec::new();
+    for (name, d) in registry::builtins() {
+        match d {
+            Ok(d) if json => all.push(d),
+            Ok(d) => println!("{}", registry::render(&d)),
+            Err(e) => {
+                ok = false;
+                eprintln!("{name}: {e}");
+            }
+        }
+    }
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&all).expect("descriptors serialise")
+        );
+    }
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+/// `vtt check GRAPH`.
+fn check_graph(graph: &Path, set: &[String]) -> ExitCode {
+    match load_checked(graph, set, None) {
+        Ok(cg) => {
+            println!(
+                "{}: ok ({} nodes: {})",
+                graph.display(),
+                cg.nodes.len(),
+                cg.nodes
+                    .iter()
+                    .map(|n| format!("{}={}", n.entry.id, n.descriptor.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            ExitCode::SUCCESS
+        }
+        Err(code) => code,
+    }
+}
+
+/// `vtt launch GRAPH`.
+fn launch_graph(
+    graph: &Path,
+    out: Option<PathBuf>,
+    set: &[String],
+    quiet: bool,
+    viewer: Option<&str>,
+) -> ExitCode {
+    let cg = match load_checked(graph, set, viewer) {
+        Ok(cg) => cg,
+        Err(code) => return code,
+    };
+    let out_dir =
+        out.unwrap_or_else(|| PathBuf::from("out").join(graph.file_stem().unwrap_or_default()));
+    let opts = LaunchOptions {
+        out_dir: out_dir.clone(),
+        echo: !quiet,
+    };
+    match launch(&cg, &opts) {
+        Ok(r) if r.success => {
+            println!(
+                "vtt: {} finished in {:.2} s; outputs in {}",
+                graph.display(),
+                r.wall_s,
+                out_dir.display()
+            );
+            ExitCode::SUCCESS
+        }
+        Ok(r) => {
+            eprintln!("vtt: {}", r.error.as_deref().unwrap_or("launch failed"));
+            if let Some(n) = r.failed_node.as_ref().and_then(|id| r.nodes.get(id)) {
+                eprintln!("vtt: last log lines of that node ({}):", n.log_file);
+                for l in &n.last_log {
+                    eprintln!("  | {l}");
                 }
             }
+            eprintln!("vtt: summary in {}", out_dir.join("summary.json").display());
+            ExitCode::FAILURE
+        }
+        Err(e) => {
+            eprintln!("vtt: cannot launch: {e}");
+            ExitCode::FAILURE
         }
     }
 }
