@@ -9,8 +9,8 @@ use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::{
-    param_from, Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
-    SdkError,
+    param_from, Event, Flow, Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor,
+    PortDecl, Qos, SdkError,
 };
 use vtt_robot::polygon::Polygon;
 use vtt_robot::wire::RemoteStatics;
@@ -108,7 +108,10 @@ fn receive_sequence(
 ) -> Result<(Vec<Polygon>, usize, f64), SdkError> {
     let mut got: Vec<Option<Polygon>> = Vec::new();
     let mut meta = (0, 0.0);
-    loop {
+    ctx.events(&[input], None, |event| {
+        if event == Event::Stop {
+            return Err(SdkError::StopRequested);
+        }
         while let Some(m) = input.try_recv()? {
             if m.in_sequence != 1 || m.sequence_len == 0 || m.sequence_index >= m.sequence_len {
                 return Err(bad(format!(
@@ -128,11 +131,14 @@ fn receive_sequence(
             meta = (m.tree_size as usize, m.planner_s);
             got[m.sequence_index as usize] = Some(from_wire(&m, n)?);
         }
-        if !got.is_empty() && got.iter().all(Option::is_some) {
-            return Ok((got.into_iter().flatten().collect(), meta.0, meta.1));
-        }
-        ctx.wait(&[input], None)?;
-    }
+        let complete = !got.is_empty() && got.iter().all(Option::is_some);
+        Ok(if complete {
+            Flow::Break
+        } else {
+            Flow::Continue
+        })
+    })?;
+    Ok((got.into_iter().flatten().collect(), meta.0, meta.1))
 }
 
 /// The wire form of a trajectory frame; `last` marks the final frame of the trajectory.

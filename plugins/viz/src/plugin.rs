@@ -6,7 +6,8 @@ use std::time::Duration;
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::{
-    Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, Qos, SdkError,
+    Event, Flow, Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, Qos,
+    SdkError, Wakeable,
 };
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{wire_type_name, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
@@ -249,70 +250,111 @@ fn listen(
             .map_or([xy[0], xy[1], 0.0], |s| s.p)
     };
     scene.plan_ends(on_ground(plan.start), on_ground(plan.goal))?;
-    let n = scene.robot().n();
-    let mut counts = Counts::default();
-    let mut seq: Vec<Option<SupportPolygon>> = Vec::new();
-    let mut expected_tree = None;
-    let refuse = |why: String, counts: &mut Counts| {
-        if counts.rejected == 0 {
-            ctx.warn(&format!("viz: refused a message: {why}"));
-        }
-        counts.rejected += 1;
+    let mut logger = Logger {
+        ctx,
+        scene,
+        n: scene.robot().n(),
+        counts: Counts::default(),
+        seq: Vec::new(),
+        expected_tree: None,
     };
-    loop {
-        while let Some(p) = tree_in.try_recv()? {
-            match check_polygon(&p, n) {
-                Some(why) => refuse(why, &mut counts),
+    let inputs: [&dyn Wakeable; 3] = [tree_in, seq_in, traj_in];
+    ctx.events(
+        &inputs,
+        None,
+        |event| -> Result<Flow, Box<dyn std::error::Error>> {
+            match event {
+                Event::Data(0) => logger.tree(tree_in)?,
+                Event::Data(1) => logger.sequence(seq_in)?,
+                Event::Data(_) => return logger.trajectory(traj_in),
+                Event::Timeout => {}
+                Event::Stop => return Ok(Flow::Break),
+            }
+            Ok(Flow::Continue)
+        },
+    )?;
+    Ok(logger.counts)
+}
+
+/// What `listen` logs to the scene and counts, message by message.
+struct Logger<'a> {
+    ctx: &'a NodeContext,
+    scene: &'a Scene,
+    /// Robot nodes.
+    n: usize,
+    counts: Counts,
+    /// The polygons of S received so far, by index.
+    seq: Vec<Option<SupportPolygon>>,
+    /// Tree size the planner reported with S.
+    expected_tree: Option<usize>,
+}
+
+type LogResult<T> = Result<T, Box<dyn std::error::Error>>;
+
+impl Logger<'_> {
+    fn refuse(&mut self, why: String) {
+        if self.counts.rejected == 0 {
+            self.ctx.warn(&format!("viz: refused a message: {why}"));
+        }
+        self.counts.rejected += 1;
+    }
+
+    fn tree(&mut self, input: &Input<SupportPolygon>) -> LogResult<()> {
+        while let Some(p) = input.try_recv()? {
+            match check_polygon(&p, self.n) {
+                Some(why) => self.refuse(why),
                 None => {
-                    scene.tree_polygon(&p)?;
-                    counts.tree += 1;
+                    self.scene.tree_polygon(&p)?;
+                    self.counts.tree += 1;
                 }
             }
         }
-        while let Some(p) = seq_in.try_recv()? {
-            match check_polygon(&p, n) {
-                Some(why) => refuse(why, &mut counts),
-                None if p.in_sequence != 1 => refuse(
-                    format!("polygon {} on sequence is not in S", p.id),
-                    &mut counts,
-                ),
+        Ok(())
+    }
+
+    fn sequence(&mut self, input: &Input<SupportPolygon>) -> LogResult<()> {
+        while let Some(p) = input.try_recv()? {
+            match check_polygon(&p, self.n) {
+                Some(why) => self.refuse(why),
+                None if p.in_sequence != 1 => {
+                    self.refuse(format!("polygon {} on sequence is not in S", p.id))
+                }
                 None => {
                     let len = p.sequence_len as usize;
-                    if seq.len() != len {
-                        seq = vec![None; len];
+                    if self.seq.len() != len {
+                        self.seq = vec![None; len];
                     }
-                    seq[p.sequence_index as usize] = Some(p);
-                    expected_tree = Some(p.tree_size as usize);
-                    if seq.iter().all(Option::is_some) {
-                        let s: Vec<SupportPolygon> = seq.iter().flatten().copied().collect();
-                        scene.sequence(&s)?;
-                        counts.sequence = s.len();
-                    }
-                }
-            }
-        }
-        while let Some(f) = traj_in.try_recv()? {
-            match check_frame(&f, n) {
-                Some(why) => refuse(why, &mut counts),
-                None => {
-                    scene.frame(&f)?;
-                    counts.frames += 1;
-                    if f.last == 1 {
-                        if let Some(t) = expected_tree.filter(|&t| t != counts.tree) {
-                            ctx.warn(&format!(
-                                "viz: the tree has {t} polygons, {} were received",
-                                counts.tree
-                            ));
-                        }
-                        return Ok(counts);
+                    self.seq[p.sequence_index as usize] = Some(p);
+                    self.expected_tree = Some(p.tree_size as usize);
+                    if self.seq.iter().all(Option::is_some) {
+                        let s: Vec<SupportPolygon> = self.seq.iter().flatten().copied().collect();
+                        self.scene.sequence(&s)?;
+                        self.counts.sequence = s.len();
                     }
                 }
             }
         }
-        match ctx.wait(&[tree_in, seq_in, traj_in], None) {
-            Ok(_) => {}
-            Err(SdkError::StopRequested) => return Ok(counts),
-            Err(e) => return Err(e.into()),
+        Ok(())
+    }
+
+    /// Logs the frames that arrived; [`Flow::Break`] after the last one.
+    fn trajectory(&mut self, input: &Input<TrajectoryFrame>) -> LogResult<Flow> {
+        while let Some(f) = input.try_recv()? {
+            if let Some(why) = check_frame(&f, self.n) {
+                self.refuse(why);
+                continue;
+            }
+            self.scene.frame(&f)?;
+            self.counts.frames += 1;
+            if f.last == 1 {
+                let tree = self.counts.tree;
+                if let Some(t) = self.expected_tree.filter(|&t| t != tree) {
+                    let text = format!("viz: the tree has {t} polygons, {tree} were received");
+                    self.ctx.warn(&text);
+                }
+                return Ok(Flow::Break);
+            }
         }
+        Ok(Flow::Continue)
     }
 }

@@ -334,6 +334,11 @@ impl NodeContext {
         &self.control
     }
 
+    /// True when a stop has been seen (no polling).
+    pub(crate) fn stop_latched(&self) -> bool {
+        self.stopped.get()
+    }
+
     /// Records that a stop was seen elsewhere (a loop with its own WaitSet).
     pub(crate) fn latch_stop(&self) {
         self.stopped.set(true);
@@ -489,7 +494,7 @@ impl NodeContext {
 }
 
 /// Empties a listener's pending events; true when a stop event was among them.
-fn drain(listener: &Listener<Svc>) -> bool {
+pub(crate) fn drain(listener: &Listener<Svc>) -> bool {
     let mut stop = false;
     let _ = listener.try_wait(|a| stop |= a.id.as_value() == transport::STOP_EVENT);
     stop

@@ -10,6 +10,7 @@
 mod context;
 mod descriptor;
 mod error;
+mod events;
 pub mod files;
 pub mod mesh;
 mod ports;
@@ -21,6 +22,7 @@ pub mod transport;
 pub use context::{param_from, NodeContext, Wake};
 pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl};
 pub use error::SdkError;
+pub use events::{Event, Flow};
 pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, SliceSample, Wakeable};
 pub use rpc::{Client, Server};
 pub use spec::{NodeSpec, Params, NODE_SPEC_ENV};

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use vtt_schemas::{wire_type_name, TerrainMeshHeader, TerrainTriangle, TerrainVertex};
 
-use crate::{NodeContext, PortDecl, Qos, SdkError, SliceInput, SliceSample};
+use crate::{Event, Flow, NodeContext, PortDecl, Qos, SdkError, SliceInput, SliceSample, Wakeable};
 
 /// Port carrying the vertex slice.
 pub const VERTICES_PORT: &str = "vertices";
@@ -59,8 +59,13 @@ impl MeshInputs {
     /// Waits up to `timeout` for both halves of one mesh (the newest of each).
     pub fn receive(&self, ctx: &NodeContext, timeout: Duration) -> Result<WireMesh, SdkError> {
         let deadline = Instant::now() + timeout;
-        let (mut verts, mut tris) = (None, None);
-        loop {
+        let (mut verts, mut tris, mut mesh) = (None, None, None);
+        let inputs: [&dyn Wakeable; 2] = [&self.vertices, &self.triangles];
+        ctx.events(&inputs, Some(timeout), |event| {
+            match event {
+                Event::Stop => return Err(SdkError::StopRequested),
+                Event::Data(_) | Event::Timeout => {}
+            }
             while let Some(v) = self.vertices.try_borrow()? {
                 verts = Some(v);
             }
@@ -71,21 +76,22 @@ impl MeshInputs {
                 (Some(vertices), Some(triangles))
                     if vertices.header().mesh_id == triangles.header().mesh_id =>
                 {
-                    return Ok(WireMesh {
+                    mesh = Some(WireMesh {
                         vertices,
                         triangles,
                     });
+                    return Ok(Flow::Break);
                 }
                 (v, t) => (verts, tris) = (v, t),
             }
-            let left = deadline.saturating_duration_since(Instant::now());
-            if left.is_zero() {
+            if Instant::now() >= deadline {
                 return Err(SdkError::Timeout {
                     port: format!("{VERTICES_PORT}/{TRIANGLES_PORT}"),
                     seconds: timeout.as_secs_f64(),
                 });
             }
-            ctx.wait(&[&self.vertices, &self.triangles], Some(left))?;
-        }
+            Ok(Flow::Continue)
+        })?;
+        mesh.ok_or(SdkError::StopRequested)
     }
 }

@@ -9,13 +9,13 @@ use vtt_node::{NodeContext, NodeSpec};
 pub struct Pair {
     pub writer: NodeContext,
     pub reader: NodeContext,
-    _namespace: Namespace,
+    pub namespace: Namespace,
 }
 
 /// A launch's prefix and root, removed with everything in them on drop.
 pub struct Namespace {
-    prefix: String,
-    root: String,
+    pub prefix: String,
+    pub root: String,
 }
 
 impl Drop for Namespace {
@@ -61,6 +61,6 @@ pub fn pair(tag: &str, port: &str) -> Pair {
     Pair {
         writer: writer.expect("writer node"),
         reader: reader.expect("reader node"),
-        _namespace: ns,
+        namespace: ns,
     }
 }
