@@ -42,6 +42,7 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
 
     let doc = read_json(&json);
     assert!(doc["machine"].as_str().is_some_and(|m| m.contains("cores")));
+    assert_eq!(doc["load"], 0, "no load unless asked");
     let cases = doc["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 4);
     for c in cases {
@@ -204,6 +205,9 @@ fn bench_takes_a_terrain_file_with_random_pairs() {
         "1",
         "--tc",
         "off",
+        // Two busy-loop threads beside it, reported in the JSON and the table.
+        "--load",
+        "2",
         "--json",
         json.to_str().unwrap(),
         // Under a file: cannot be written, which fails the run after the JSON is written.
@@ -216,6 +220,8 @@ fn bench_takes_a_terrain_file_with_random_pairs() {
     assert_eq!(o.status.code(), Some(1), "{stdout}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("bench.json/bench.log"));
     let doc = read_json(&json);
+    assert_eq!(doc["load"], 2);
+    assert!(stdout.contains("1 cases, load 2"), "{stdout}");
     let c = &doc["cases"][0];
     assert_eq!(c["env"], "file:tests/fixtures/landscape.asc", "{stdout}");
     assert_eq!(c["tc"], false);

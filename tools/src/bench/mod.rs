@@ -23,10 +23,12 @@ use crate::envs::{self, Pairs};
 use vtt::check::{check, CheckedGraph};
 use vtt::launch::{launch, LaunchOptions};
 
+mod load;
 mod ompl;
 mod stats;
 mod table;
 
+pub use load::Load;
 pub use ompl::ompl_logs;
 pub use table::table;
 
@@ -117,6 +119,8 @@ pub struct BenchOptions {
     pub out_dir: PathBuf,
     /// Start-goal pairs: the graph's or random per seed.
     pub pairs: Pairs,
+    /// Busy-loop threads running beside the benchmark ([`Load`]).
+    pub load: usize,
 }
 
 /// A description of this machine (cores, processor, memory).

@@ -50,6 +50,10 @@ struct Args {
     /// Where the cases' outputs go.
     #[arg(long, default_value = "out/bench")]
     out: PathBuf,
+    /// Busy-loop threads run beside the benchmark for its whole duration (0: none), to
+    /// measure on shared cores.
+    #[arg(long, default_value_t = 0)]
+    load: usize,
 }
 
 fn main() -> ExitCode {
@@ -65,6 +69,7 @@ fn main() -> ExitCode {
         scaling,
         graphs,
         out,
+        load,
     } = Args::parse();
     let tc = match tc.as_str() {
         "both" => vec![true, false],
@@ -91,7 +96,9 @@ fn main() -> ExitCode {
         planner,
         out_dir: out,
         pairs,
+        load,
     };
+    let _load = bench::Load::start(load);
     bench(&opts, json, ompl_log, scaling)
 }
 
@@ -132,14 +139,15 @@ fn bench(
     }
     bar.finish_and_clear();
     println!(
-        "vtt bench on {machine} ({} cases{})",
+        "vtt bench on {machine} ({} cases, load {}{})",
         cases.len(),
+        opts.load,
         if interrupted { ", interrupted" } else { "" }
     );
     println!("{}", bench::table(&cases, &opts.envs));
     let mut unwritten = false;
     if let Some(p) = &json {
-        let doc = serde_json::json!({ "machine": machine, "cases": cases });
+        let doc = serde_json::json!({ "machine": machine, "load": opts.load, "cases": cases });
         if let Err(e) = bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
             eprintln!("vtt bench: {}: {e}", p.display());
             unwritten = true;
