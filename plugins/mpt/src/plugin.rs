@@ -8,21 +8,18 @@ use glam::DVec3;
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
+use vtt_node::topics;
 use vtt_node::{
-    param_from, Event, Flow, Input, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor,
-    PortDecl, Qos, SdkError,
+    param_from, Event, Flow, Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, SdkError,
 };
 use vtt_robot::polygon::Polygon;
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{wire_type_name, Pose, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_schemas::{Pose, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
 
 use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
 use crate::plan_file::PlanFile;
 use crate::{Primitive, PrimitiveParams};
-
-/// Output port with the trajectory frames.
-pub const TRAJECTORY_PORT: &str = "trajectory";
 
 /// Descriptor of `mpt-primitive`.
 pub fn descriptor() -> PluginDescriptor {
@@ -33,12 +30,12 @@ pub fn descriptor() -> PluginDescriptor {
         kind: "mpt".into(),
         summary: "motion primitive transformation along the polygon sequence (paper Algorithm 2, eqs. 5, 8-10)".into(),
         lifetime: Lifetime::Task,
-        inputs: [PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the sequence S, start first")]
+        inputs: [topics::SEQUENCE.decl()]
             .into_iter()
             .chain(vtt_node::mesh::ports())
             .chain([statics::port()])
             .collect(),
-        outputs: vec![PortDecl::topic(TRAJECTORY_PORT, wire_type_name::<TrajectoryFrame>(), "trajectory frames, step by step")],
+        outputs: vec![topics::TRAJECTORY.decl()],
         params: vec![
             ParamDecl::float("dt", d.dt, 0.001, 10.0, "primitive integration step, s"),
             ParamDecl::float("com_speed", d.com_speed, 0.001, 10.0, "centre of mass speed (moving, transient), m/s"),
@@ -172,8 +169,8 @@ pub fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let mesh_in = MeshInputs::open(ctx)?;
-    let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
-    let traj_out: Output<TrajectoryFrame> = ctx.output(TRAJECTORY_PORT, Qos::STREAM)?;
+    let seq_in = ctx.open_input(&topics::SEQUENCE)?;
+    let traj_out = ctx.open_output(&topics::TRAJECTORY)?;
     let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
     let mut client = StaticsClient::open(ctx, timeout)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;

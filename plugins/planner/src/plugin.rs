@@ -8,21 +8,15 @@ use glam::DVec2;
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
-use vtt_node::{
-    param_from, Lifetime, NodeContext, Output, ParamDecl, PluginDescriptor, PortDecl, Qos,
-};
+use vtt_node::topics;
+use vtt_node::{param_from, Lifetime, NodeContext, ParamDecl, PluginDescriptor};
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{wire_type_name, Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
+use vtt_schemas::{Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
 
 use crate::expand::{Adapt, Expander};
 use crate::registry::{self, Hooks, Planner, Problem};
 use crate::{Plan, Polygon, Validity};
-
-/// Output port with every polygon as it is added.
-pub const TREE_PORT: &str = "tree";
-/// Output port with the polygons of S, in order.
-pub const SEQUENCE_PORT: &str = "sequence";
 
 /// Descriptor of planner `p`: its own params and the ones every planner shares.
 pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
@@ -94,18 +88,7 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
             .into_iter()
             .chain([statics::port()])
             .collect(),
-        outputs: vec![
-            PortDecl::topic(
-                TREE_PORT,
-                wire_type_name::<SupportPolygon>(),
-                "every polygon as it is added",
-            ),
-            PortDecl::topic(
-                SEQUENCE_PORT,
-                wire_type_name::<SupportPolygon>(),
-                "the sequence S, start first",
-            ),
-        ],
+        outputs: vec![topics::TREE.decl(), topics::SEQUENCE.decl()],
         params,
     }
 }
@@ -155,8 +138,8 @@ pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> Sup
 pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn std::error::Error>> {
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let mesh_in = MeshInputs::open(ctx)?;
-    let tree_out: Output<SupportPolygon> = ctx.output(TREE_PORT, Qos::STREAM)?;
-    let seq_out: Output<SupportPolygon> = ctx.output(SEQUENCE_PORT, Qos::STREAM)?;
+    let tree_out = ctx.open_output(&topics::TREE)?;
+    let seq_out = ctx.open_output(&topics::SEQUENCE)?;
     let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
     let mut client = StaticsClient::open(ctx, timeout)?;
     let robot_cfg: RobotConfig = ctx.section("robot")?;

@@ -5,12 +5,12 @@ use std::time::Duration;
 
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
+use vtt_node::topics;
 use vtt_node::{
-    Event, Flow, Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, PortDecl, Qos,
-    SdkError, Wakeable,
+    Event, Flow, Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, SdkError, Wakeable,
 };
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{wire_type_name, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_schemas::{SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
 
 use crate::scene::Scene;
 use crate::sink::{Mode, Server};
@@ -31,11 +31,7 @@ pub fn descriptor() -> PluginDescriptor {
         lifetime: Lifetime::Task,
         inputs: vtt_node::mesh::ports()
             .into_iter()
-            .chain([
-                PortDecl::topic("tree", wire_type_name::<SupportPolygon>(), "polygons as the planner adds them"),
-                PortDecl::topic("sequence", wire_type_name::<SupportPolygon>(), "the chosen sequence S"),
-                PortDecl::topic("trajectory", wire_type_name::<TrajectoryFrame>(), "trajectory frames"),
-            ])
+            .chain([topics::TREE.decl(), topics::SEQUENCE.decl(), topics::TRAJECTORY.decl()])
             .collect(),
         outputs: vec![],
         params: vec![
@@ -129,9 +125,9 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let plan: PlanConfig = ctx.section("plan")?;
-    let tree_in: Input<SupportPolygon> = ctx.input("tree", Qos::STREAM)?;
-    let seq_in: Input<SupportPolygon> = ctx.input("sequence", Qos::STREAM)?;
-    let traj_in: Input<TrajectoryFrame> = ctx.input("trajectory", Qos::STREAM)?;
+    let tree_in = ctx.open_input(&topics::TREE)?;
+    let seq_in = ctx.open_input(&topics::SEQUENCE)?;
+    let traj_in = ctx.open_input(&topics::TRAJECTORY)?;
     let url: String = ctx.param("url")?;
     let mode = Mode::from_params(
         &ctx.param::<String>("mode")?,

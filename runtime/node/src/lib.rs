@@ -17,6 +17,7 @@ mod ports;
 mod rpc;
 mod spec;
 pub mod statics;
+pub mod topics;
 pub mod transport;
 
 pub use context::{param_from, NodeContext, Wake};
