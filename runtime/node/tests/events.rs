@@ -71,7 +71,7 @@ fn a_stop_request_is_the_last_event() {
         .reader
         .input::<SupportPolygon>("mesh", Qos::STREAM)
         .unwrap();
-    let ns = &p.namespace;
+    let ns = &p.namespace.0;
     let launcher = transport::create_node(&ns.prefix, &ns.root, "launcher").unwrap();
     let stop = transport::open_event(&launcher, transport::CONTROL_SERVICE)
         .unwrap()

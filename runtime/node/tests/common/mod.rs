@@ -12,21 +12,25 @@ pub struct Pair {
     pub namespace: Namespace,
 }
 
-/// A launch's prefix and root, removed with everything in them on drop.
-pub struct Namespace {
+/// A launch's iceoryx2 prefix and root.
+#[derive(Clone)]
+pub struct Names {
     pub prefix: String,
     pub root: String,
 }
 
+/// A launch's namespace, removed with everything in it on drop.
+pub struct Namespace(pub Names);
+
 impl Drop for Namespace {
     fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.root);
+        let _ = std::fs::remove_dir_all(&self.0.root);
         for e in std::fs::read_dir("/dev/shm")
             .into_iter()
             .flatten()
             .flatten()
         {
-            if e.file_name().to_string_lossy().starts_with(&self.prefix) {
+            if e.file_name().to_string_lossy().starts_with(&self.0.prefix) {
                 let _ = std::fs::remove_file(e.path());
             }
         }
@@ -34,7 +38,7 @@ impl Drop for Namespace {
 }
 
 fn spec(
-    ns: &Namespace,
+    ns: &Names,
     id: &str,
     inputs: serde_json::Value,
     outputs: serde_json::Value,
@@ -47,20 +51,38 @@ fn spec(
     .expect("spec")
 }
 
-/// A fresh pair; `tag` keeps concurrent tests apart.
-pub fn pair(tag: &str, port: &str) -> Pair {
+/// A fresh namespace; `tag` keeps concurrent tests apart.
+pub fn namespace(tag: &str) -> Namespace {
     let nonce = format!("{}_{tag}", std::process::id());
-    let ns = Namespace {
+    let names = Names {
         prefix: format!("vttsdk{nonce}_"),
         root: format!("{}/sdk-{nonce}", vtt_node::transport::ROOT_PARENT),
     };
-    std::fs::create_dir_all(&ns.root).expect("iceoryx2 root");
+    std::fs::create_dir_all(&names.root).expect("iceoryx2 root");
+    Namespace(names)
+}
+
+/// A node `id` of `ns` whose port `port` is an input (`input`) or an output, on service
+/// `test/<port>`.
+pub fn node(ns: &Names, id: &str, port: &str, input: bool) -> NodeContext {
     let service = serde_json::json!({ port: format!("test/{port}") });
-    let reader = NodeContext::new(spec(&ns, "reader", service.clone(), serde_json::json!({})));
-    let writer = NodeContext::new(spec(&ns, "writer", serde_json::json!({}), service));
+    let none = serde_json::json!({});
+    let (inputs, outputs) = if input {
+        (service, none)
+    } else {
+        (none, service)
+    };
+    NodeContext::new(spec(ns, id, inputs, outputs)).expect("node")
+}
+
+/// A fresh pair; `tag` keeps concurrent tests apart.
+pub fn pair(tag: &str, port: &str) -> Pair {
+    let ns = namespace(tag);
+    let reader = node(&ns.0, "reader", port, true);
+    let writer = node(&ns.0, "writer", port, false);
     Pair {
-        writer: writer.expect("writer node"),
-        reader: reader.expect("reader node"),
+        writer,
+        reader,
         namespace: ns,
     }
 }
