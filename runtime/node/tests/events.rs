@@ -6,7 +6,7 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use vtt_node::{transport, Event, Flow, Qos, SdkError};
+use vtt_node::{Event, Flow, Qos, SdkError};
 use vtt_schemas::SupportPolygon;
 
 fn polygon(id: u32) -> SupportPolygon {
@@ -71,21 +71,12 @@ fn a_stop_request_is_the_last_event() {
         .reader
         .input::<SupportPolygon>("mesh", Qos::STREAM)
         .unwrap();
-    let ns = &p.namespace.0;
-    let launcher = transport::create_node(&ns.prefix, &ns.root, "launcher").unwrap();
-    let stop = transport::open_event(&launcher, transport::CONTROL_SERVICE)
-        .unwrap()
-        .notifier_builder()
-        .create()
-        .unwrap();
     let mut events = Vec::new();
     p.reader
         .events(&[&input], Some(Duration::from_millis(20)), |e| {
             events.push(e);
             if e == Event::Timeout {
-                let id = iceoryx2::prelude::EventId::new(transport::STOP_EVENT);
-                stop.notify_with_custom_event_id(id)
-                    .map_err(|e| SdkError::transport("stop", e))?;
+                common::request_stop(&p.namespace.0);
             }
             Ok::<_, SdkError>(Flow::Continue)
         })

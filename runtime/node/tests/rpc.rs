@@ -8,7 +8,7 @@ use std::thread;
 use std::time::Duration;
 
 use vtt_node::statics::{StaticsClient, PORT};
-use vtt_node::{transport, SdkError};
+use vtt_node::SdkError;
 use vtt_schemas::{StaticsRequest, StaticsResponse};
 
 /// Runs a server on `ns` in a thread, after `delay`, until stopped; returns how many
@@ -34,18 +34,6 @@ fn spawn_server(ns: &common::Names, delay: Duration) -> thread::JoinHandle<u64> 
     })
 }
 
-/// Sends the launcher's stop event to every node of `ns`.
-fn stop_all(ns: &common::Names) {
-    let launcher = transport::create_node(&ns.prefix, &ns.root, "launcher").unwrap();
-    let stop = transport::open_event(&launcher, transport::CONTROL_SERVICE)
-        .unwrap()
-        .notifier_builder()
-        .create()
-        .unwrap();
-    let id = iceoryx2::prelude::EventId::new(transport::STOP_EVENT);
-    stop.notify_with_custom_event_id(id).unwrap();
-}
-
 fn ask(client: &mut StaticsClient, ctx: &vtt_node::NodeContext, mu: f64) -> Result<f64, SdkError> {
     let req = StaticsRequest {
         mu,
@@ -65,7 +53,7 @@ fn every_answer_reaches_its_own_question() {
         let mu = k as f64 * 1e-3;
         assert_eq!(ask(&mut client, &ctx, mu).unwrap(), 2.0 * mu, "request {k}");
     }
-    stop_all(ns);
+    common::request_stop(ns);
     assert_eq!(server.join().unwrap(), 1000);
 }
 
@@ -77,6 +65,6 @@ fn a_question_asked_before_the_server_starts_is_answered_when_it_does() {
     let mut client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
     let server = spawn_server(ns, Duration::from_millis(300));
     assert_eq!(ask(&mut client, &ctx, 0.25).unwrap(), 0.5);
-    stop_all(ns);
+    common::request_stop(ns);
     assert_eq!(server.join().unwrap(), 1);
 }

@@ -37,12 +37,7 @@ impl Drop for Namespace {
     }
 }
 
-fn spec(
-    ns: &Names,
-    id: &str,
-    inputs: serde_json::Value,
-    outputs: serde_json::Value,
-) -> NodeSpec {
+fn spec(ns: &Names, id: &str, inputs: serde_json::Value, outputs: serde_json::Value) -> NodeSpec {
     serde_json::from_value(serde_json::json!({
         "id": id, "plugin": "sdk-test", "iox_prefix": ns.prefix, "iox_root": ns.root,
         "out_dir": std::env::temp_dir(), "params": {}, "graph": {}, "graph_dir": ".",
@@ -85,4 +80,16 @@ pub fn pair(tag: &str, port: &str) -> Pair {
         reader,
         namespace: ns,
     }
+}
+
+/// Sends the launcher's stop event to every node of `ns`, as `vtt` does at the end of a launch.
+pub fn request_stop(ns: &Names) {
+    let launcher = vtt_node::transport::create_node(&ns.prefix, &ns.root, "launcher").unwrap();
+    let stop = vtt_node::transport::open_event(&launcher, vtt_node::transport::CONTROL_SERVICE)
+        .unwrap()
+        .notifier_builder()
+        .create()
+        .unwrap();
+    let id = iceoryx2::prelude::EventId::new(vtt_node::transport::STOP_EVENT);
+    stop.notify_with_custom_event_id(id).unwrap();
 }
