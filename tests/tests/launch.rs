@@ -301,3 +301,29 @@ fn sigkill_of_the_launcher_takes_the_children_and_the_next_launch_cleans_up() {
         assert!(!Path::new(&f).exists(), "{f} left behind");
     }
 }
+
+#[test]
+fn the_out_dir_holds_the_graph_as_run_and_it_plans_the_same_again() {
+    let dir = scratch("graph_as_run");
+    let (first, again) = (dir.join("first"), dir.join("again"));
+    let seed = ["--set", "terrain.seed=3", "--set", "plan.seed=3"];
+    let o = launch(Path::new("graphs/holes.toml"), &first, &seed);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = first.join("graph.toml");
+    let text = std::fs::read_to_string(&written).unwrap();
+    assert!(text.contains("seed = 3"), "the overrides are in it: {text}");
+    // Run from another directory, the written graph alone makes the same plan.
+    let o = vtt()
+        .current_dir(&dir)
+        .args(["launch", written.to_str().unwrap(), "--quiet", "--out"])
+        .arg(&again)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = |out: &Path| {
+        let p = read_json(&out.join("plan.json"));
+        format!("{}{}", p["sequence"], p["trajectory"])
+    };
+    assert_eq!(plan(&first), plan(&again));
+    assert_clean(&again);
+}

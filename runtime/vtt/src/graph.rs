@@ -289,6 +289,19 @@ impl Graph {
         }
     }
 
+    /// The graph as it runs (after `--set` and `--viewer`), as TOML that runs the same from
+    /// any directory: its relative paths (`[terrain] file`, each node's `exec`) made absolute.
+    pub fn effective_toml(&self) -> Result<String, toml::ser::Error> {
+        let dir = std::fs::canonicalize(self.dir()).unwrap_or_else(|_| self.dir());
+        let absolute = |p: &str| dir.join(p).to_string_lossy().into_owned();
+        let mut file = self.file.clone();
+        file.terrain.file = file.terrain.file.as_deref().map(absolute);
+        for n in &mut file.node {
+            n.exec = n.exec.as_deref().map(absolute);
+        }
+        toml::to_string(&file)
+    }
+
     /// The directory relative paths in the graph are resolved against.
     pub fn dir(&self) -> PathBuf {
         self.path
@@ -401,6 +414,20 @@ params = { keep_band_fraction = 0.3 }
     fn parse(text: &str, o: &[&str]) -> Result<Graph, GraphError> {
         let o: Vec<String> = o.iter().map(|s| s.to_string()).collect();
         Graph::parse(Path::new("g.toml"), text.to_string(), &o)
+    }
+
+    #[test]
+    fn the_graph_as_run_keeps_overrides_and_makes_paths_absolute() {
+        let text = "[terrain]\nfile = \"ground/site.asc\"\n\n[[node]]\nid = \"p\"\nplugin = \"planner-x\"\nexec = \"bin/x\"\n";
+        let g = Graph::parse(
+            Path::new("/data/g.toml"),
+            text.into(),
+            &["terrain.seed=7".into()],
+        );
+        let again: GraphFile = toml::from_str(&g.unwrap().effective_toml().unwrap()).unwrap();
+        assert_eq!(again.terrain.seed, 7);
+        assert_eq!(again.terrain.file.as_deref(), Some("/data/ground/site.asc"));
+        assert_eq!(again.node[0].exec.as_deref(), Some("/data/bin/x"));
     }
 
     #[test]

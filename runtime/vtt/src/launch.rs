@@ -1,5 +1,6 @@
 //! `vtt launch`: starts every node of a checked graph as its own process in a private iceoryx2
-//! namespace, supervises them, stops them in order, and writes `summary.json`.
+//! namespace, supervises them, stops them in order, and writes `graph.toml` (the graph as run) and
+//! `summary.json`.
 //!
 //! Supervision rules:
 //! - the graph is done when every task node has reported done (it may hold its publishers
@@ -122,9 +123,15 @@ pub(crate) fn io_err(path: &Path) -> impl Fn(std::io::Error) -> LaunchError + '_
 pub fn launch(cg: &CheckedGraph, opts: &LaunchOptions) -> Result<LaunchReport, LaunchError> {
     let t0 = Instant::now();
     cleanup::remove_stale();
-    let ns = LaunchNamespace::new();
     let logs = opts.out_dir.join("logs");
     std::fs::create_dir_all(&logs).map_err(io_err(&logs))?;
+    let graph = opts.out_dir.join("graph.toml");
+    let text = cg
+        .graph
+        .effective_toml()
+        .expect("a loaded graph serialises");
+    vtt_node::files::write_atomic(&graph, text.as_bytes()).map_err(io_err(&graph))?;
+    let ns = LaunchNamespace::new();
     let specs = ns.root.join("specs");
     std::fs::create_dir_all(&specs).map_err(io_err(&specs))?;
     let result = supervise(cg, opts, &ns, &specs, &logs, t0);
