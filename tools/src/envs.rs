@@ -13,7 +13,6 @@ use std::path::{Path, PathBuf};
 
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
-
 use vtt::graph::Graph;
 
 /// Distance kept between a random start or goal and the terrain's edge, metres.

@@ -7,6 +7,8 @@ use std::time::Instant;
 
 use glam::DVec2;
 use serde::Serialize;
+use vtt::check::{check, CheckedGraph};
+use vtt::launch::{launch, LaunchOptions};
 use vtt_mpt::mpt::{run as mpt, Checker};
 use vtt_mpt::plan_file::PlanFile;
 use vtt_mpt::Primitive;
@@ -20,8 +22,6 @@ use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
 
 use crate::envs::{self, Pairs};
-use vtt::check::{check, CheckedGraph};
-use vtt::launch::{launch, LaunchOptions};
 
 mod load;
 mod ompl;

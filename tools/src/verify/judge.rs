@@ -2,10 +2,9 @@
 //! terrain, rebuilt), or the paper's Table I. Never the plan's own: a plan whose recorded
 //! limits are looser than the judge's is reported, one finding per limit.
 
+use vtt::graph::Graph;
 use vtt_robot::{ConstraintsConfig, RobotConfig};
 use vtt_terrain::TerrainMesh;
-
-use vtt::graph::Graph;
 
 /// The limits, robot and (when known) terrain a plan is checked against.
 #[derive(Debug, Clone)]
