@@ -8,7 +8,9 @@ use vtt_schemas::{
 
 use crate::constraints::{ForceState, StaticsOracle};
 
-/// Builds a request for `pose` standing on `ground` with the terrain normals under them.
+/// Builds request `id` for `pose` standing on `ground` with the terrain normals under them
+/// (friction coefficient `mu`). The SDK's statics client numbers requests itself and
+/// overwrites `id`.
 pub fn request(
     id: u64,
     pose: &[DVec3],
