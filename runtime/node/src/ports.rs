@@ -11,11 +11,16 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections;
 use iceoryx2::prelude::*;
+use iceoryx2::sample_mut::SampleMut;
+use iceoryx2::sample_mut_uninit::SampleMutUninit;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory as TopicFactory;
 use std::time::{Duration, Instant};
 
 use crate::transport::{self, Svc, MAX_GRAPH_NODES};
 use crate::SdkError;
+
+/// A loaned, not yet written slice sample.
+type UninitSlice<T, H> = SampleMutUninit<Svc, [std::mem::MaybeUninit<T>], H>;
 
 /// Items a slice publisher's first data segment holds (a 65 536-vertex mesh is 1.5 MiB).
 const INITIAL_SLICE_LEN: usize = 1 << 16;
@@ -335,7 +340,7 @@ impl<
     /// them to connect). [`Self::send_from_fn`] writes in place instead.
     pub fn send(&self, header: &H, items: &[T]) -> Result<(), SdkError> {
         self.counters.add_copied(std::mem::size_of_val(items));
-        self.send_from_fn(header, items.len(), |i| items[i])
+        self.send_with(header, items.len(), |s| s.write_from_slice(items))
     }
 
     /// Sends `header` with `len` items written straight into the shared-memory sample
@@ -345,6 +350,17 @@ impl<
         header: &H,
         len: usize,
         item: impl FnMut(usize) -> T,
+    ) -> Result<(), SdkError> {
+        self.send_with(header, len, |s| s.write_from_fn(item))
+    }
+
+    /// Loans a `len`-item sample with `header`, lets `write` fill it, sends it and wakes the
+    /// readers (the first send waits for them to connect).
+    fn send_with(
+        &self,
+        header: &H,
+        len: usize,
+        write: impl FnOnce(UninitSlice<T, H>) -> SampleMut<Svc, [T], H>,
     ) -> Result<(), SdkError> {
         self.link.await_readers(
             &|| self.topic.dynamic_config().number_of_subscribers(),
@@ -356,8 +372,7 @@ impl<
             .loan_slice_uninit(len)
             .map_err(|e| SdkError::transport(&format!("loan on {port}"), e))?;
         *sample.user_header_mut() = *header;
-        sample
-            .write_from_fn(item)
+        write(sample)
             .send()
             .map_err(|e| SdkError::transport(&format!("send on {port}"), e))?;
         self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
