@@ -66,6 +66,13 @@ impl<'a> Proc<'a> {
         }
     }
 
+    /// Records the process's exit if it has exited since the last look; its status then.
+    fn reap(&mut self) -> Option<ExitStatus> {
+        let st = self.child.as_mut()?.try_wait().ok().flatten()?;
+        (self.child, self.status, self.ended) = (None, Some(st), Some(Instant::now()));
+        Some(st)
+    }
+
     /// This node's part of the launch report.
     fn report(&self) -> NodeReport {
         let end = self.ended.unwrap_or_else(Instant::now);
@@ -380,9 +387,7 @@ fn check(p: &mut Proc) -> Option<Outcome> {
             reason,
         })
     };
-    let exited = p.child.as_mut().and_then(|c| c.try_wait().ok().flatten());
-    if let Some(st) = exited {
-        (p.child, p.status, p.ended) = (None, Some(st), Some(Instant::now()));
+    if let Some(st) = p.reap() {
         if st.success() {
             return None;
         }
@@ -428,9 +433,7 @@ fn linger(ports: &Ports, waitset: &WaitSet<Svc>, procs: &mut [Proc], echo: bool)
         }
         ports.read_status(procs, echo);
         for p in procs.iter_mut().filter(|p| p.lingering) {
-            if let Some(Ok(Some(st))) = p.child.as_mut().map(Child::try_wait) {
-                (p.child, p.status, p.ended) = (None, Some(st), Some(Instant::now()));
-            }
+            p.reap();
         }
     }
 }
@@ -454,9 +457,12 @@ fn stop_all(ports: &Ports, procs: &mut [Proc], outcome: &Outcome, echo: bool) {
         let until = Instant::now() + STOP_GRACE;
         loop {
             ports.read_status(procs, echo);
-            // Every process is reaped (no short circuit).
-            let still_running = procs.iter_mut().map(reap).filter(|&r| r).count();
-            if still_running == 0 || Instant::now() >= until {
+            let mut running = 0;
+            for p in procs.iter_mut() {
+                p.reap();
+                running += p.child.is_some() as usize;
+            }
+            if running == 0 || Instant::now() >= until {
                 break;
             }
             std::thread::sleep(Duration::from_millis(5));
@@ -469,20 +475,6 @@ fn stop_all(ports: &Ports, procs: &mut [Proc], outcome: &Outcome, echo: bool) {
         }
     }
     ports.read_status(procs, echo);
-}
-
-/// Records `p`'s exit if it has exited; true while it still runs.
-fn reap(p: &mut Proc) -> bool {
-    let Some(child) = p.child.as_mut() else {
-        return false;
-    };
-    match child.try_wait() {
-        Ok(Some(st)) => {
-            (p.child, p.status, p.ended) = (None, Some(st), Some(Instant::now()));
-            false
-        }
-        _ => true,
-    }
 }
 
 /// The launch report of `procs` ending with `outcome`.
