@@ -293,3 +293,52 @@ fn a_section_reaches_its_plugin_only() {
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// A plugin directory shared with other programs: only executables carrying the node SDK's
+/// mark are plugins, and a program without it is refused by name and never run.
+#[test]
+fn only_marked_executables_are_plugins_and_others_are_never_run() {
+    let dir = scratch("check_plugin_dir");
+    let plugins = dir.join("bin");
+    std::fs::create_dir_all(&plugins).unwrap();
+    let ran = dir.join("ran");
+    let script = plugins.join("terrain-script");
+    std::fs::write(&script, format!("#!/bin/sh\ntouch {}\n", ran.display())).unwrap();
+    use std::os::unix::fs::PermissionsExt;
+    std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
+    std::os::unix::fs::symlink(
+        bin_dir().join("terrain-slope"),
+        plugins.join("terrain-slope"),
+    )
+    .unwrap();
+    let path = dir.join("g.toml");
+    let vtt_in = |args: &[&str]| {
+        vtt()
+            .args(args)
+            .env("VTT_PLUGIN_DIR", &plugins)
+            .output()
+            .unwrap()
+    };
+
+    let listed = vtt_in(&["plugins", "--json"]);
+    assert!(listed.status.success(), "{listed:?}");
+    let names: Vec<String> = serde_json::from_slice::<serde_json::Value>(&listed.stdout)
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["name"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(names, ["terrain-slope"]);
+
+    std::fs::write(&path, GOOD.replace("terrain-slope", "terrain-script")).unwrap();
+    let o = vtt_in(&["check", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(err.contains("terrain-script is not a vtt plugin"), "{err}");
+    std::fs::write(&path, GOOD.replace("terrain-slope", "terrain-nope")).unwrap();
+    let err =
+        String::from_utf8_lossy(&vtt_in(&["check", path.to_str().unwrap()]).stderr).to_string();
+    assert!(err.contains("(plugins there: terrain-slope;"), "{err}");
+    assert!(!ran.exists(), "a program without the mark was run");
+}

@@ -40,18 +40,12 @@ fn the_write_a_planner_page_shows_the_tested_code() {
 #[test]
 fn the_template_planner_plans_a_shipped_graph_and_the_judge_accepts_it() {
     let out = scratch("template-greedy");
-    let exe = bin_dir().join("planner-greedy");
-    let set_exec = format!("node.planner.exec={:?}", exe.display().to_string());
+    // Found by name beside `vtt`: no list in the runtime names it.
     let graph = Path::new("graphs/holes.toml");
     let o = launch(
         graph,
         &out,
-        &[
-            "--set",
-            "node.planner.plugin=planner-greedy",
-            "--set",
-            &set_exec,
-        ],
+        &["--set", "node.planner.plugin=planner-greedy"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let seq = read_json(&out.join("sequence.json"));

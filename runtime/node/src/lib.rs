@@ -31,6 +31,18 @@ pub use vtt_schemas as schemas;
 
 use std::process::ExitCode;
 
+/// The ELF section in which every plugin built on this SDK carries [`PLUGIN_MARK`]. `vtt`
+/// reads it, without running the program, to tell plugins from other executables in its
+/// plugin directory (so `vtt plugins` never runs a program that is not a plugin).
+pub const PLUGIN_SECTION: &str = ".vtt_plugin";
+
+/// The content of [`PLUGIN_SECTION`]: the node protocol's name and version.
+pub const PLUGIN_MARK: [u8; 16] = *b"vtt-node-proto/1";
+
+#[used]
+#[unsafe(link_section = ".vtt_plugin")]
+static MARK: [u8; 16] = PLUGIN_MARK;
+
 /// Runs a plugin: `--describe` prints the descriptor as JSON; otherwise the node is built from
 /// its spec and `body` runs. Errors are logged, reported as a `Failed` event and turn into exit
 /// code 1; a stop request from the launcher is a clean exit (0).
@@ -38,6 +50,8 @@ pub fn run<F>(descriptor: PluginDescriptor, body: F) -> ExitCode
 where
     F: FnOnce(&mut NodeContext) -> Result<(), Box<dyn std::error::Error>>,
 {
+    // Keeps the mark linked into every plugin, whatever the linker's section garbage collection.
+    std::hint::black_box(&MARK);
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.iter().any(|a| a == "--describe") {
         match serde_json::to_string_pretty(&descriptor) {

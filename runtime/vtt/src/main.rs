@@ -71,7 +71,8 @@ fn load_checked(
         ExitCode::from(2)
     })?;
     if let Some(v) = viewer {
-        vtt::viewer::apply(&mut g.file, v).map_err(|e| {
+        let dir = g.dir();
+        vtt::viewer::apply(&mut g.file, v, &dir).map_err(|e| {
             eprintln!("error: {e}");
             ExitCode::from(2)
         })?;
@@ -110,7 +111,15 @@ fn main() -> ExitCode {
 fn plugins(json: bool) -> ExitCode {
     let mut ok = true;
     let mut all = Vec::new();
-    for (name, d) in registry::builtins() {
+    let found = registry::discover();
+    if found.is_empty() {
+        eprintln!(
+            "vtt: no plugins in {} (build the workspace with cargo build --release)",
+            registry::plugin_dir().display()
+        );
+        return ExitCode::FAILURE;
+    }
+    for (name, d) in found {
         match d {
             Ok(d) if json => all.push(d),
             Ok(d) => println!("{}", registry::render(&d)),

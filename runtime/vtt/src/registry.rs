@@ -1,31 +1,27 @@
-//! Plugin discovery: built-in plugins are executables beside `vtt`; an `exec = "path"` node
-//! runs any other program. Either way the plugin describes itself with `--describe` (JSON).
+//! Plugin discovery. A plugin is an executable built on the node SDK: it carries the SDK's
+//! mark (the ELF section [`vtt_node::PLUGIN_SECTION`]) and describes itself with
+//! `--describe` (JSON). A node's `plugin = "NAME"` is the executable NAME in the plugin
+//! directory (`vtt`'s own, or `$VTT_PLUGIN_DIR`); `exec = "path"` runs any program, in any
+//! language, and only `--describe` is asked of it. The runtime keeps no list of plugins:
+//! `vtt plugins` lists the marked executables it finds, and `vtt` and its verbs (`vtt-*`) are
+//! never plugins. The mark is read without running the program, so a plugin directory shared
+//! with other programs (an install prefix's `bin/`) is safe to list.
 
+use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use vtt_node::PluginDescriptor;
+use object::{Object, ObjectSection};
+use vtt_node::{PluginDescriptor, PLUGIN_MARK, PLUGIN_SECTION};
 
-/// The plugins this workspace builds, in the order `vtt plugins` lists them.
-pub const BUILTIN_PLUGINS: &[&str] = &[
-    "terrain-slope",
-    "terrain-none",
-    "statics-socp",
-    "statics-pyramid",
-    "planner-prt",
-    "planner-astar",
-    "mpt-primitive",
-    "viz-rerun",
-];
-
-/// Environment variable that overrides where built-in plugins are looked for.
+/// Environment variable that overrides where plugins named by `plugin` are looked for.
 pub const PLUGIN_DIR_ENV: &str = "VTT_PLUGIN_DIR";
 
 /// How long a plugin may take to answer `--describe`.
 const DESCRIBE_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// The directory of built-in plugin executables: `$VTT_PLUGIN_DIR`, else `vtt`'s own.
+/// The directory of plugin executables: `$VTT_PLUGIN_DIR`, else `vtt`'s own.
 pub fn plugin_dir() -> PathBuf {
     if let Some(d) = std::env::var_os(PLUGIN_DIR_ENV) {
         return PathBuf::from(d);
@@ -36,7 +32,7 @@ pub fn plugin_dir() -> PathBuf {
         .unwrap_or_else(|| PathBuf::from("."))
 }
 
-/// The executable of a node: `exec` (relative to `graph_dir`) or the built-in `plugin`.
+/// The executable of a node: `exec` (relative to `graph_dir`) or the plugin `plugin`.
 pub fn resolve(plugin: &str, exec: Option<&str>, graph_dir: &Path) -> Result<PathBuf, String> {
     let path = match exec {
         Some(e) => {
@@ -47,27 +43,79 @@ pub fn resolve(plugin: &str, exec: Option<&str>, graph_dir: &Path) -> Result<Pat
                 graph_dir.join(p)
             }
         }
-        None => {
-            if !BUILTIN_PLUGINS.contains(&plugin) {
-                return Err(format!(
-                    "unknown plugin {plugin:?}; built-in plugins are {BUILTIN_PLUGINS:?} (or give `exec = \"path\"`)"
-                ));
-            }
-            plugin_dir().join(plugin)
-        }
+        None => builtin(plugin)?,
     };
     if !is_executable(&path) {
         return Err(format!(
-            "plugin executable {} does not exist or is not executable{}",
-            path.display(),
-            if exec.is_none() {
-                " (build the workspace: cargo build --release)"
-            } else {
-                ""
-            }
+            "plugin executable {} does not exist or is not executable",
+            path.display()
         ));
     }
     Ok(path)
+}
+
+/// The marked executable `name` in the plugin directory.
+fn builtin(name: &str) -> Result<PathBuf, String> {
+    let dir = plugin_dir();
+    let path = dir.join(name);
+    let names_a_file = !name.is_empty() && !name.contains('/') && name != "." && name != "..";
+    if !names_a_file || !is_executable(&path) {
+        return Err(format!(
+            "unknown plugin {name:?}: no executable of that name in {} (plugins there: {}; \
+             build the workspace with cargo build --release, or give `exec = \"path\"`)",
+            dir.display(),
+            list_or_none(&discover_names(&dir))
+        ));
+    }
+    if !carries_mark(&path) {
+        return Err(format!(
+            "{} is not a vtt plugin: it carries no {PLUGIN_SECTION} mark of the node SDK \
+             (a program of another kind runs with `exec = \"path\"`)",
+            path.display()
+        ));
+    }
+    Ok(path)
+}
+
+fn list_or_none(names: &[String]) -> String {
+    if names.is_empty() {
+        "none".into()
+    } else {
+        names.join(", ")
+    }
+}
+
+/// True when the executable at `path` holds the SDK's mark (read from its section table,
+/// not by running it).
+pub fn carries_mark(path: &Path) -> bool {
+    let Ok(f) = File::open(path) else {
+        return false;
+    };
+    let cache = object::ReadCache::new(f);
+    let Ok(obj) = object::File::parse(&cache) else {
+        return false;
+    };
+    obj.section_by_name(PLUGIN_SECTION)
+        .and_then(|s| s.data().ok())
+        .is_some_and(|d| d == PLUGIN_MARK)
+}
+
+/// The names of the plugins in `dir`, sorted: marked executables other than `vtt` and its
+/// verbs.
+fn discover_names(dir: &Path) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return vec![];
+    };
+    let mut names: Vec<String> = entries
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n != "vtt" && !n.starts_with("vtt-"))
+        .filter(|n| {
+            let p = dir.join(n);
+            is_executable(&p) && carries_mark(&p)
+        })
+        .collect();
+    names.sort();
+    names
 }
 
 fn is_executable(p: &Path) -> bool {
@@ -122,13 +170,15 @@ pub fn describe(exe: &Path) -> Result<PluginDescriptor, String> {
     })
 }
 
-/// Every built-in plugin found, with its descriptor or why it could not be described.
-pub fn builtins() -> Vec<(String, Result<PluginDescriptor, String>)> {
-    BUILTIN_PLUGINS
-        .iter()
+/// Every plugin in the plugin directory, with its descriptor or why it could not be
+/// described.
+pub fn discover() -> Vec<(String, Result<PluginDescriptor, String>)> {
+    let dir = plugin_dir();
+    discover_names(&dir)
+        .into_iter()
         .map(|name| {
-            let d = resolve(name, None, Path::new(".")).and_then(|exe| describe(&exe));
-            (name.to_string(), d)
+            let d = describe(&dir.join(&name));
+            (name, d)
         })
         .collect()
 }

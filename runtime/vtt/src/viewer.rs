@@ -1,17 +1,28 @@
-//! `vtt launch --viewer MODE`: points the graph's `viz-rerun` nodes at a viewer, adding one
-//! (id `viz`) when the graph has none.
+//! `vtt launch --viewer MODE`: points the graph's viewer nodes (nodes whose plugin is of kind
+//! `viz`) at a viewer, adding one (id `viz`, the one viewer plugin in the plugin directory)
+//! when the graph has none.
 //!
 //! MODE is `spawn`, `connect` or `connect=URL`, `save` or `save=FILE` (relative to the out
 //! dir), `serve`, `serve=PORT` or `serve=ADDR:PORT` (the server binds 127.0.0.1 unless ADDR
 //! says otherwise), `web`, `web=PORT` or `web=ADDR:PORT` (serve, plus Rerun's web viewer on
 //! PORT, 9090 by default: a page for a browser).
 
+use std::path::Path;
+
+use vtt_node::PluginDescriptor;
+
 use crate::graph::{GraphFile, NodeEntry};
+use crate::registry;
 
-/// The plugin `--viewer` configures.
-pub const VIZ_PLUGIN: &str = "viz-rerun";
+/// The plugin kind of a viewer: `--viewer` configures nodes of this kind.
+pub const VIEWER_KIND: &str = "viz";
 
-/// The `viz-rerun` params a `--viewer` value stands for.
+/// True when `d` is a viewer plugin.
+pub fn is_viewer(d: &PluginDescriptor) -> bool {
+    d.kind == VIEWER_KIND
+}
+
+/// The viewer params a `--viewer` value stands for.
 pub fn viewer_params(spec: &str) -> Result<toml::Table, String> {
     let (mode, arg) = match spec.split_once('=') {
         Some((m, a)) => (m, Some(a)),
@@ -60,21 +71,65 @@ fn bind_port(t: &mut toml::Table, port_param: &str, spec: &str, arg: &str) -> Re
     Ok(())
 }
 
-/// Sets the viewer of every `viz-rerun` node of `file` (adding node `viz` if there is none).
-pub fn apply(file: &mut GraphFile, spec: &str) -> Result<(), String> {
+/// Sets the viewer of every viewer node of `file` (adding node `viz` if there is none),
+/// describing each node's plugin to learn its kind (`graph_dir` resolves `exec` paths).
+pub fn apply(file: &mut GraphFile, spec: &str, graph_dir: &Path) -> Result<(), String> {
+    apply_with(file, spec, |n| kind_of(n, graph_dir), the_viewer_plugin)
+}
+
+/// The kind of node `n`'s plugin, from its descriptor (`None` when it cannot be described).
+pub fn kind_of(n: &NodeEntry, graph_dir: &Path) -> Option<String> {
+    registry::resolve(&n.plugin, n.exec.as_deref(), graph_dir)
+        .and_then(|exe| registry::describe(&exe))
+        .map(|d| d.kind)
+        .ok()
+}
+
+/// [`apply`] with the kind of a node and the plugin to add given by the caller.
+fn apply_with(
+    file: &mut GraphFile,
+    spec: &str,
+    kind_of: impl Fn(&NodeEntry) -> Option<String>,
+    viewer_plugin: impl FnOnce() -> Result<String, String>,
+) -> Result<(), String> {
     let params = viewer_params(spec)?;
-    if !file.node.iter().any(|n| n.plugin == VIZ_PLUGIN) {
+    let mut viewers: Vec<usize> = (0..file.node.len())
+        .filter(|&i| kind_of(&file.node[i]).as_deref() == Some(VIEWER_KIND))
+        .collect();
+    if viewers.is_empty() {
         if file.node.iter().any(|n| n.id == "viz") {
-            return Err("--viewer: the graph has a node `viz` that is not viz-rerun".into());
+            return Err("--viewer: the graph has a node `viz` that is not a viewer".into());
         }
-        let entry: NodeEntry = toml::from_str(&format!("id = \"viz\"\nplugin = \"{VIZ_PLUGIN}\""))
+        let plugin = viewer_plugin()?;
+        let entry: NodeEntry = toml::from_str(&format!("id = \"viz\"\nplugin = \"{plugin}\""))
             .map_err(|e| e.to_string())?;
         file.node.push(entry);
+        viewers.push(file.node.len() - 1);
     }
-    for n in file.node.iter_mut().filter(|n| n.plugin == VIZ_PLUGIN) {
-        n.params.extend(params.clone());
+    for i in viewers {
+        file.node[i].params.extend(params.clone());
     }
     Ok(())
+}
+
+/// The one viewer plugin in the plugin directory.
+fn the_viewer_plugin() -> Result<String, String> {
+    let found: Vec<String> = registry::discover()
+        .into_iter()
+        .filter(|(_, d)| d.as_ref().is_ok_and(is_viewer))
+        .map(|(name, _)| name)
+        .collect();
+    match found.as_slice() {
+        [one] => Ok(one.clone()),
+        [] => Err(format!(
+            "--viewer: the graph has no viewer node and {} holds no plugin of kind `{VIEWER_KIND}`",
+            registry::plugin_dir().display()
+        )),
+        many => Err(format!(
+            "--viewer: the graph has no viewer node and several viewer plugins are installed ({}); add a node for the one you want",
+            many.join(", ")
+        )),
+    }
 }
 
 #[cfg(test)]
@@ -116,12 +171,21 @@ mod tests {
     fn a_graph_without_viz_gets_one() {
         let mut f: GraphFile =
             toml::from_str("[[node]]\nid = \"a\"\nplugin = \"terrain-slope\"").unwrap();
-        apply(&mut f, "save=x.rrd").unwrap();
+        let kind_of = |n: &NodeEntry| Some(n.plugin.split('-').next().unwrap().to_string());
+        let add = || Ok("viz-x".to_string());
+        apply_with(&mut f, "save=x.rrd", kind_of, add).unwrap();
         assert_eq!(f.node.len(), 2);
-        assert_eq!(f.node[1].plugin, VIZ_PLUGIN);
+        assert_eq!(f.node[1].plugin, "viz-x");
         assert_eq!(f.node[1].params["file"].as_str(), Some("x.rrd"));
-        apply(&mut f, "spawn").unwrap();
+        let never = || Err("not asked".to_string());
+        apply_with(&mut f, "spawn", kind_of, never).unwrap();
         assert_eq!(f.node.len(), 2);
         assert_eq!(f.node[1].params["mode"].as_str(), Some("spawn"));
+        let none = || Err("no viewer plugin".to_string());
+        let mut g: GraphFile =
+            toml::from_str("[[node]]\nid = \"viz\"\nplugin = \"terrain-slope\"").unwrap();
+        assert!(apply_with(&mut g, "spawn", kind_of, none)
+            .unwrap_err()
+            .contains("not a viewer"));
     }
 }

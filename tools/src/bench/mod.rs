@@ -158,7 +158,10 @@ pub fn case_graph(
     set.push(format!("node.planner.plugin={}", opts.planner));
     let mut g = envs::load(&opts.graphs, env, tc, &set)?;
     // The bench times planning: a viewer node is left out.
-    g.file.node.retain(|n| n.plugin != vtt::viewer::VIZ_PLUGIN);
+    let dir = g.dir();
+    g.file
+        .node
+        .retain(|n| vtt::viewer::kind_of(n, &dir).as_deref() != Some(vtt::viewer::VIEWER_KIND));
     check(g).map_err(|es| {
         es.iter()
             .map(|e| e.to_string())
