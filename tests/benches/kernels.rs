@@ -9,6 +9,7 @@ use vtt_mpt::{Primitive, PrimitiveParams};
 use vtt_planner::expand::Expander;
 use vtt_planner::polygon::find_pose;
 use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::registry::{Hooks, SearchParams};
 use vtt_planner::Validity;
 use vtt_robot::constraints::geometric_margins;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
@@ -44,8 +45,11 @@ fn kernels(c: &mut Criterion) {
             DVec2::new(27.0, 10.0),
             1,
             &PrtParams::default(),
-            &mut |_| {},
-            &|| false,
+            &SearchParams::default(),
+            &mut Hooks {
+                on_add: &mut |_| {},
+                stop: &|| false,
+            },
         )
         .unwrap();
         p.sequence_polygons()

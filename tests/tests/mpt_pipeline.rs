@@ -5,6 +5,7 @@ use vtt_mpt::mpt::{run, Checker, MptParams};
 use vtt_mpt::{Primitive, PrimitiveParams};
 use vtt_planner::expand::Expander;
 use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::registry::{Hooks, SearchParams};
 use vtt_planner::Validity;
 use vtt_robot::constraints::StaticsOracle;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
@@ -64,8 +65,11 @@ fn plan_sequence(
         DVec2::new(27.0, 10.0),
         seed,
         &PrtParams::default(),
-        &mut |_| {},
-        &|| false,
+        &SearchParams::default(),
+        &mut Hooks {
+            on_add: &mut |_| {},
+            stop: &|| false,
+        },
     )
     .unwrap();
     p.sequence_polygons().into_iter().cloned().collect()

@@ -5,10 +5,11 @@ mod common;
 
 use common::*;
 use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::registry::{Hooks, SearchParams};
 use vtt_planner::PlanError;
 use vtt_robot::PlanConfig;
 
-fn run(s: &Setup, seed: u64, params: &PrtParams) -> Result<vtt_planner::Plan, PlanError> {
+fn run(s: &Setup, seed: u64, search: &SearchParams) -> Result<vtt_planner::Plan, PlanError> {
     let mut statics = s.statics.clone();
     let mut ex = s.expander(&mut statics);
     let (start, goal) = s.start_goal();
@@ -18,9 +19,12 @@ fn run(s: &Setup, seed: u64, params: &PrtParams) -> Result<vtt_planner::Plan, Pl
         start,
         goal,
         seed,
-        params,
-        &mut |_| added += 1,
-        &|| false,
+        &PrtParams::default(),
+        search,
+        &mut Hooks {
+            on_add: &mut |_| added += 1,
+            stop: &|| false,
+        },
     );
     if let Ok(p) = &r {
         assert_eq!(added, p.tree.len(), "every added polygon was published");
@@ -41,7 +45,7 @@ fn flat_ground_twenty_metres() {
         },
     );
     let t = std::time::Instant::now();
-    let p = run(&s, 1, &PrtParams::default()).unwrap();
+    let p = run(&s, 1, &SearchParams::default()).unwrap();
     eprintln!(
         "flat: {} polygons in tree, {} in S, {} iterations, {:.2} s",
         p.tree.len(),
@@ -59,8 +63,8 @@ fn flat_ground_twenty_metres() {
 #[test]
 fn same_seed_same_plan() {
     let s = setup("holes", 1, true, PlanConfig::default());
-    let a = run(&s, 7, &PrtParams::default()).unwrap();
-    let b = run(&s, 7, &PrtParams::default()).unwrap();
+    let a = run(&s, 7, &SearchParams::default()).unwrap();
+    let b = run(&s, 7, &SearchParams::default()).unwrap();
     assert_eq!(a, b);
 }
 
@@ -70,8 +74,8 @@ fn seeded_environments_with_and_without_tc() {
         for tc in [true, false] {
             let s = setup(env, 1, tc, PlanConfig::default());
             let t = std::time::Instant::now();
-            let p =
-                run(&s, 1, &PrtParams::default()).unwrap_or_else(|e| panic!("{env} tc={tc}: {e}"));
+            let p = run(&s, 1, &SearchParams::default())
+                .unwrap_or_else(|e| panic!("{env} tc={tc}: {e}"));
             eprintln!(
                 "{env} tc={tc}: tree {}, S {}, {} iterations, {} statics, {:.2} s",
                 p.tree.len(),
@@ -99,7 +103,7 @@ fn failures_are_named() {
     };
     let s = setup("flat", 1, true, plan);
     assert_eq!(
-        run(&s, 1, &PrtParams::default()).unwrap_err(),
+        run(&s, 1, &SearchParams::default()).unwrap_err(),
         PlanError::GoalOutside([45.0, 10.0])
     );
     // The goal on a trench wall (excluded with terrain characterization).
@@ -113,7 +117,7 @@ fn failures_are_named() {
         },
     );
     assert_eq!(
-        run(&s, 1, &PrtParams::default()).unwrap_err(),
+        run(&s, 1, &SearchParams::default()).unwrap_err(),
         PlanError::GoalExcluded([12.9, 10.0])
     );
     // A start straddling the trench edge: the nominal face there cannot stand, so the start
@@ -157,7 +161,7 @@ fn an_unreachable_goal_is_refused_as_exhausted() {
             seed: 1,
         },
     );
-    let e = run(&s, 1, &PrtParams::default()).unwrap_err();
+    let e = run(&s, 1, &SearchParams::default()).unwrap_err();
     match e {
         PlanError::Exhausted {
             tree, nearest_m, ..
@@ -171,9 +175,9 @@ fn an_unreachable_goal_is_refused_as_exhausted() {
         .to_string()
         .starts_with("exhausted: every polygon reachable from the start was tried"));
     // A budget that runs out first is reported as the budget, not as exhaustion.
-    let small = PrtParams {
+    let small = SearchParams {
         max_iterations: 50,
-        ..PrtParams::default()
+        ..SearchParams::default()
     };
     let e = run(&s, 1, &small).unwrap_err();
     assert!(matches!(e, PlanError::Budget { iterations: 50, .. }), "{e}");

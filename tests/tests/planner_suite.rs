@@ -9,6 +9,7 @@ use glam::{DVec2, DVec3};
 use vtt_planner::expand::{Adapt, Rejection};
 use vtt_planner::polygon::{ccw, find_pose};
 use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::registry::{Hooks, SearchParams};
 use vtt_planner::{Plan, PlanError};
 use vtt_robot::PlanConfig;
 use vtt_terrain::TerrainConfig;
@@ -31,8 +32,11 @@ fn prt(s: &Setup, seed: u64, adapt: Option<Adapt>) -> Result<Plan, PlanError> {
         goal,
         seed,
         &PrtParams::default(),
-        &mut |_| {},
-        &|| false,
+        &SearchParams::default(),
+        &mut Hooks {
+            on_add: &mut |_| {},
+            stop: &|| false,
+        },
     )
 }
 
@@ -133,7 +137,7 @@ fn without_adaptation_every_foot_is_reached_at_l_nom_and_posed_to_l_nom() {
     assert_eq!(fixed.reaches, vec![2.0]);
     let p = prt(&s, 1, Some(fixed)).unwrap();
     s.assert_valid(&p);
-    let margin = PrtParams::default().distortion_margin;
+    let margin = SearchParams::default().distortion_margin;
     for q in &p.tree[1..] {
         let parent = &p.tree[q.parent.unwrap() as usize];
         let new = (0..3)

@@ -7,6 +7,7 @@ use vtt_mpt::mpt::{run, Checker, MptParams};
 use vtt_mpt::{Primitive, PrimitiveParams};
 use vtt_planner::expand::Expander;
 use vtt_planner::prt::{plan, PrtParams};
+use vtt_planner::registry::{Hooks, SearchParams};
 use vtt_planner::Validity;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::TrajectoryFrame;
@@ -69,8 +70,11 @@ fn a_plan_logged_to_memory_reads_back_whole() {
             DVec2::new(27.0, 10.0),
             1,
             &PrtParams::default(),
-            &mut |poly| added.push(vtt_planner::plugin::to_wire(poly, None)),
-            &|| false,
+            &SearchParams::default(),
+            &mut Hooks {
+                on_add: &mut |poly| added.push(vtt_planner::plugin::to_wire(poly, None)),
+                stop: &|| false,
+            },
         )
         .unwrap()
     };

@@ -1,9 +1,9 @@
 //! `planner-greedy`: depth-first toward the goal. From the newest polygon, roll onto the
 //! successor (any edge, reach L_nom, no distortion) whose centroid is nearest the goal;
 //! when a polygon has no new successor, back up to its parent.
-use vtt_node::{param_from, Params};
+use vtt_node::Params;
 use vtt_planner::expand::Expander;
-use vtt_planner::registry::{Hooks, Planner, Problem};
+use vtt_planner::registry::{Hooks, Planner, Problem, SearchParams};
 use vtt_planner::{Plan, PlanError, Polygon};
 
 /// The planner. It declares no params of its own and reads the shared `max_iterations`.
@@ -25,8 +25,9 @@ impl Planner for Greedy {
         params: &Params,
         hooks: &mut Hooks,
     ) -> Result<Plan, PlanError> {
-        let budget: u64 =
-            param_from(params, "max_iterations").map_err(|e| PlanError::Params(e.to_string()))?;
+        let search =
+            SearchParams::from_params(params).map_err(|e| PlanError::Params(e.to_string()))?;
+        let budget = search.max_iterations;
         let goal = problem.goal;
         let root = ex.start(problem.start, goal)?;
         (hooks.on_add)(&root);

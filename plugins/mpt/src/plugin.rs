@@ -9,9 +9,7 @@ use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::topics;
-use vtt_node::{
-    param_from, Event, Flow, Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, SdkError,
-};
+use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkError};
 use vtt_robot::polygon::Polygon;
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
@@ -21,10 +19,57 @@ use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
 use crate::plan_file::PlanFile;
 use crate::{Primitive, PrimitiveParams};
 
+vtt_node::params! {
+    /// The params of `mpt-primitive`; defaults are the algorithm's ([`PrimitiveParams`],
+    /// [`MptParams`]).
+    pub struct NodeParams {
+        /// primitive integration step, s
+        pub dt: f64 = PrimitiveParams::default().dt, range(0.001, 10.0);
+        /// centre of mass speed (moving, transient), m/s
+        pub com_speed: f64 = PrimitiveParams::default().com_speed, range(0.001, 10.0);
+        /// largest node speed (landing, returning), m/s
+        pub node_speed: f64 = PrimitiveParams::default().node_speed, range(0.001, 10.0);
+        /// gain of the length-restoring term of eq. (5), 1/s
+        pub shape_gain: f64 = PrimitiveParams::default().shape_gain, range(0.0, 100.0);
+        /// distance beyond the stability margin at which phases end, m
+        pub margin_buffer: f64 = PrimitiveParams::default().margin_buffer, range(0.0, 1.0);
+        /// revisions allowed per step
+        pub max_revisions: usize = MptParams::default().max_revisions, range(0, 100_000);
+        /// gradient steps per revised frame
+        pub max_revision_iterations: usize = MptParams::default().max_revision_iterations, range(1, 100_000);
+        /// length of one eq. (10) step, m
+        pub revision_step: f64 = MptParams::default().revision_step, range(1e-6, 1.0);
+        /// deadline of one statics request, s
+        pub statics_timeout_s: f64 = 5.0, range(0.01, 600.0);
+    }
+}
+
+impl NodeParams {
+    /// The primitive's params.
+    pub fn primitive(&self) -> PrimitiveParams {
+        PrimitiveParams {
+            dt: self.dt,
+            com_speed: self.com_speed,
+            node_speed: self.node_speed,
+            shape_gain: self.shape_gain,
+            margin_buffer: self.margin_buffer,
+            ..PrimitiveParams::default()
+        }
+    }
+
+    /// The revision's params.
+    pub fn mpt(&self) -> MptParams {
+        MptParams {
+            max_revisions: self.max_revisions,
+            max_revision_iterations: self.max_revision_iterations,
+            revision_step: self.revision_step,
+            ..MptParams::default()
+        }
+    }
+}
+
 /// Descriptor of `mpt-primitive`.
 pub fn descriptor() -> PluginDescriptor {
-    let d = PrimitiveParams::default();
-    let m = MptParams::default();
     PluginDescriptor {
         name: "mpt-primitive".into(),
         kind: "mpt".into(),
@@ -36,40 +81,8 @@ pub fn descriptor() -> PluginDescriptor {
             .chain([statics::port()])
             .collect(),
         outputs: vec![topics::TRAJECTORY.decl()],
-        params: vec![
-            ParamDecl::float("dt", d.dt, 0.001, 10.0, "primitive integration step, s"),
-            ParamDecl::float("com_speed", d.com_speed, 0.001, 10.0, "centre of mass speed (moving, transient), m/s"),
-            ParamDecl::float("node_speed", d.node_speed, 0.001, 10.0, "largest node speed (landing, returning), m/s"),
-            ParamDecl::float("shape_gain", d.shape_gain, 0.0, 100.0, "gain of the length-restoring term of eq. (5), 1/s"),
-            ParamDecl::float("margin_buffer", d.margin_buffer, 0.0, 1.0, "distance beyond the stability margin at which phases end, m"),
-            ParamDecl::int("max_revisions", m.max_revisions as i64, 0, 100_000, "revisions allowed per step"),
-            ParamDecl::int("max_revision_iterations", m.max_revision_iterations as i64, 1, 100_000, "gradient steps per revised frame"),
-            ParamDecl::float("revision_step", m.revision_step, 1e-6, 1.0, "length of one eq. (10) step, m"),
-            ParamDecl::float("statics_timeout_s", 5.0, 0.01, 600.0, "deadline of one statics request, s"),
-        ],
+        params: NodeParams::decls(),
     }
-}
-
-/// Primitive parameters from an `mpt-primitive` parameter map.
-pub fn primitive_params(p: &vtt_node::Params) -> Result<PrimitiveParams, SdkError> {
-    Ok(PrimitiveParams {
-        dt: param_from(p, "dt")?,
-        com_speed: param_from(p, "com_speed")?,
-        node_speed: param_from(p, "node_speed")?,
-        shape_gain: param_from(p, "shape_gain")?,
-        margin_buffer: param_from(p, "margin_buffer")?,
-        ..PrimitiveParams::default()
-    })
-}
-
-/// Revision parameters from an `mpt-primitive` parameter map.
-pub fn mpt_params(p: &vtt_node::Params) -> Result<MptParams, SdkError> {
-    Ok(MptParams {
-        max_revisions: param_from(p, "max_revisions")?,
-        max_revision_iterations: param_from(p, "max_revision_iterations")?,
-        revision_step: param_from(p, "revision_step")?,
-        ..MptParams::default()
-    })
 }
 
 fn bad(reason: String) -> SdkError {
@@ -171,12 +184,12 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let mesh_in = MeshInputs::open(ctx)?;
     let seq_in = ctx.open_input(&topics::SEQUENCE)?;
     let traj_out = ctx.open_output(&topics::TRAJECTORY)?;
-    let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
+    let node = NodeParams::from_params(&ctx.spec().params)?;
+    let timeout = Duration::from_secs_f64(node.statics_timeout_s);
     let mut client = StaticsClient::open(ctx, timeout)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
-    let pp = primitive_params(&ctx.spec().params)?;
-    let params = mpt_params(&ctx.spec().params)?;
+    let (pp, params) = (node.primitive(), node.mpt());
     let prim = Primitive::generate(&robot, &cons, &pp)?;
     let terrain = TerrainQuery::new(TerrainMesh::receive(
         &mesh_in,

@@ -18,45 +18,17 @@ use std::collections::BinaryHeap;
 
 use glam::DVec2;
 
-use vtt_node::{param_from, ParamDecl, Params};
+use vtt_node::{ParamDecl, Params};
 
 use crate::expand::{Candidate, Expander};
-use crate::registry::{Hooks, Planner, Problem};
+use crate::registry::{Hooks, Planner, Problem, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
-/// A* parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct AstarParams {
-    /// Length of each distortion offset, metres.
-    pub distortion_margin: f64,
-    /// Weight of the heuristic.
-    pub heuristic_weight: f64,
-    /// Expansion budget.
-    pub max_iterations: u64,
-    /// Wall-clock budget, seconds.
-    pub max_seconds: f64,
-}
-
-impl Default for AstarParams {
-    fn default() -> Self {
-        Self {
-            distortion_margin: 0.2,
-            heuristic_weight: 1.5,
-            max_iterations: 200_000,
-            max_seconds: 60.0,
-        }
-    }
-}
-
-impl AstarParams {
-    /// From a `planner-astar` parameter map.
-    pub fn from_params(p: &Params) -> Result<Self, vtt_node::SdkError> {
-        Ok(Self {
-            distortion_margin: param_from(p, "distortion_margin")?,
-            heuristic_weight: param_from(p, "heuristic_weight")?,
-            max_iterations: param_from(p, "max_iterations")?,
-            max_seconds: param_from(p, "max_seconds")?,
-        })
+vtt_node::params! {
+    /// A*'s own parameters (the budget and distortion are [`SearchParams`]).
+    pub struct AstarParams {
+        /// weight of remaining distance / step length
+        pub heuristic_weight: f64 = 1.5, range(0.0, 100.0);
     }
 }
 
@@ -73,13 +45,7 @@ impl Planner for Astar {
     }
 
     fn params(&self) -> Vec<ParamDecl> {
-        vec![ParamDecl::float(
-            "heuristic_weight",
-            1.5,
-            0.0,
-            100.0,
-            "weight of remaining distance / step length",
-        )]
+        AstarParams::decls()
     }
 
     fn solve(
@@ -89,15 +55,10 @@ impl Planner for Astar {
         params: &Params,
         hooks: &mut Hooks,
     ) -> Result<Plan, PlanError> {
-        let p = AstarParams::from_params(params).map_err(|e| PlanError::Params(e.to_string()))?;
-        plan(
-            ex,
-            problem.start,
-            problem.goal,
-            &p,
-            hooks.on_add,
-            hooks.stop,
-        )
+        let bad = |e: vtt_node::SdkError| PlanError::Params(e.to_string());
+        let p = AstarParams::from_params(params).map_err(bad)?;
+        let search = SearchParams::from_params(params).map_err(bad)?;
+        plan(ex, problem.start, problem.goal, &p, &search, hooks)
     }
 }
 
@@ -130,13 +91,13 @@ pub fn plan(
     start: DVec2,
     goal: DVec2,
     params: &AstarParams,
-    on_add: &mut dyn FnMut(&Polygon),
-    stop: &dyn Fn() -> bool,
+    search: &SearchParams,
+    hooks: &mut Hooks,
 ) -> Result<Plan, PlanError> {
     let step = ex.validity.robot.config.l_nom / 3f64.sqrt();
     let h = |p: &Polygon| p.centroid().truncate().distance(goal) / step * params.heuristic_weight;
     let root = ex.start(start, goal)?;
-    on_add(&root);
+    (hooks.on_add)(&root);
     let mut open = BinaryHeap::new();
     let mut order = 0u64;
     open.push(Entry {
@@ -170,16 +131,16 @@ pub fn plan(
         if cur.contains_xy(goal) {
             return Ok(ex.reached(tree, cur.id, iterations));
         }
-        if iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds {
+        if search.spent(iterations, ex) {
             return Err(ex.unreached(false, &tree, goal, iterations));
         }
-        if stop() {
+        if (hooks.stop)() {
             return Err(PlanError::Stopped);
         }
         iterations += 1;
         for c in ex.candidates(&cur) {
-            for p in successors(ex, &cur, c, goal, params.distortion_margin, tree.len())? {
-                on_add(&p);
+            for p in successors(ex, &cur, c, goal, search.distortion_margin, tree.len())? {
+                (hooks.on_add)(&p);
                 order += 1;
                 open.push(Entry {
                     f: (e.g + 1) as f64 + h(&p),

@@ -9,76 +9,53 @@ use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::topics;
-use vtt_node::{param_from, Lifetime, NodeContext, ParamDecl, PluginDescriptor};
+use vtt_node::{Lifetime, NodeContext, PluginDescriptor};
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
 
 use crate::expand::{Adapt, Expander};
-use crate::registry::{self, Hooks, Planner, Problem};
+use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
 use crate::{Plan, Polygon, Validity};
+
+vtt_node::params! {
+    /// The params of the planner process itself, the same for every planner.
+    pub struct NodeParams {
+        /// polygons with centroids closer than this to one in the tree are not added, m
+        pub duplicate_radius: f64 = 0.25, range(0.001, 2.0);
+        /// largest friction ratio |f|/(mu N) a polygon's nominal pose may use; the rest is kept for the rolling step into it
+        pub friction_limit: f64 = crate::DEFAULT_FRICTION_LIMIT, range(0.05, 1.0);
+        /// polygons adapt to the ground: FootGen tries other reaches, FindPose moves the free nodes off violated margins, start and goal polygons are searched; false keeps the paper's L_nom-only behaviour
+        pub adaptive: bool = true;
+        /// spacing of the FootGen reaches tried besides L_nom, m
+        pub reach_step: f64 = crate::expand::DEFAULT_REACH_STEP, range(0.01, 2.0);
+        /// reaches tried on each side of L_nom (L_nom -/+ k reach_step, inside [l_min, l_max])
+        pub reach_count: u32 = crate::expand::DEFAULT_REACH_COUNT, range(0, 10);
+        /// deadline of one statics request, s
+        pub statics_timeout_s: f64 = 5.0, range(0.01, 600.0);
+    }
+}
+
+impl NodeParams {
+    /// How polygons adapt, with the graph's robot and limits.
+    pub fn adapt(&self, robot: &RobotConfig, cons: &ConstraintsConfig) -> Adapt {
+        let (l_nom, l_min, l_max) = (robot.l_nom, cons.l_min, cons.l_max);
+        Adapt::new(
+            self.adaptive,
+            l_nom,
+            self.reach_step,
+            self.reach_count,
+            l_min,
+            l_max,
+        )
+    }
+}
 
 /// Descriptor of planner `p`: its own params and the ones every planner shares.
 pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
-    let common = vec![
-        ParamDecl::float(
-            "distortion_margin",
-            0.2,
-            0.0,
-            1.0,
-            "how far a candidate foot moves toward its target, m",
-        ),
-        ParamDecl::int(
-            "max_iterations",
-            200_000,
-            1,
-            100_000_000,
-            "iteration budget",
-        ),
-        ParamDecl::float("max_seconds", 60.0, 0.01, 86_400.0, "wall-clock budget, s"),
-        ParamDecl::float(
-            "duplicate_radius",
-            0.25,
-            0.001,
-            2.0,
-            "polygons with centroids closer than this to one in the tree are not added, m",
-        ),
-        ParamDecl::float(
-            "friction_limit",
-            crate::DEFAULT_FRICTION_LIMIT,
-            0.05,
-            1.0,
-            "largest friction ratio |f|/(mu N) a polygon's nominal pose may use; the rest is kept for the rolling step into it",
-        ),
-        ParamDecl::bool(
-            "adaptive",
-            true,
-            "polygons adapt to the ground: FootGen tries other reaches, FindPose moves the free nodes off violated margins, start and goal polygons are searched; false keeps the paper's L_nom-only behaviour",
-        ),
-        ParamDecl::float(
-            "reach_step",
-            crate::expand::DEFAULT_REACH_STEP,
-            0.01,
-            2.0,
-            "spacing of the FootGen reaches tried besides L_nom, m",
-        ),
-        ParamDecl::int(
-            "reach_count",
-            crate::expand::DEFAULT_REACH_COUNT as i64,
-            0,
-            10,
-            "reaches tried on each side of L_nom (L_nom -/+ k reach_step, inside [l_min, l_max])",
-        ),
-        ParamDecl::float(
-            "statics_timeout_s",
-            5.0,
-            0.01,
-            600.0,
-            "deadline of one statics request, s",
-        ),
-    ];
     let mut params = p.params();
-    params.extend(common);
+    params.extend(SearchParams::decls());
+    params.extend(NodeParams::decls());
     PluginDescriptor {
         name: p.name().into(),
         kind: "planner".into(),
@@ -94,22 +71,6 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
 }
 
 pub use vtt_node::Params;
-
-/// How polygons adapt, from a planner's parameter map and the graph's robot and limits.
-pub fn adapt_params(
-    p: &Params,
-    robot: &RobotConfig,
-    cons: &ConstraintsConfig,
-) -> Result<Adapt, vtt_node::SdkError> {
-    Ok(Adapt::new(
-        param_from(p, "adaptive")?,
-        robot.l_nom,
-        param_from(p, "reach_step")?,
-        param_from(p, "reach_count")?,
-        cons.l_min,
-        cons.l_max,
-    ))
-}
 
 /// The wire form of a polygon; `sequence` = (index in S, length of S, tree size, planner
 /// seconds) for the polygons of S.
@@ -140,7 +101,8 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let mesh_in = MeshInputs::open(ctx)?;
     let tree_out = ctx.open_output(&topics::TREE)?;
     let seq_out = ctx.open_output(&topics::SEQUENCE)?;
-    let timeout = Duration::from_secs_f64(ctx.param("statics_timeout_s")?);
+    let node = NodeParams::from_params(&ctx.spec().params)?;
+    let timeout = Duration::from_secs_f64(node.statics_timeout_s);
     let mut client = StaticsClient::open(ctx, timeout)?;
     let robot_cfg: RobotConfig = ctx.section("robot")?;
     let robot = Robot::new(&robot_cfg)?;
@@ -160,15 +122,10 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         robot: &robot,
         cons: &cons,
         terrain: &terrain,
-        friction_limit: ctx_ref.param("friction_limit")?,
+        friction_limit: node.friction_limit,
     };
-    let adapt = adapt_params(&ctx_ref.spec().params, &robot_cfg, &cons)?;
-    let mut ex = Expander::new(
-        validity,
-        &mut oracle,
-        ctx_ref.param("duplicate_radius")?,
-        adapt,
-    );
+    let adapt = node.adapt(&robot_cfg, &cons);
+    let mut ex = Expander::new(validity, &mut oracle, node.duplicate_radius, adapt);
     let problem = Problem {
         start: DVec2::from_array(plan_cfg.start),
         goal: DVec2::from_array(plan_cfg.goal),

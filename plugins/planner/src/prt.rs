@@ -27,49 +27,19 @@ use glam::DVec2;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 
-use vtt_node::{param_from, ParamDecl, Params};
+use vtt_node::{ParamDecl, Params};
 
 use crate::expand::{extract_sequence, Candidate, Expander};
-use crate::registry::{Hooks, Planner, Problem};
+use crate::registry::{Hooks, Planner, Problem, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
-/// PRT parameters.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PrtParams {
-    /// Probability that Obj_Point is the goal.
-    pub mixing_factor: f64,
-    /// How far a candidate foot moves toward Obj_Point, metres.
-    pub distortion_margin: f64,
-    /// Iteration budget.
-    pub max_iterations: u64,
-    /// Wall-clock budget, seconds.
-    pub max_seconds: f64,
-    /// Distortions toward objective points a candidate gets before its fixed variants.
-    pub max_candidate_attempts: u32,
-}
-
-impl Default for PrtParams {
-    fn default() -> Self {
-        Self {
-            mixing_factor: 0.1,
-            distortion_margin: 0.2,
-            max_iterations: 200_000,
-            max_seconds: 60.0,
-            max_candidate_attempts: 3,
-        }
-    }
-}
-
-impl PrtParams {
-    /// From a `planner-prt` parameter map.
-    pub fn from_params(p: &Params) -> Result<Self, vtt_node::SdkError> {
-        Ok(Self {
-            mixing_factor: param_from(p, "mixing_factor")?,
-            distortion_margin: param_from(p, "distortion_margin")?,
-            max_iterations: param_from(p, "max_iterations")?,
-            max_seconds: param_from(p, "max_seconds")?,
-            max_candidate_attempts: param_from(p, "max_candidate_attempts")?,
-        })
+vtt_node::params! {
+    /// PRT's own parameters (the budget and distortion are [`SearchParams`]).
+    pub struct PrtParams {
+        /// probability that the objective point is the goal
+        pub mixing_factor: f64 = 0.1, range(0.0, 1.0);
+        /// distortions toward objective points a candidate foot gets before its fixed variants (other reaches and directions)
+        pub max_candidate_attempts: u32 = 3, range(1, 1000);
     }
 }
 
@@ -86,22 +56,7 @@ impl Planner for Prt {
     }
 
     fn params(&self) -> Vec<ParamDecl> {
-        vec![
-            ParamDecl::float(
-                "mixing_factor",
-                0.1,
-                0.0,
-                1.0,
-                "probability that the objective point is the goal",
-            ),
-            ParamDecl::int(
-                "max_candidate_attempts",
-                3,
-                1,
-                1000,
-                "distortions toward objective points a candidate foot gets before its fixed variants (other reaches and directions)",
-            ),
-        ]
+        PrtParams::decls()
     }
 
     fn solve(
@@ -111,9 +66,11 @@ impl Planner for Prt {
         params: &Params,
         hooks: &mut Hooks,
     ) -> Result<Plan, PlanError> {
-        let p = PrtParams::from_params(params).map_err(|e| PlanError::Params(e.to_string()))?;
+        let bad = |e: vtt_node::SdkError| PlanError::Params(e.to_string());
+        let p = PrtParams::from_params(params).map_err(bad)?;
+        let search = SearchParams::from_params(params).map_err(bad)?;
         let Problem { start, goal, seed } = *problem;
-        plan(ex, start, goal, seed, &p, hooks.on_add, hooks.stop)
+        plan(ex, start, goal, seed, &p, &search, hooks)
     }
 }
 
@@ -121,20 +78,20 @@ fn unit(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// Runs PRT from `start` to `goal`. `on_add` sees every polygon as it is added (the start
-/// first); `stop` is polled every iteration.
+/// Runs PRT from `start` to `goal`. `hooks.on_add` sees every polygon as it is added (the
+/// start first); `hooks.stop` is polled every iteration.
 pub fn plan(
     ex: &mut Expander,
     start: DVec2,
     goal: DVec2,
     seed: u64,
     params: &PrtParams,
-    on_add: &mut dyn FnMut(&Polygon),
-    stop: &dyn Fn() -> bool,
+    search: &SearchParams,
+    hooks: &mut Hooks,
 ) -> Result<Plan, PlanError> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let root = ex.start(start, goal)?;
-    on_add(&root);
+    (hooks.on_add)(&root);
     let (lo, hi) = ex.validity.terrain.mesh().bounds();
     let mut cands = Candidates::from(ex.candidates(&root));
     let mut used = Candidates::default();
@@ -160,12 +117,12 @@ pub fn plan(
                     .collect::<Vec<_>>(),
             );
         }
-        let spent = iterations >= params.max_iterations || ex.elapsed() >= params.max_seconds;
+        let spent = search.spent(iterations, ex);
         if spent || cands.is_empty() {
             let exhausted = !spent;
             return Err(ex.unreached(exhausted, &tree, goal, iterations));
         }
-        if stop() {
+        if (hooks.stop)() {
             return Err(PlanError::Stopped);
         }
         iterations += 1;
@@ -182,9 +139,9 @@ pub fn plan(
         let parent = &tree[c.parent as usize];
         let foot = if c.attempts < params.max_candidate_attempts {
             c.attempts += 1;
-            ex.distort(c.foot, obj, params.distortion_margin)
+            ex.distort(c.foot, obj, search.distortion_margin)
         } else {
-            match ex.next_variant(c, parent, params.distortion_margin) {
+            match ex.next_variant(c, parent, search.distortion_margin) {
                 Some(f) => Some(f),
                 None => {
                     cands.remove(ci);
@@ -200,7 +157,7 @@ pub fn plan(
         if let Ok(p) = made {
             used.push(cands.remove(ci));
             ex.record(&p);
-            on_add(&p);
+            (hooks.on_add)(&p);
             cands.extend(ex.candidates(&p));
             let reached = p.contains_xy(goal);
             tree.push(p);

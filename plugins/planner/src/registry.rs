@@ -26,6 +26,26 @@ pub struct Problem {
     pub seed: u64,
 }
 
+vtt_node::params! {
+    /// The params every planner reads: how far candidates are distorted and the search's
+    /// budget (declared once here for every planner's descriptor).
+    pub struct SearchParams {
+        /// how far a candidate foot moves toward its target, m
+        pub distortion_margin: f64 = 0.2, range(0.0, 1.0);
+        /// iteration budget
+        pub max_iterations: u64 = 200_000, range(1, 100_000_000);
+        /// wall-clock budget, s
+        pub max_seconds: f64 = 60.0, range(0.01, 86_400.0);
+    }
+}
+
+impl SearchParams {
+    /// True when `iterations` or the expander's clock have spent the budget.
+    pub fn spent(&self, iterations: u64, ex: &Expander) -> bool {
+        iterations >= self.max_iterations || ex.elapsed() >= self.max_seconds
+    }
+}
+
 /// What a search reports and when it must end early: `on_add` sees every polygon as it is
 /// added to the tree (the start first); once `stop` returns true the search ends with
 /// [`PlanError::Stopped`]. Poll `stop` once per iteration; it is cheap.
@@ -42,14 +62,13 @@ pub trait Planner: Sync {
     fn name(&self) -> &'static str;
     /// One line for `vtt plugins`.
     fn summary(&self) -> &'static str;
-    /// Its own params (none by default); the ones every planner shares (`max_iterations`,
-    /// `max_seconds`, `distortion_margin`, the expander's and the statics timeout) are added
-    /// by [`crate::plugin::descriptor`].
+    /// Its own params (none by default); the ones every planner shares ([`SearchParams`] and
+    /// the node's, [`crate::plugin::NodeParams`]) are added by [`crate::plugin::descriptor`].
     fn params(&self) -> Vec<ParamDecl> {
         Vec::new()
     }
     /// Searches from `problem.start` for a polygon that contains `problem.goal`, reading its
-    /// params from `params` (declaration defaults filled in). The result's `sequence` runs
+    /// params and the [`SearchParams`] from `params` (declaration defaults filled in). The result's `sequence` runs
     /// from the start polygon (id 0) to the goal's, each the child of the one before.
     fn solve(
         &self,

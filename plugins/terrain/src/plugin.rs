@@ -4,12 +4,22 @@
 use std::path::Path;
 
 use vtt_node::mesh::{self, TRIANGLES_PORT, VERTICES_PORT};
-use vtt_node::{Lifetime, NodeContext, ParamDecl, PluginDescriptor, Qos, SdkError};
+use vtt_node::{Lifetime, NodeContext, PluginDescriptor, Qos, SdkError};
 use vtt_robot::{ConstraintsConfig, PlanConfig, RobotConfig};
 use vtt_schemas::{TerrainMeshHeader, TerrainTriangle, TerrainVertex};
 
 use crate::classify::{characterize, SlopeRule};
 use crate::{generate, load, TerrainConfig, TerrainError, TerrainMesh};
+
+vtt_node::params! {
+    /// The params of `terrain-slope` (Sec. III-B's exception band).
+    pub struct SlopeParams {
+        /// steep ground kept up to this height above base ground, as a fraction of h = sqrt(3)/2 L_nom
+        pub keep_band_fraction: f64 = 0.25, range(0.0, 2.0);
+        /// horizontal reach within which base ground is looked for, as a fraction of h
+        pub keep_radius_fraction: f64 = 1.0, range(0.0, 5.0);
+    }
+}
 
 /// Descriptor of `terrain-slope` (characterize = true) or `terrain-none`.
 pub fn descriptor(characterize: bool) -> PluginDescriptor {
@@ -17,22 +27,7 @@ pub fn descriptor(characterize: bool) -> PluginDescriptor {
         (
             "terrain-slope",
             "terrain with slope characterization: ground steeper than atan(mu) is excluded, except a band near base ground (paper Sec. III-B)",
-            vec![
-                ParamDecl::float(
-                    "keep_band_fraction",
-                    0.25,
-                    0.0,
-                    2.0,
-                    "steep ground kept up to this height above base ground, as a fraction of h = sqrt(3)/2 L_nom",
-                ),
-                ParamDecl::float(
-                    "keep_radius_fraction",
-                    1.0,
-                    0.0,
-                    5.0,
-                    "horizontal reach within which base ground is looked for, as a fraction of h",
-                ),
-            ],
+            SlopeParams::decls(),
         )
     } else {
         (
@@ -67,15 +62,16 @@ pub fn build(
 
 /// The slope rule of a `terrain-slope` parameter map.
 pub fn slope_rule(
-    params: &std::collections::BTreeMap<String, serde_json::Value>,
+    params: &vtt_node::Params,
     robot: &RobotConfig,
     cons: &ConstraintsConfig,
 ) -> Result<SlopeRule, SdkError> {
+    let p = SlopeParams::from_params(params)?;
     Ok(SlopeRule {
         mu: cons.mu,
         h: robot.support_height(),
-        keep_band_fraction: vtt_node::param_from(params, "keep_band_fraction")?,
-        keep_radius_fraction: vtt_node::param_from(params, "keep_radius_fraction")?,
+        keep_band_fraction: p.keep_band_fraction,
+        keep_radius_fraction: p.keep_radius_fraction,
     })
 }
 

@@ -6,9 +6,7 @@ use std::time::Duration;
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::topics;
-use vtt_node::{
-    Event, Flow, Input, Lifetime, NodeContext, ParamDecl, PluginDescriptor, SdkError, Wakeable,
-};
+use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkError, Wakeable};
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
 
@@ -18,6 +16,30 @@ use crate::web::WebViewer;
 
 /// Default gRPC URL of a viewer (Rerun's default port).
 pub const DEFAULT_URL: &str = "rerun+http://127.0.0.1:9876/proxy";
+
+vtt_node::params! {
+    /// The params of `viz-rerun`.
+    pub struct VizParams {
+        /// where the recording goes: an .rrd file, a running viewer, a spawned viewer, a gRPC server viewers connect to, or that server with Rerun's web viewer beside it (a URL for a browser)
+        pub mode: String = String::from("save"), choices["save", "connect", "spawn", "serve", "web"];
+        /// mode save: the .rrd file, relative to the out dir
+        pub file: String = String::from("recording.rrd");
+        /// mode connect: gRPC URL of the viewer
+        pub url: String = String::from(DEFAULT_URL);
+        /// modes serve and web: TCP port of the gRPC server
+        pub port: u16 = 9876, range(1, 65535);
+        /// modes serve and web: address the servers listen on; 0.0.0.0 exposes them on every interface, without authentication
+        pub bind: String = String::from("127.0.0.1");
+        /// mode web: TCP port of the web viewer's HTTP server
+        pub web_port: u16 = 9090, range(1, 65535);
+        /// how long to wait at the end for the viewer to take the data, s
+        pub flush_timeout_s: f64 = 10.0, range(0.0, 600.0);
+        /// modes serve and web: how long the server (and so the launch) stays up after the run, s; -1: until Ctrl-C
+        pub linger_s: f64 = -1.0, range(-1.0, 1e9);
+        /// modes serve and web: how much of the recording the server keeps for late viewers, as Rerun parses it ("2GB", "25%"); beyond it the oldest data goes
+        pub memory_limit: String = String::from("25%");
+    }
+}
 
 /// Descriptor of `viz-rerun`.
 pub fn descriptor() -> PluginDescriptor {
@@ -31,20 +53,14 @@ pub fn descriptor() -> PluginDescriptor {
         lifetime: Lifetime::Task,
         inputs: vtt_node::mesh::ports()
             .into_iter()
-            .chain([topics::TREE.decl(), topics::SEQUENCE.decl(), topics::TRAJECTORY.decl()])
+            .chain([
+                topics::TREE.decl(),
+                topics::SEQUENCE.decl(),
+                topics::TRAJECTORY.decl(),
+            ])
             .collect(),
         outputs: vec![],
-        params: vec![
-            ParamDecl::string("mode", "save", &["save", "connect", "spawn", "serve", "web"], "where the recording goes: an .rrd file, a running viewer, a spawned viewer, a gRPC server viewers connect to, or that server with Rerun's web viewer beside it (a URL for a browser)"),
-            ParamDecl::string("file", "recording.rrd", &[], "mode save: the .rrd file, relative to the out dir"),
-            ParamDecl::string("url", DEFAULT_URL, &[], "mode connect: gRPC URL of the viewer"),
-            ParamDecl::int("port", 9876, 1, 65535, "modes serve and web: TCP port of the gRPC server"),
-            ParamDecl::string("bind", "127.0.0.1", &[], "modes serve and web: address the servers listen on; 0.0.0.0 exposes them on every interface, without authentication"),
-            ParamDecl::int("web_port", 9090, 1, 65535, "mode web: TCP port of the web viewer's HTTP server"),
-            ParamDecl::float("flush_timeout_s", 10.0, 0.0, 600.0, "how long to wait at the end for the viewer to take the data, s"),
-            ParamDecl::float("linger_s", -1.0, -1.0, 1e9, "modes serve and web: how long the server (and so the launch) stays up after the run, s; -1: until Ctrl-C"),
-            ParamDecl::string("memory_limit", "25%", &[], "modes serve and web: how much of the recording the server keeps for late viewers, as Rerun parses it (\"2GB\", \"25%\"); beyond it the oldest data goes"),
-        ],
+        params: VizParams::decls(),
     }
 }
 
@@ -128,17 +144,17 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let tree_in = ctx.open_input(&topics::TREE)?;
     let seq_in = ctx.open_input(&topics::SEQUENCE)?;
     let traj_in = ctx.open_input(&topics::TRAJECTORY)?;
-    let url: String = ctx.param("url")?;
+    let p = VizParams::from_params(&ctx.spec().params)?;
     let mode = Mode::from_params(
-        &ctx.param::<String>("mode")?,
-        &ctx.param::<String>("file")?,
-        &url,
+        &p.mode,
+        &p.file,
+        &p.url,
         Server {
-            bind: ctx.param("bind")?,
-            port: ctx.param::<i64>("port")? as u16,
-            memory_limit: ctx.param("memory_limit")?,
+            bind: p.bind.clone(),
+            port: p.port,
+            memory_limit: p.memory_limit.clone(),
         },
-        ctx.param::<i64>("web_port")? as u16,
+        p.web_port,
         &ctx.out_dir(),
     )?;
     if mode.exposed() {
@@ -167,7 +183,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let scene = Scene::new(rec, robot.clone(), cons);
     ctx.ready();
     let result = listen(ctx, &scene, &plan, &mesh_in, &tree_in, &seq_in, &traj_in);
-    let flush = Duration::from_secs_f64(ctx.param("flush_timeout_s")?);
+    let flush = Duration::from_secs_f64(p.flush_timeout_s);
     if let Err(e) = scene.recording().flush_with_timeout(flush) {
         ctx.warn(&format!(
             "viz: the viewer did not take all data within {flush:?} ({e}); the rest is dropped"
@@ -181,7 +197,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         "viz: logged {} tree polygons, {} sequence polygons, {} trajectory frames ({} messages refused)",
         counts.tree, counts.sequence, counts.frames, counts.rejected
     ));
-    let linger_s: f64 = ctx.param("linger_s")?;
+    let linger_s = p.linger_s;
     if let (Some(server), true) = (mode.server(), linger_s != 0.0) {
         let mut to = format!("rerun --connect {}", server.url());
         if let Some(w) = &web {

@@ -13,6 +13,8 @@ mod error;
 mod events;
 pub mod files;
 pub mod mesh;
+#[doc(hidden)]
+pub mod params;
 mod ports;
 mod rpc;
 mod spec;
@@ -24,6 +26,7 @@ pub use context::{param_from, NodeContext, Wake};
 pub use descriptor::{Lifetime, ParamDecl, ParamType, PluginDescriptor, PortDecl};
 pub use error::SdkError;
 pub use events::{Event, Flow};
+pub use params::ParamValue;
 pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, SliceSample, Wakeable};
 pub use rpc::{Client, Server};
 pub use spec::{NodeSpec, Params, NODE_SPEC_ENV};

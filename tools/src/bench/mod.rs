@@ -13,11 +13,11 @@ use vtt_mpt::mpt::{run as mpt, Checker};
 use vtt_mpt::plan_file::PlanFile;
 use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
-use vtt_planner::plugin::adapt_params;
+use vtt_planner::plugin::NodeParams;
 use vtt_planner::registry::{self, Hooks, Problem};
 use vtt_planner::Validity;
 use vtt_robot::Robot;
-use vtt_statics::{FrictionModel, StaticsSolver};
+use vtt_statics::StaticsSolver;
 use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
 
@@ -212,23 +212,17 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     }
     let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
     let statics_node = node_params(cg, "statics")?;
-    let model = match statics_node.descriptor.name.as_str() {
-        "statics-pyramid" => FrictionModel::Pyramid {
-            facets: vtt_node::param_from::<usize>(&statics_node.params, "facets")
-                .map_err(|e| e.to_string())?,
-        },
-        _ => FrictionModel::Cone,
-    };
-    let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), model).with_formulation(
-        vtt_statics::plugin::formulation(&statics_node.params).map_err(|e| e.to_string())?,
-    );
+    let pyramid = statics_node.descriptor.name == "statics-pyramid";
+    let (model, formulation) =
+        vtt_statics::plugin::settings(&statics_node.params, pyramid).map_err(|e| e.to_string())?;
+    let mut statics =
+        StaticsSolver::new(robot.clone(), cons.clone(), model).with_formulation(formulation);
     let planner = node_params(cg, "planner")?;
     let (start, goal) = (
         DVec2::from_array(f.plan.start),
         DVec2::from_array(f.plan.goal),
     );
-    let radius =
-        vtt_node::param_from(&planner.params, "duplicate_radius").map_err(|e| e.to_string())?;
+    let node = NodeParams::from_params(&planner.params).map_err(|e| e.to_string())?;
     let seq_clock = Instant::now();
     let (seq, tree_size) = {
         let mut ex = Expander::new(
@@ -236,12 +230,11 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
                 robot: &robot,
                 cons,
                 terrain: &terrain,
-                friction_limit: vtt_node::param_from(&planner.params, "friction_limit")
-                    .map_err(|e| e.to_string())?,
+                friction_limit: node.friction_limit,
             },
             &mut statics,
-            radius,
-            adapt_params(&planner.params, &f.robot, cons).map_err(|e| e.to_string())?,
+            node.duplicate_radius,
+            node.adapt(&f.robot, cons),
         );
         let name = planner.descriptor.name.as_str();
         let algorithm = registry::find(name)
@@ -263,8 +256,9 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     };
     let prt_s = seq_clock.elapsed().as_secs_f64();
     let mpt_node = node_params(cg, "mpt")?;
-    let pp = vtt_mpt::plugin::primitive_params(&mpt_node.params).map_err(|e| e.to_string())?;
-    let mp = vtt_mpt::plugin::mpt_params(&mpt_node.params).map_err(|e| e.to_string())?;
+    let mpt_params =
+        vtt_mpt::plugin::NodeParams::from_params(&mpt_node.params).map_err(|e| e.to_string())?;
+    let (pp, mp) = (mpt_params.primitive(), mpt_params.mpt());
     let prim = Primitive::generate(&robot, cons, &pp).map_err(|e| e.to_string())?;
     let mut checker = Checker {
         robot: &robot,

@@ -94,8 +94,11 @@ impl Setup {
             start,
             goal,
             &vtt_planner::astar::AstarParams::default(),
-            &mut |_| {},
-            &|| false,
+            &vtt_planner::registry::SearchParams::default(),
+            &mut vtt_planner::registry::Hooks {
+                on_add: &mut |_| {},
+                stop: &|| false,
+            },
         )
     }
 
