@@ -246,6 +246,5 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         result.revisions,
         result.statics_calls
     ));
-    ctx_ref.done_and_hold()?;
     Ok(())
 }

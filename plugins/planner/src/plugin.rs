@@ -166,7 +166,6 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         plan.statics_calls
     ));
     write_sequence(ctx_ref, &plan, seconds)?;
-    ctx_ref.done_and_hold()?;
     Ok(())
 }
 

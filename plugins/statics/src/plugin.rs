@@ -75,7 +75,6 @@ pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::erro
     let (model, formulation) = settings(&ctx.spec().params, pyramid)?;
     let solver = StaticsSolver::new(robot, limits, model).with_formulation(formulation);
     let server = ctx.server::<StaticsRequest, StaticsResponse>(statics::PORT)?;
-    ctx.ready();
     let mut served = 0u64;
     server.serve(ctx, |req| {
         served += 1;

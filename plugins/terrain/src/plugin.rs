@@ -100,7 +100,6 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
         mesh.triangles.len()
     ));
     mesh.write_obj(&ctx.out_dir().join("terrain.obj"))?;
-    ctx.ready();
     // History holds the mesh for late joiners only while the publishers live.
     ctx.serve_history(&[&v_out, &t_out])?;
     Ok(())

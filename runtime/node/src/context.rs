@@ -43,6 +43,11 @@ pub enum Wake {
 
 /// A running node: its spec, its iceoryx2 node and its link to the launcher.
 pub struct NodeContext {
+    /// What keeps every output opened so far alive until the node ends (first field: it is
+    /// dropped before the iceoryx2 node).
+    outputs: std::cell::RefCell<Vec<Box<dyn std::any::Any>>>,
+    /// The `Ready` event has been sent.
+    ready_sent: std::cell::Cell<bool>,
     spec: NodeSpec,
     node: Node<Svc>,
     status: Publisher<Svc, NodeEvent, ()>,
@@ -120,6 +125,8 @@ impl NodeContext {
             .create()
             .map_err(|e| SdkError::transport("create control listener", e))?;
         Ok(Self {
+            outputs: Default::default(),
+            ready_sent: std::cell::Cell::new(false),
             spec,
             node,
             status,
@@ -193,14 +200,16 @@ impl NodeContext {
         qos: Qos,
     ) -> Result<Output<T>, SdkError> {
         let svc = self.service_of(port, true)?;
-        Output::open(
+        let out = Output::open(
             &self.node,
             port,
             &svc,
             qos,
             self.readers_of(port),
             self.counters.clone(),
-        )
+        )?;
+        self.outputs.borrow_mut().push(out.keep_alive());
+        Ok(out)
     }
 
     /// Opens input port `port` for single messages.
@@ -223,14 +232,16 @@ impl NodeContext {
         qos: Qos,
     ) -> Result<SliceOutput<T, H>, SdkError> {
         let svc = self.service_of(port, true)?;
-        SliceOutput::open(
+        let out = SliceOutput::open(
             &self.node,
             port,
             &svc,
             qos,
             self.readers_of(port),
             self.counters.clone(),
-        )
+        )?;
+        self.outputs.borrow_mut().push(out.keep_alive());
+        Ok(out)
     }
 
     /// Opens input port `port` for slices with a header.
@@ -366,6 +377,7 @@ impl NodeContext {
     /// Serves until the launcher asks the node to stop, handing the history of `outputs` to
     /// every reader that joins meanwhile (a restarted node, say).
     pub fn serve_history(&self, outputs: &[&dyn crate::ports::Refresh]) -> Result<(), SdkError> {
+        self.serving();
         let wakeables: Vec<&dyn Wakeable> = outputs.iter().map(|o| o.as_wakeable()).collect();
         loop {
             match self.wait(&wakeables, None) {
@@ -403,15 +415,27 @@ impl NodeContext {
         self.log(LogLevel::Warn, text);
     }
 
-    /// Tells the launcher this node's products are published (service nodes).
+    /// Tells the launcher this node's products are published. A service need not call it:
+    /// the SDK does when the node starts serving ([`Self::serve_history`],
+    /// [`crate::Server::serve`]); a node that is ready earlier may say so.
     pub fn ready(&self) {
-        self.event(NodeEventKind::Ready, LogLevel::Info, "ready");
+        if !self.ready_sent.replace(true) {
+            self.event(NodeEventKind::Ready, LogLevel::Info, "ready");
+        }
     }
 
-    /// For task nodes whose outputs others read: reports the work done, then keeps the node
-    /// (and so its publishers, whose samples a slow reader may not have taken yet) alive until
-    /// the launcher stops the graph. Call it at the end of the body, with the ports in scope.
-    pub fn done_and_hold(&self) -> Result<(), SdkError> {
+    /// A service loop begins: the node is ready.
+    pub(crate) fn serving(&self) {
+        self.ready();
+    }
+
+    /// The end of a task's body ([`crate::run`]): a task that opened outputs reports its work
+    /// done and stays up, its publishers with it (a slow reader may not have taken every
+    /// sample yet), until the launcher stops the graph.
+    pub(crate) fn hold_outputs(&self) -> Result<(), SdkError> {
+        if self.outputs.borrow().is_empty() || self.stopped.get() {
+            return Ok(());
+        }
         self.done();
         self.wait_for_stop()
     }

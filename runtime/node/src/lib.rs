@@ -49,6 +49,11 @@ static MARK: [u8; 16] = PLUGIN_MARK;
 /// Runs a plugin: `--describe` prints the descriptor as JSON; otherwise the node is built from
 /// its spec and `body` runs. Errors are logged, reported as a `Failed` event and turn into exit
 /// code 1; a stop request from the launcher is a clean exit (0).
+///
+/// The lifecycle is the SDK's, from the descriptor: a service is reported ready when it
+/// starts serving; a task whose body returns is reported done, and if it opened outputs it
+/// stays up with them (their samples readable by late or slow readers) until the launcher
+/// stops the graph. The body only does the work.
 pub fn run<F>(descriptor: PluginDescriptor, body: F) -> ExitCode
 where
     F: FnOnce(&mut NodeContext) -> Result<(), Box<dyn std::error::Error>>,
@@ -75,7 +80,11 @@ where
             return ExitCode::FAILURE;
         }
     };
-    match body(&mut ctx) {
+    let result = body(&mut ctx).and_then(|()| match descriptor.lifetime {
+        Lifetime::Task => ctx.hold_outputs().map_err(Into::into),
+        Lifetime::Service => Ok(()),
+    });
+    match result {
         Ok(()) => {
             ctx.finish(None);
             ExitCode::SUCCESS

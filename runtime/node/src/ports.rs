@@ -1,6 +1,7 @@
 //! Typed ports: a publish-subscribe service paired with an event service of the same name, so
 //! readers sleep in a WaitSet until a writer announces data.
 
+use std::any::Any;
 use std::cell::Cell;
 use std::fmt::Debug;
 use std::rc::Rc;
@@ -172,8 +173,8 @@ impl WriterLink {
 
 /// Writer of single messages of type `T`.
 pub struct Output<T: Debug + ZeroCopySend + Copy + 'static> {
-    topic: TopicFactory<Svc, T, ()>,
-    publisher: Publisher<Svc, T, ()>,
+    topic: Rc<TopicFactory<Svc, T, ()>>,
+    publisher: Rc<Publisher<Svc, T, ()>>,
     link: WriterLink,
     counters: Rc<Counters>,
 }
@@ -195,11 +196,16 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
             .create()
             .map_err(|e| SdkError::transport("create publisher", e))?;
         Ok(Self {
-            topic,
-            publisher,
+            topic: Rc::new(topic),
+            publisher: Rc::new(publisher),
             link: WriterLink::open(node, port, service, expected_readers)?,
             counters,
         })
+    }
+
+    /// What keeps the port's samples readable after this handle is dropped.
+    pub(crate) fn keep_alive(&self) -> Box<dyn Any> {
+        Box::new((self.topic.clone(), self.publisher.clone()))
     }
 
     /// Sends one message and wakes the readers (the first send waits for them to connect).
@@ -295,8 +301,8 @@ pub struct SliceOutput<
     T: Debug + ZeroCopySend + Copy + 'static,
     H: Debug + ZeroCopySend + Copy + 'static,
 > {
-    topic: TopicFactory<Svc, [T], H>,
-    publisher: Publisher<Svc, [T], H>,
+    topic: Rc<TopicFactory<Svc, [T], H>>,
+    publisher: Rc<Publisher<Svc, [T], H>>,
     link: WriterLink,
     counters: Rc<Counters>,
 }
@@ -329,11 +335,16 @@ impl<
             .create()
             .map_err(|e| SdkError::transport("create slice publisher", e))?;
         Ok(Self {
-            topic,
-            publisher,
+            topic: Rc::new(topic),
+            publisher: Rc::new(publisher),
             link: WriterLink::open(node, port, service, expected_readers)?,
             counters,
         })
+    }
+
+    /// What keeps the port's samples readable after this handle is dropped.
+    pub(crate) fn keep_alive(&self) -> Box<dyn Any> {
+        Box::new((self.topic.clone(), self.publisher.clone()))
     }
 
     /// Sends `header` with a copy of `items` and wakes the readers (the first send waits for

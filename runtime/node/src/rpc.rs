@@ -248,6 +248,7 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
         let _control = waitset
             .attach_notification(ctx.control_listener())
             .map_err(|e| SdkError::transport("attach control", e))?;
+        ctx.serving();
         // Clients waiting for a server to appear wake on this.
         let _ = self.responses.notify();
         loop {

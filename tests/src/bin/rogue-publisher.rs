@@ -56,7 +56,6 @@ fn main() -> std::process::ExitCode {
             seq.send(&p)?;
         }
         ctx.info(&format!("rogue: published 3 polygons with {garbage}"));
-        ctx.done_and_hold()?;
         Ok(())
     })
 }
