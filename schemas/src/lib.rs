@@ -69,6 +69,8 @@ mod tests {
             wire_type_name::<NodeEvent>(),
             wire_type_name::<StaticsRequest>(),
             wire_type_name::<StaticsResponse>(),
+            wire_type_name::<StaticsBatchRequest>(),
+            wire_type_name::<StaticsBatchResponse>(),
         ];
         for n in names {
             assert!(n.starts_with("vtt::"), "{n}");
@@ -86,6 +88,10 @@ mod tests {
         assert_eq!(core::mem::size_of::<TerrainTriangle>(), 16);
         assert_eq!(core::mem::size_of::<Pose>(), 6 * 24);
         assert_eq!(core::mem::align_of::<NodeEvent>(), 8);
+        assert_eq!(core::mem::size_of::<StaticsRequest>(), 312);
+        assert_eq!(core::mem::size_of::<StaticsResponse>(), 464);
+        assert_eq!(core::mem::size_of::<StaticsBatchRequest>(), 16 + 64 * 312);
+        assert_eq!(core::mem::size_of::<StaticsBatchResponse>(), 16 + 64 * 464);
     }
 
     #[test]

@@ -1,7 +1,9 @@
 //! Statics request-response messages (paper Sec. II-B, eq. 4).
 //!
 //! A client (planner, MPT) sends a [`StaticsRequest`]; the statics server answers each with a
-//! [`StaticsResponse`] carrying the same `request_id`.
+//! [`StaticsResponse`] carrying the same `request_id`. A client with many poses to ask about
+//! sends them in a [`StaticsBatchRequest`] (up to [`STATICS_BATCH_CAPACITY`]) on the batch
+//! service instead, answered by one [`StaticsBatchResponse`], item `i` for request item `i`.
 
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
@@ -173,6 +175,63 @@ impl StaticsResponse {
     pub fn text(&self) -> String {
         let n = (self.text_len as usize).min(STATICS_TEXT_CAPACITY);
         String::from_utf8_lossy(&self.text[..n]).into_owned()
+    }
+}
+
+/// Poses one [`StaticsBatchRequest`] carries at most.
+pub const STATICS_BATCH_CAPACITY: usize = 64;
+
+/// Many statics questions in one message: items `0..count` are read, the rest ignored.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("vtt::StaticsBatchRequest")]
+pub struct StaticsBatchRequest {
+    /// [`crate::SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Items in use, 1 to [`STATICS_BATCH_CAPACITY`].
+    pub count: u32,
+    /// Chosen by the client; echoed in the response.
+    pub batch_id: u64,
+    /// The questions; each item's own `request_id` is echoed in its answer.
+    pub items: [StaticsRequest; STATICS_BATCH_CAPACITY],
+}
+
+impl Default for StaticsBatchRequest {
+    fn default() -> Self {
+        Self {
+            schema_version: crate::SCHEMA_VERSION,
+            count: 0,
+            batch_id: 0,
+            items: [StaticsRequest::default(); STATICS_BATCH_CAPACITY],
+        }
+    }
+}
+
+/// The answers to a [`StaticsBatchRequest`], in its order: item `i` answers request item `i`.
+/// A batch the server refuses as a whole (a bad `count`, another schema version) comes back
+/// with `count` 0.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[type_name("vtt::StaticsBatchResponse")]
+pub struct StaticsBatchResponse {
+    /// [`crate::SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Items answered (the request's `count`, or 0 when refused).
+    pub count: u32,
+    /// The batch this answers.
+    pub batch_id: u64,
+    /// The answers.
+    pub items: [StaticsResponse; STATICS_BATCH_CAPACITY],
+}
+
+impl Default for StaticsBatchResponse {
+    fn default() -> Self {
+        Self {
+            schema_version: crate::SCHEMA_VERSION,
+            count: 0,
+            batch_id: 0,
+            items: [StaticsResponse::default(); STATICS_BATCH_CAPACITY],
+        }
     }
 }
 

@@ -185,3 +185,43 @@ pub fn assert_clean(out: &Path) {
     );
     assert!(processes_of_prefix(prefix).is_empty());
 }
+
+/// Busy-loop processes (`sh` spinning), running until dropped: the load of a robot's shared
+/// computer, for the reliability runs (`VTT_SOAK_LOAD=N`).
+pub struct BusyLoad(Vec<std::process::Child>);
+
+impl BusyLoad {
+    /// `VTT_SOAK_LOAD` spinning processes (none when unset or 0).
+    pub fn from_env() -> Self {
+        let n: usize = std::env::var("VTT_SOAK_LOAD")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0);
+        let spin = || {
+            std::process::Command::new("sh")
+                .args(["-c", "while :; do :; done"])
+                .spawn()
+                .expect("spawn a busy loop")
+        };
+        Self((0..n).map(|_| spin()).collect())
+    }
+
+    /// Busy processes running.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    /// True when there is no load.
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+}
+
+impl Drop for BusyLoad {
+    fn drop(&mut self) {
+        for c in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}

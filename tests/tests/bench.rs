@@ -69,6 +69,7 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
             "revisions",
             "prt_statics_calls",
             "prt_iterations",
+            "statics_round_trips",
         ] {
             assert!(c[f].is_u64(), "{f}: {c}");
         }
@@ -86,6 +87,9 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
         assert_eq!(plan["stats"]["steps"], c["steps"]);
         let seq = read_json(&out.join("sequence.json"));
         assert_eq!(seq["statics_calls"], c["prt_statics_calls"]);
+        let trips = seq["statics_round_trips"].as_u64().unwrap()
+            + plan["stats"]["statics_round_trips"].as_u64().unwrap();
+        assert_eq!(c["statics_round_trips"], trips);
         // The in-process run wrote the same plan beside it.
         let mine = read_json(&out.join("inprocess/plan.json"));
         assert_eq!(mine["trajectory"], plan["trajectory"]);

@@ -58,25 +58,32 @@ fn every_shipped_graph_plans_through_real_processes() {
         // planner's statics questions all reached the statics process.
         let tree = seq["tree_size"].as_u64().unwrap();
         let len = seq["sequence"].as_array().unwrap().len() as u64;
+        let planner_trips = seq["statics_round_trips"].as_u64().unwrap();
         assert_eq!(
             s["nodes"]["planner"]["msgs_out"].as_u64().unwrap(),
-            tree + len + seq["statics_calls"].as_u64().unwrap(),
+            tree + len + planner_trips,
             "{g}"
         );
-        // The statics process answered the planner's and the trajectory's questions.
+        // The statics process answered the planner's and the trajectory's questions, the
+        // trajectory's mostly in batches.
         let plan = read_json(&out.join("plan.json"));
         assert_eq!(plan["format"], "vtt-plan/1");
+        let mpt_trips = plan["stats"]["statics_round_trips"].as_u64().unwrap();
         assert_eq!(
             s["nodes"]["statics"]["msgs_in"].as_u64().unwrap(),
-            seq["statics_calls"].as_u64().unwrap()
-                + plan["stats"]["statics_calls"].as_u64().unwrap(),
+            planner_trips + mpt_trips,
             "{g}"
+        );
+        let mpt_calls = plan["stats"]["statics_calls"].as_u64().unwrap();
+        assert!(
+            mpt_trips * 10 < mpt_calls,
+            "{g}: {mpt_trips} round trips for {mpt_calls} questions"
         );
         // Every trajectory frame went out over iceoryx2.
         let frames = plan["trajectory"]["frames"].as_array().unwrap().len() as u64;
         assert_eq!(
             s["nodes"]["mpt"]["msgs_out"].as_u64().unwrap(),
-            frames + plan["stats"]["statics_calls"].as_u64().unwrap()
+            frames + mpt_trips
         );
         assert_eq!(plan["stats"]["steps"].as_u64().unwrap() + 1, len);
         // lengths.csv: t,L1..L12, one row per frame.

@@ -50,6 +50,8 @@ fn moment(i: u64) -> u64 {
 #[test]
 #[ignore]
 fn sigkill_of_each_node_kind_twenty_times() {
+    let load = BusyLoad::from_env();
+    eprintln!("kill soak under a load of {} busy processes", load.len());
     for id in ["terrain", "statics", "planner", "mpt", "viz"] {
         let (mut hit, mut missed, mut report_s) = (0, 0, Vec::new());
         for i in 0..20u64 {
@@ -103,6 +105,8 @@ fn sigkill_of_each_node_kind_twenty_times() {
 #[test]
 #[ignore]
 fn a_killed_statics_server_with_restart_still_plans_twenty_times() {
+    let load = BusyLoad::from_env();
+    eprintln!("restart soak under a load of {} busy processes", load.len());
     let mut restarted = 0;
     for i in 0..20u64 {
         let dir = scratch(&format!("soak_restart_{i}"));

@@ -1,5 +1,6 @@
 //! The statics plugins as processes: a client process asks the real server over iceoryx2.
 
+use vtt_schemas::STATICS_BATCH_CAPACITY;
 use vtt_tests::*;
 
 fn graph(plugin: &str, dir: &std::path::Path) -> std::path::PathBuf {
@@ -70,8 +71,9 @@ fn both_statics_plugins_answer_over_iceoryx2() {
     }
 }
 
-/// 100 000 requests from four client processes at once: every answer arrives, each for its
-/// own request (ids checked by the client) and right for its question (checked by the probe).
+/// 100 000 requests from four client processes at once, two asking one by one and two in
+/// batches: every answer arrives, each for its own request (ids checked by the client) and
+/// right for its question (checked by the probe).
 #[test]
 fn a_burst_of_100000_requests_from_four_clients_loses_nothing() {
     const CLIENTS: usize = 4;
@@ -81,8 +83,9 @@ fn a_burst_of_100000_requests_from_four_clients_loses_nothing() {
     let mut g = String::from("[terrain]\ngenerator = \"flat\"\n\n[[node]]\nid = \"statics\"\nplugin = \"statics-socp\"\n");
     for c in 0..CLIENTS {
         g += &format!(
-            "\n[[node]]\nid = \"probe{c}\"\nplugin = \"statics-probe\"\nexec = \"{}\"\nparams = {{ burst = {EACH} }}\n",
-            bin_dir().join("statics-probe").display()
+            "\n[[node]]\nid = \"probe{c}\"\nplugin = \"statics-probe\"\nexec = \"{}\"\nparams = {{ burst = {EACH}, batched = {} }}\n",
+            bin_dir().join("statics-probe").display(),
+            c >= 2
         );
     }
     let graph = dir.join("graph.toml");
@@ -92,20 +95,23 @@ fn a_burst_of_100000_requests_from_four_clients_loses_nothing() {
     let wall = clock.elapsed().as_secs_f64();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let s = read_json(&out.join("summary.json"));
-    assert_eq!(
-        s["nodes"]["statics"]["msgs_in"],
-        (CLIENTS * (EACH + 4)) as u64
-    );
-    assert_eq!(
-        s["nodes"]["statics"]["msgs_out"],
-        (CLIENTS * (EACH + 4)) as u64
-    );
+    // A batched probe's burst is one message per batch; the four known questions are single.
+    let messages = |c: usize| {
+        4 + if c >= 2 {
+            EACH.div_ceil(STATICS_BATCH_CAPACITY)
+        } else {
+            EACH
+        }
+    };
+    let total: usize = (0..CLIENTS).map(messages).sum();
+    assert_eq!(s["nodes"]["statics"]["msgs_in"], total as u64);
+    assert_eq!(s["nodes"]["statics"]["msgs_out"], total as u64);
     // The probes share one out dir: each one's figures are read from its own log.
     let mut lines = Vec::new();
     let mut slowest = 0.0f64;
     for c in 0..CLIENTS {
         let s_c = &s["nodes"][format!("probe{c}")];
-        assert_eq!(s_c["msgs_in"], (EACH + 4) as u64, "probe{c}");
+        assert_eq!(s_c["msgs_in"], messages(c) as u64, "probe{c}");
         let log = std::fs::read_to_string(out.join("logs").join(format!("probe{c}.log"))).unwrap();
         let line = log
             .lines()

@@ -13,7 +13,7 @@ use glam::DVec3;
 use nalgebra::DVector;
 use vtt_ground::TerrainQuery;
 use vtt_robot::constraints::{
-    force_margins, geometric_margins, numeric_gradient, ForceState, Margin, StaticsOracle,
+    force_margins, geometric_margins, ForceState, Margin, StaticsOracle, StaticsQuery,
 };
 use vtt_robot::kinematics::{from_x, to_x};
 use vtt_robot::{ConstraintsConfig, Robot};
@@ -131,34 +131,85 @@ pub struct Checker<'a> {
     pub statics_calls: u64,
 }
 
+/// The violated margins of a pose and its statics (`None` when a ground node is off the
+/// terrain).
+pub type Check = (Vec<Margin>, Option<ForceState>);
+
 impl Checker<'_> {
-    fn forces(
+    /// The answers to `queries` (one batch for the oracle), counted.
+    fn ask(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, MptError> {
+        if queries.is_empty() {
+            return Ok(Vec::new());
+        }
+        self.statics_calls += queries.len() as u64;
+        self.statics.forces_many(queries).map_err(MptError::Statics)
+    }
+
+    /// The statics question of a pose at friction `mu`; `None` when a ground node is off the
+    /// terrain.
+    fn query(&self, nodes: &[DVec3], ground: &[usize], mu: f64) -> Option<StaticsQuery> {
+        let normals = self.terrain.normals_under(nodes, ground)?;
+        Some(StaticsQuery {
+            pose: nodes.to_vec(),
+            ground: ground.to_vec(),
+            normals,
+            mu,
+        })
+    }
+
+    /// Statics of each pose (`None` when a ground node is off the terrain), all asked at once.
+    fn forces_all(
         &mut self,
-        nodes: &[DVec3],
-        ground: &[usize],
-    ) -> Result<Option<ForceState>, MptError> {
-        let Some(normals) = self.terrain.normals_under(nodes, ground) else {
-            return Ok(None);
-        };
-        self.statics_calls += 1;
-        self.statics
-            .forces(nodes, ground, &normals)
-            .map(Some)
-            .map_err(MptError::Statics)
+        poses: &[(&[DVec3], &[usize])],
+    ) -> Result<Vec<Option<ForceState>>, MptError> {
+        let mu = self.statics.mu();
+        self.forces_all_at(poses, mu)
     }
 
     /// Violated margins of a pose and its statics (when the ground nodes are on the terrain).
-    pub fn check(
-        &mut self,
-        nodes: &[DVec3],
-        ground: &[usize],
-    ) -> Result<(Vec<Margin>, Option<ForceState>), MptError> {
-        let mut v: Vec<Margin> =
-            geometric_margins(self.robot, self.cons, nodes, ground, Some(self.terrain))
-                .into_iter()
-                .filter(Margin::violated)
+    pub fn check(&mut self, nodes: &[DVec3], ground: &[usize]) -> Result<Check, MptError> {
+        Ok(self.check_all(&[(nodes, ground)])?.remove(0))
+    }
+
+    /// [`Self::check`] of every pose: their statics asked in batches, the geometric margins
+    /// computed while the server solves.
+    pub fn check_all(&mut self, poses: &[(&[DVec3], &[usize])]) -> Result<Vec<Check>, MptError> {
+        let (robot, cons, terrain) = (self.robot, self.cons, self.terrain);
+        let mu = self.statics.mu();
+        let queries: Vec<Option<StaticsQuery>> =
+            poses.iter().map(|(n, g)| self.query(n, g, mu)).collect();
+        let asked: Vec<StaticsQuery> = queries.iter().flatten().cloned().collect();
+        let mut geometric = Vec::new();
+        let mut geometry = || {
+            geometric = poses
+                .iter()
+                .map(|(nodes, ground)| {
+                    geometric_margins(robot, cons, nodes, ground, Some(terrain))
+                        .into_iter()
+                        .filter(Margin::violated)
+                        .collect::<Vec<Margin>>()
+                })
                 .collect();
-        let state = self.forces(nodes, ground)?;
+        };
+        let answers = if asked.is_empty() {
+            geometry();
+            Vec::new()
+        } else {
+            self.statics_calls += asked.len() as u64;
+            self.statics
+                .forces_many_while(&asked, &mut geometry)
+                .map_err(MptError::Statics)?
+        };
+        let mut answers = answers.into_iter();
+        Ok(geometric
+            .into_iter()
+            .zip(&queries)
+            .map(|(v, q)| self.with_forces(v, q.as_ref().and_then(|_| answers.next())))
+            .collect())
+    }
+
+    /// A pose's geometric violations `v` completed with those of its statics.
+    fn with_forces(&self, mut v: Vec<Margin>, state: Option<ForceState>) -> Check {
         match &state {
             Some(s) => v.extend(
                 force_margins(self.cons, self.robot.n(), s)
@@ -172,7 +223,7 @@ impl Checker<'_> {
                 grad: DVector::zeros(3 * self.robot.n()),
             }),
         }
-        Ok((v, state))
+        (v, state)
     }
 
     /// Eq. (10) on one frame: steps its controlled nodes along the summed gradients of its
@@ -290,60 +341,100 @@ impl Checker<'_> {
     ) -> Result<DVector<f64>, MptError> {
         use vtt_robot::constraints::Kind;
         let n = self.robot.n();
-        let cons = self.cons;
         let selected: Vec<_> = v.iter().map(|m| (m.kind, m.index)).collect();
         let infeasible = selected.iter().any(|(k, _)| *k == Kind::StaticsInfeasible);
         let nodes = from_x(x);
-        let Some(normals) = self.terrain.normals_under(&nodes, ground) else {
-            return Ok(DVector::zeros(3 * n));
-        };
         let mu = self.statics.mu();
-        let mut scale = None;
-        if infeasible {
-            for k in Self::MU_SCALES {
-                self.statics_calls += 1;
-                let s = self
-                    .statics
-                    .forces_with_mu(&nodes, ground, &normals, k * mu)
-                    .map_err(MptError::Statics)?;
-                if s.member_forces.is_some() {
-                    scale = Some(k);
-                    if s.max_friction_ratio < Self::INTERIOR_RATIO {
-                        break;
-                    }
-                }
+        if self.terrain.normals_under(&nodes, ground).is_none() {
+            return Ok(DVector::zeros(3 * n));
+        }
+        let scale = if infeasible {
+            match self.friction_scale(&nodes, ground, mu)? {
+                Some(k) => Some(k),
+                // Nothing stands at any friction tried: no gradient to follow.
+                None => return Ok(DVector::zeros(3 * n)),
             }
-        }
-        let mut err = None;
-        let g = numeric_gradient(x, params.fd_step, free, |xx| {
-            let p = from_x(xx);
-            let Some(normals) = self.terrain.normals_under(&p, ground) else {
-                return -1.0;
-            };
-            self.statics_calls += 1;
-            let answer = match (infeasible, scale) {
-                (true, Some(k)) => self
-                    .statics
-                    .forces_with_mu(&p, ground, &normals, k * mu)
-                    .map(|s| 1.0 - k * s.max_friction_ratio),
-                (true, None) => Ok(-1.0),
-                (false, _) => self.statics.forces(&p, ground, &normals).map(|s| {
-                    force_margins(cons, n, &s)
-                        .iter()
-                        .filter(|m| selected.contains(&(m.kind, m.index)))
-                        .map(|m| m.value)
-                        .sum()
-                }),
-            };
-            answer.unwrap_or_else(|e| {
-                err.get_or_insert(MptError::Statics(e));
-                0.0
+        } else {
+            None
+        };
+        // Central differences over the controlled coordinates, every perturbed pose asked in
+        // one batch.
+        let h = params.fd_step;
+        let coords: Vec<usize> = (0..x.len()).filter(|&i| free(i)).collect();
+        let points: Vec<Vec<DVec3>> = coords
+            .iter()
+            .flat_map(|&i| {
+                let (mut xp, mut xm) = (x.clone(), x.clone());
+                xp[i] += h;
+                xm[i] -= h;
+                [from_x(&xp), from_x(&xm)]
             })
-        });
-        match err {
-            Some(e) => Err(e),
-            None => Ok(g),
+            .collect();
+        let poses: Vec<(&[DVec3], &[usize])> = points.iter().map(|p| (&p[..], ground)).collect();
+        let states = match scale {
+            Some(k) => self.forces_all_at(&poses, k * mu)?,
+            None => self.forces_all(&poses)?,
+        };
+        let cons = self.cons;
+        let value = |s: Option<ForceState>| match (s, scale) {
+            (None, _) => -1.0,
+            (Some(s), Some(k)) => 1.0 - k * s.max_friction_ratio,
+            (Some(s), None) => force_margins(cons, n, &s)
+                .iter()
+                .filter(|m| selected.contains(&(m.kind, m.index)))
+                .map(|m| m.value)
+                .sum(),
+        };
+        let values: Vec<f64> = states.into_iter().map(value).collect();
+        let mut g = DVector::zeros(x.len());
+        for (j, &i) in coords.iter().enumerate() {
+            g[i] = (values[2 * j] - values[2 * j + 1]) / (2.0 * h);
         }
+        Ok(g)
+    }
+
+    /// The friction multiple of [`Self::MU_SCALES`] at which an infeasible pose is measured:
+    /// the smallest whose solution is inside its cones, else the largest that stands (`None`
+    /// when none does). Every multiple is asked in one batch.
+    fn friction_scale(
+        &mut self,
+        nodes: &[DVec3],
+        ground: &[usize],
+        mu: f64,
+    ) -> Result<Option<f64>, MptError> {
+        let Some(q) = self.query(nodes, ground, mu) else {
+            return Ok(None);
+        };
+        let queries: Vec<StaticsQuery> = Self::MU_SCALES
+            .iter()
+            .map(|k| StaticsQuery {
+                mu: k * mu,
+                ..q.clone()
+            })
+            .collect();
+        let answers = self.ask(&queries)?;
+        let stands = |s: &ForceState| s.member_forces.is_some();
+        let scaled = || Self::MU_SCALES.iter().zip(&answers);
+        let inside =
+            scaled().find(|(_, s)| stands(s) && s.max_friction_ratio < Self::INTERIOR_RATIO);
+        let last = scaled().rev().find(|(_, s)| stands(s));
+        Ok(inside.or(last).map(|(k, _)| *k))
+    }
+
+    /// [`Self::forces_all`] at friction coefficient `mu`.
+    fn forces_all_at(
+        &mut self,
+        poses: &[(&[DVec3], &[usize])],
+        mu: f64,
+    ) -> Result<Vec<Option<ForceState>>, MptError> {
+        let queries: Vec<Option<StaticsQuery>> =
+            poses.iter().map(|(n, g)| self.query(n, g, mu)).collect();
+        let asked: Vec<StaticsQuery> = queries.iter().flatten().cloned().collect();
+        let mut answers = self.ask(&asked)?.into_iter();
+        Ok(queries
+            .iter()
+            .map(|q| q.as_ref().and_then(|_| answers.next()))
+            .collect())
     }
 }
 
@@ -383,8 +474,11 @@ pub fn run(
         let states = loop {
             let mut worst = (0.0, 0usize, Vec::new());
             let mut states = Vec::with_capacity(frames.len());
-            for (k, f) in frames.iter().enumerate() {
-                let (v, s) = checker.check(&f.nodes, &f.ground)?;
+            let poses: Vec<(&[DVec3], &[usize])> = frames
+                .iter()
+                .map(|f| (&f.nodes[..], &f.ground[..]))
+                .collect();
+            for (k, (v, s)) in checker.check_all(&poses)?.into_iter().enumerate() {
                 let a = amount(&v);
                 if a > worst.0 {
                     worst = (a, k, v);

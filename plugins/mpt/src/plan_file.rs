@@ -123,6 +123,9 @@ pub struct PlanStats {
     pub revisions: usize,
     /// Statics questions asked by MPT.
     pub statics_calls: u64,
+    /// Messages to the statics server those questions took (a batch is one; 0 in process).
+    #[serde(default)]
+    pub statics_round_trips: u64,
 }
 
 /// The whole `plan.json`.
@@ -190,6 +193,7 @@ impl PlanFile {
                 frames: result.frames.len(),
                 revisions: result.revisions,
                 statics_calls: result.statics_calls,
+                statics_round_trips: 0,
             },
         }
     }

@@ -78,7 +78,7 @@ pub fn descriptor() -> PluginDescriptor {
         inputs: [topics::SEQUENCE.decl()]
             .into_iter()
             .chain(vtt_node::mesh::ports())
-            .chain([statics::port()])
+            .chain(statics::ports())
             .collect(),
         outputs: vec![topics::TRAJECTORY.decl()],
         params: NodeParams::decls(),
@@ -198,9 +198,9 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     )?)?;
     let (seq, tree_size, prt_s) = receive_sequence(ctx, &seq_in, robot.n())?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics::new(cons.mu, |req| {
+    let mut oracle = RemoteStatics::new(cons.mu, |reqs: &[_], meanwhile: &mut dyn FnMut()| {
         client
-            .ask(ctx_ref, req)
+            .ask_many_while(ctx_ref, reqs, meanwhile)
             .map_err(|e| format!("statics: {e}"))
     });
     let mut checker = Checker {
@@ -231,7 +231,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(e) = send_err {
         return Err(e.into());
     }
-    let plan = PlanFile::assemble(
+    let mut plan = PlanFile::assemble(
         &robot,
         &cons,
         (plan_cfg.start, plan_cfg.goal),
@@ -239,12 +239,14 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         &result,
         (prt_s, mpt_s, tree_size),
     );
+    plan.stats.statics_round_trips = client.round_trips();
     plan.write(&ctx_ref.out_dir())?;
     ctx_ref.info(&format!(
-        "mpt-primitive: {steps} steps, {} frames, {} revisions, {} statics calls, {mpt_s:.3} s",
+        "mpt-primitive: {steps} steps, {} frames, {} revisions, {} statics calls in {} round trips, {mpt_s:.3} s",
         result.frames.len(),
         result.revisions,
-        result.statics_calls
+        result.statics_calls,
+        plan.stats.statics_round_trips
     ));
     Ok(())
 }

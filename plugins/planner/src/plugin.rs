@@ -63,7 +63,7 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
         lifetime: Lifetime::Task,
         inputs: vtt_node::mesh::ports()
             .into_iter()
-            .chain([statics::port()])
+            .chain(statics::ports())
             .collect(),
         outputs: vec![topics::TREE.decl(), topics::SEQUENCE.decl()],
         params,
@@ -113,9 +113,9 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         Duration::from_secs(30),
     )?)?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics::new(cons.mu, |req| {
+    let mut oracle = RemoteStatics::new(cons.mu, |reqs: &[_], meanwhile: &mut dyn FnMut()| {
         client
-            .ask(ctx_ref, req)
+            .ask_many_while(ctx_ref, reqs, meanwhile)
             .map_err(|e| format!("statics: {e}"))
     });
     let validity = Validity {
@@ -165,11 +165,17 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         plan.iterations,
         plan.statics_calls
     ));
-    write_sequence(ctx_ref, &plan, seconds)?;
+    write_sequence(ctx_ref, &plan, seconds, client.round_trips())?;
     Ok(())
 }
 
-fn write_sequence(ctx: &NodeContext, plan: &Plan, seconds: f64) -> std::io::Result<()> {
+/// `sequence.json`; `round_trips`: messages to the statics server.
+fn write_sequence(
+    ctx: &NodeContext,
+    plan: &Plan,
+    seconds: f64,
+    round_trips: u64,
+) -> std::io::Result<()> {
     let sequence: Vec<serde_json::Value> = plan
         .sequence_polygons()
         .iter()
@@ -188,6 +194,7 @@ fn write_sequence(ctx: &NodeContext, plan: &Plan, seconds: f64) -> std::io::Resu
         "tree_size": plan.tree.len(),
         "iterations": plan.iterations,
         "statics_calls": plan.statics_calls,
+        "statics_round_trips": round_trips,
         "sequence": sequence,
     });
     let json = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;

@@ -513,6 +513,20 @@ pub struct ForceState {
     pub max_friction_ratio: f64,
 }
 
+/// One statics question: a pose (metres, world frame), its ground nodes, the unit terrain
+/// normals under them and the friction coefficient.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StaticsQuery {
+    /// Node positions, metres.
+    pub pose: Vec<DVec3>,
+    /// Ground nodes.
+    pub ground: Vec<usize>,
+    /// Unit normal under each ground node, in `ground`'s order.
+    pub normals: Vec<DVec3>,
+    /// Friction coefficient.
+    pub mu: f64,
+}
+
 /// Something that answers statics questions: the in-process solver, or a client of the
 /// statics plugin.
 pub trait StaticsOracle {
@@ -541,6 +555,27 @@ pub trait StaticsOracle {
         normals: &[DVec3],
         mu: f64,
     ) -> Result<ForceState, String>;
+
+    /// The answers to `queries`, in order. A remote oracle asks them in batches (a few round
+    /// trips instead of one per pose); this default asks one by one.
+    fn forces_many(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, String> {
+        queries
+            .iter()
+            .map(|q| self.forces_with_mu(&q.pose, &q.ground, &q.normals, q.mu))
+            .collect()
+    }
+
+    /// [`Self::forces_many`], running `meanwhile` while the answers are being computed: a
+    /// remote oracle sends the questions first, so the caller's own work overlaps the
+    /// server's; this default runs it first.
+    fn forces_many_while(
+        &mut self,
+        queries: &[StaticsQuery],
+        meanwhile: &mut dyn FnMut(),
+    ) -> Result<Vec<ForceState>, String> {
+        meanwhile();
+        self.forces_many(queries)
+    }
 }
 
 /// Relative accuracy of a friction ratio from the interior-point statics solution: a solved

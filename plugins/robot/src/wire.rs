@@ -6,7 +6,7 @@ use vtt_schemas::{
     Pose, StaticsReason, StaticsRequest, StaticsResponse, StaticsStatus, MAX_NODES, SCHEMA_VERSION,
 };
 
-use crate::constraints::{ForceState, StaticsOracle};
+use crate::constraints::{ForceState, StaticsOracle, StaticsQuery};
 
 /// Builds request `id` for `pose` standing on `ground` with the terrain normals under them
 /// (friction coefficient `mu`). The SDK's statics client numbers requests itself and
@@ -61,22 +61,26 @@ pub fn pose_nodes(p: &Pose, n: usize) -> Vec<DVec3> {
         .collect()
 }
 
-/// The statics service as an oracle: `ask` sends a request and returns its answer (or why
-/// there is none); the planners and MPT wrap their SDK client in it.
+/// The statics service as an oracle: `ask(requests, meanwhile)` sends requests, runs
+/// `meanwhile` while they are answered, and returns their answers in order (or why there
+/// are none); the planners and MPT wrap their SDK client in it
+/// (`StaticsClient::ask_many_while`, which batches and pipelines).
 pub struct RemoteStatics<F> {
     mu: f64,
     ask: F,
 }
 
-impl<F: FnMut(StaticsRequest) -> Result<StaticsResponse, String>> RemoteStatics<F> {
+impl<F: FnMut(&[StaticsRequest], &mut dyn FnMut()) -> Result<Vec<StaticsResponse>, String>>
+    RemoteStatics<F>
+{
     /// An oracle with friction coefficient `mu` by default.
     pub fn new(mu: f64, ask: F) -> Self {
         Self { mu, ask }
     }
 }
 
-impl<F: FnMut(StaticsRequest) -> Result<StaticsResponse, String>> StaticsOracle
-    for RemoteStatics<F>
+impl<F: FnMut(&[StaticsRequest], &mut dyn FnMut()) -> Result<Vec<StaticsResponse>, String>>
+    StaticsOracle for RemoteStatics<F>
 {
     fn mu(&self) -> f64 {
         self.mu
@@ -89,7 +93,32 @@ impl<F: FnMut(StaticsRequest) -> Result<StaticsResponse, String>> StaticsOracle
         normals: &[DVec3],
         mu: f64,
     ) -> Result<ForceState, String> {
-        let r = (self.ask)(request(0, pose, ground, normals, mu))?;
-        force_state(&r)
+        let r = (self.ask)(&[request(0, pose, ground, normals, mu)], &mut || {})?;
+        let first = r.first().ok_or("no answer to a statics request")?;
+        force_state(first)
+    }
+
+    fn forces_many(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, String> {
+        self.forces_many_while(queries, &mut || {})
+    }
+
+    fn forces_many_while(
+        &mut self,
+        queries: &[StaticsQuery],
+        meanwhile: &mut dyn FnMut(),
+    ) -> Result<Vec<ForceState>, String> {
+        let reqs: Vec<StaticsRequest> = queries
+            .iter()
+            .map(|q| request(0, &q.pose, &q.ground, &q.normals, q.mu))
+            .collect();
+        let answers = (self.ask)(&reqs, meanwhile)?;
+        if answers.len() != reqs.len() {
+            return Err(format!(
+                "{} statics answers to {} questions",
+                answers.len(),
+                reqs.len()
+            ));
+        }
+        answers.iter().map(force_state).collect()
     }
 }

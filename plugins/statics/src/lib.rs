@@ -4,10 +4,11 @@
 //!   Clarabel, with the friction cone exact ([`FrictionModel::Cone`], `statics-socp`) or
 //!   replaced by an inscribed pyramid ([`FrictionModel::Pyramid`], `statics-pyramid`).
 //! - [`wire`]: conversion between [`solve::StaticsResult`] and the wire messages.
-//! - [`plugin`]: the server process shared by both plugins, and the client helper that PRT
-//!   and MPT use.
+//! - [`plugin`]: the server process shared by both plugins (single and batched questions).
+//! - [`pool`]: the worker threads that solve a batch's poses in parallel.
 
 pub mod plugin;
+pub mod pool;
 pub mod solve;
 pub mod wire;
 

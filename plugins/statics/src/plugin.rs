@@ -1,10 +1,16 @@
 //! The statics server process (`statics-socp`, `statics-pyramid`); its clients use the SDK's
 //! `vtt_node::statics`.
 
+use std::cell::Cell;
 use vtt_node::{statics, Lifetime, NodeContext, PluginDescriptor};
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
-use vtt_schemas::{StaticsRequest, StaticsResponse};
 
+use vtt_schemas::{
+    StaticsBatchRequest, StaticsBatchResponse, StaticsRequest, StaticsResponse, SCHEMA_VERSION,
+    STATICS_BATCH_CAPACITY,
+};
+
+use crate::pool::Pool;
 use crate::{wire, Formulation, FrictionModel, StaticsSolver};
 
 vtt_node::params! {
@@ -12,6 +18,8 @@ vtt_node::params! {
     pub struct StaticsParams {
         /// unknowns of the program: one per member (reduced) or eq. 4's six per member (full); same answers
         pub formulation: String = String::from("reduced"), choices["reduced", "full"];
+        /// threads that solve the poses of a batched request, each with its own solver; 0: one per available core
+        pub workers: usize = 0, range(0, 256);
     }
 }
 
@@ -45,7 +53,7 @@ pub fn descriptor(pyramid: bool) -> PluginDescriptor {
         summary: summary.into(),
         lifetime: Lifetime::Service,
         inputs: vec![],
-        outputs: vec![statics::port()],
+        outputs: statics::ports(),
         params,
     }
 }
@@ -68,18 +76,55 @@ pub fn settings(
     Ok((model, formulation))
 }
 
-/// The server process body.
+/// The server process body: single questions answered on the main thread, a batch's poses
+/// spread over the worker pool.
 pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::error::Error>> {
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let limits: ConstraintsConfig = ctx.section("constraints")?;
     let (model, formulation) = settings(&ctx.spec().params, pyramid)?;
     let solver = StaticsSolver::new(robot, limits, model).with_formulation(formulation);
-    let server = ctx.server::<StaticsRequest, StaticsResponse>(statics::PORT)?;
-    let mut served = 0u64;
-    server.serve(ctx, |req| {
-        served += 1;
+    let workers = match StaticsParams::from_params(&ctx.spec().params)?.workers {
+        0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        n => n,
+    };
+    let pool = Pool::new(workers, &solver);
+    let single = ctx.server::<StaticsRequest, StaticsResponse>(statics::PORT)?;
+    let batch = ctx.server::<StaticsBatchRequest, StaticsBatchResponse>(statics::BATCH_PORT)?;
+    let (singles, batched, batches) = (Cell::new(0u64), Cell::new(0u64), Cell::new(0u64));
+    let one = single.with(|req| {
+        singles.set(singles.get() + 1);
         wire::answer(&solver, req)
-    })?;
-    ctx.info(&format!("statics: served {served} requests"));
+    });
+    let many = batch.with(|b| {
+        let r = answer_batch(&pool, b);
+        batched.set(batched.get() + u64::from(r.count));
+        batches.set(batches.get() + 1);
+        r
+    });
+    vtt_node::serve_all(ctx, &[&one, &many])?;
+    ctx.info(&format!(
+        "statics: served {} requests and {} batches of {} poses (on {} workers)",
+        singles.get(),
+        batches.get(),
+        batched.get(),
+        pool.size()
+    ));
     Ok(())
+}
+
+/// The answers to batch `b`, item `i` for item `i`; a batch of another schema version or
+/// with a count outside 1..=capacity is answered with count 0.
+pub fn answer_batch(pool: &Pool, b: &StaticsBatchRequest) -> StaticsBatchResponse {
+    let mut resp = StaticsBatchResponse {
+        batch_id: b.batch_id,
+        ..Default::default()
+    };
+    let n = b.count as usize;
+    if b.schema_version != SCHEMA_VERSION || n == 0 || n > STATICS_BATCH_CAPACITY {
+        return resp;
+    }
+    let answers = pool.answer(&b.items[..n]);
+    resp.items[..n].copy_from_slice(&answers);
+    resp.count = b.count;
+    resp
 }

@@ -28,7 +28,7 @@ pub use error::SdkError;
 pub use events::{Event, Flow};
 pub use params::ParamValue;
 pub use ports::{Input, Output, Qos, Refresh, SliceInput, SliceOutput, SliceSample, Wakeable};
-pub use rpc::{Client, Server};
+pub use rpc::{serve_all, Answering, Client, Handled, Server};
 pub use spec::{NodeSpec, Params, NODE_SPEC_ENV};
 pub use vtt_schemas as schemas;
 

@@ -70,6 +70,8 @@ fn listener(node: &Node<Svc>, name: &str) -> Result<Listener<Svc>, SdkError> {
         .map_err(|e| SdkError::transport("create listener", e))
 }
 
+type Pending<Req, Resp> = iceoryx2::pending_response::PendingResponse<Svc, Req, (), Resp, ()>;
+
 /// The calling side of a request-response port.
 pub struct Client<
     Req: Debug + ZeroCopySend + Copy + 'static,
@@ -124,6 +126,42 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
         })
     }
 
+    /// Answers to `reqs`, in order, with up to [`MAX_ACTIVE_REQUESTS`] of them in flight:
+    /// the first ones are sent, `meanwhile` runs (the caller's own work, overlapping the
+    /// server's), then each answer is awaited and the next request sent in its place. A
+    /// request that got no answer in time is asked again as [`Self::call`] asks.
+    pub fn call_many(
+        &self,
+        ctx: &NodeContext,
+        reqs: &[Req],
+        timeout: Duration,
+        meanwhile: &mut dyn FnMut(),
+    ) -> Result<Vec<Resp>, SdkError> {
+        let send = |i: usize| {
+            let deadline = Instant::now() + timeout;
+            (i, deadline, self.send_one(ctx, &reqs[i], deadline))
+        };
+        let first = reqs.len().min(MAX_ACTIVE_REQUESTS);
+        let mut in_flight: std::collections::VecDeque<_> = (0..first).map(send).collect();
+        let mut sent = first;
+        meanwhile();
+        let mut out = Vec::with_capacity(reqs.len());
+        while let Some((i, deadline, pending)) = in_flight.pop_front() {
+            let answer =
+                pending.and_then(|mut p| self.receive_one(ctx, &mut p, &reqs[i], deadline));
+            out.push(match answer {
+                Ok(r) => r,
+                Err(None) => self.call(ctx, &reqs[i], timeout)?,
+                Err(Some(e)) => return Err(e),
+            });
+            if sent < reqs.len() {
+                in_flight.push_back(send(sent));
+                sent += 1;
+            }
+        }
+        Ok(out)
+    }
+
     /// One attempt of [`Self::call`]; `Err(None)` when its deadline passed.
     fn attempt(
         &self,
@@ -131,43 +169,61 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
         req: &Req,
         deadline: Instant,
     ) -> Result<Resp, Option<SdkError>> {
-        let transport = |what: &str, e: &dyn Debug| {
-            Some(SdkError::transport(&format!("{what} on {}", self.port), e))
-        };
-        // A request sent while no server is connected is lost: wait for one (servers announce
-        // themselves on the responses event when they start). A request whose server let go
-        // of it unanswered (it died) is sent again the same way.
-        type Pending<Req, Resp> =
-            iceoryx2::pending_response::PendingResponse<Svc, Req, (), Resp, ()>;
-        let send = || -> Result<Pending<Req, Resp>, Option<SdkError>> {
-            loop {
-                let pending = self
-                    .client
-                    .send_copy(*req)
-                    .map_err(|e| transport("request", &e))?;
-                if pending.number_of_server_connections() > 0 {
-                    self.requests
-                        .notify()
-                        .map_err(|e| transport("notify", &e))?;
-                    self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
-                    return Ok(pending);
-                }
-                drop(pending);
-                self.sleep_until_response(ctx, deadline)?;
-            }
-        };
-        let mut pending = send()?;
+        let mut pending = self.send_one(ctx, req, deadline)?;
+        self.receive_one(ctx, &mut pending, req, deadline)
+    }
+
+    fn transport_error(&self, what: &str, e: &dyn Debug) -> Option<SdkError> {
+        Some(SdkError::transport(&format!("{what} on {}", self.port), e))
+    }
+
+    /// Sends `req` to a connected server. A request sent while no server is connected is
+    /// lost: this waits for one (servers announce themselves on the responses event when
+    /// they start).
+    fn send_one(
+        &self,
+        ctx: &NodeContext,
+        req: &Req,
+        deadline: Instant,
+    ) -> Result<Pending<Req, Resp>, Option<SdkError>> {
         loop {
-            let receive =
-                |p: &Pending<Req, Resp>| p.receive().map_err(|e| transport("response", &e));
+            let pending = self
+                .client
+                .send_copy(*req)
+                .map_err(|e| self.transport_error("request", &e))?;
+            if pending.number_of_server_connections() > 0 {
+                self.requests
+                    .notify()
+                    .map_err(|e| self.transport_error("notify", &e))?;
+                self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
+                return Ok(pending);
+            }
+            drop(pending);
+            self.sleep_until_response(ctx, deadline)?;
+        }
+    }
+
+    /// Waits for the answer to `pending` (the request `req`); a request whose server let go
+    /// of it unanswered (it died) is sent again.
+    fn receive_one(
+        &self,
+        ctx: &NodeContext,
+        pending: &mut Pending<Req, Resp>,
+        req: &Req,
+        deadline: Instant,
+    ) -> Result<Resp, Option<SdkError>> {
+        loop {
             let connected = pending.is_connected();
             // The server lets go of a request only after answering it: read after the check.
-            if let Some(r) = receive(&pending)? {
+            if let Some(r) = pending
+                .receive()
+                .map_err(|e| self.transport_error("response", &e))?
+            {
                 self.counters.msgs_in.set(self.counters.msgs_in.get() + 1);
                 return Ok(*r.payload());
             }
             if !connected {
-                pending = send()?;
+                *pending = self.send_one(ctx, req, deadline)?;
                 continue;
             }
             if !spin_until(|| pending.has_response()) {
@@ -235,55 +291,124 @@ impl<Req: Debug + ZeroCopySend + Copy + 'static, Resp: Debug + ZeroCopySend + Co
     pub fn serve(
         &self,
         ctx: &NodeContext,
-        mut handler: impl FnMut(&Req) -> Resp,
+        handler: impl FnMut(&Req) -> Resp,
     ) -> Result<(), SdkError> {
-        // One WaitSet for the whole loop: requests and the stop event wake it.
-        let waitset = WaitSetBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
-            .create::<Svc>()
-            .map_err(|e| SdkError::transport("create waitset", e))?;
-        let _requests = waitset
-            .attach_notification(&self.requests)
-            .map_err(|e| SdkError::transport("attach requests", e))?;
-        let _control = waitset
+        serve_all(ctx, &[&self.with(handler)])
+    }
+
+    /// This server answering with `handler`, one of the ports of [`serve_all`].
+    pub fn with<F: FnMut(&Req) -> Resp>(&self, handler: F) -> Handled<'_, Req, Resp, F> {
+        Handled {
+            server: self,
+            handler: std::cell::RefCell::new(handler),
+        }
+    }
+}
+
+/// A server and the handler that answers its requests (see [`Server::with`]).
+pub struct Handled<'s, Req, Resp, F>
+where
+    Req: Debug + ZeroCopySend + Copy + 'static,
+    Resp: Debug + ZeroCopySend + Copy + 'static,
+{
+    server: &'s Server<Req, Resp>,
+    handler: std::cell::RefCell<F>,
+}
+
+/// One port a [`serve_all`] loop answers.
+pub trait Answering {
+    /// The event that announces its requests.
+    fn requests(&self) -> &Listener<Svc>;
+    /// True when a request is waiting.
+    fn has_requests(&self) -> bool;
+    /// Answers every waiting request and wakes the clients; true when it answered any.
+    fn answer_waiting(&self) -> Result<bool, SdkError>;
+    /// Tells clients waiting for a server that this one is up.
+    fn announce(&self);
+}
+
+impl<Req, Resp, F> Answering for Handled<'_, Req, Resp, F>
+where
+    Req: Debug + ZeroCopySend + Copy + 'static,
+    Resp: Debug + ZeroCopySend + Copy + 'static,
+    F: FnMut(&Req) -> Resp,
+{
+    fn requests(&self) -> &Listener<Svc> {
+        &self.server.requests
+    }
+
+    fn has_requests(&self) -> bool {
+        self.server.server.has_requests().unwrap_or(true)
+    }
+
+    fn answer_waiting(&self) -> Result<bool, SdkError> {
+        let s = self.server;
+        let _ = s.requests.try_wait(|_| {});
+        let mut answered = false;
+        while let Some(active) = s
+            .server
+            .receive()
+            .map_err(|e| SdkError::transport(&format!("receive on {}", s.port), e))?
+        {
+            s.counters.msgs_in.set(s.counters.msgs_in.get() + 1);
+            let resp = (self.handler.borrow_mut())(active.payload());
+            // A client that went away is its own problem; the server keeps serving.
+            if active.send_copy(resp).is_ok() {
+                s.counters.msgs_out.set(s.counters.msgs_out.get() + 1);
+            }
+            answered = true;
+        }
+        if answered {
+            let _ = s.responses.notify();
+        }
+        Ok(answered)
+    }
+
+    fn announce(&self) {
+        let _ = self.server.responses.notify();
+    }
+}
+
+/// Answers the requests of every port in `ports` until a stop is requested (then `Ok`): one
+/// loop, one WaitSet, so a node serves several request-response ports (the single and the
+/// batched statics questions, say) from one thread.
+pub fn serve_all(ctx: &NodeContext, ports: &[&dyn Answering]) -> Result<(), SdkError> {
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<Svc>()
+        .map_err(|e| SdkError::transport("create waitset", e))?;
+    let mut guards = Vec::with_capacity(ports.len() + 1);
+    for p in ports.iter() {
+        guards.push(
+            waitset
+                .attach_notification(p.requests())
+                .map_err(|e| SdkError::transport("attach requests", e))?,
+        );
+    }
+    guards.push(
+        waitset
             .attach_notification(ctx.control_listener())
-            .map_err(|e| SdkError::transport("attach control", e))?;
-        ctx.serving();
-        // Clients waiting for a server to appear wake on this.
-        let _ = self.responses.notify();
-        loop {
-            let _ = self.requests.try_wait(|_| {});
-            let mut answered = false;
-            while let Some(active) = self
-                .server
-                .receive()
-                .map_err(|e| SdkError::transport(&format!("receive on {}", self.port), e))?
-            {
-                self.counters.msgs_in.set(self.counters.msgs_in.get() + 1);
-                let resp = handler(active.payload());
-                // A client that went away is its own problem; the server keeps serving.
-                if active.send_copy(resp).is_ok() {
-                    self.counters.msgs_out.set(self.counters.msgs_out.get() + 1);
-                }
-                answered = true;
-            }
-            if answered {
-                let _ = self.responses.notify();
-            }
-            if ctx.poll_stop() {
+            .map_err(|e| SdkError::transport("attach control", e))?,
+    );
+    ctx.serving();
+    ports.iter().for_each(|p| p.announce());
+    loop {
+        for p in ports {
+            p.answer_waiting()?;
+        }
+        if ctx.poll_stop() {
+            return Ok(());
+        }
+        if spin_until(|| ports.iter().any(|p| p.has_requests())) {
+            continue;
+        }
+        match waitset.wait_and_process_once(|_| CallbackProgression::Continue) {
+            Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
+                ctx.latch_stop();
                 return Ok(());
             }
-            if spin_until(|| self.server.has_requests().unwrap_or(true)) {
-                continue;
-            }
-            match waitset.wait_and_process_once(|_| CallbackProgression::Continue) {
-                Ok(WaitSetRunResult::TerminationRequest) | Ok(WaitSetRunResult::Interrupt) => {
-                    ctx.latch_stop();
-                    return Ok(());
-                }
-                Ok(_) => {}
-                Err(e) => return Err(SdkError::transport("wait for requests", e)),
-            }
+            Ok(_) => {}
+            Err(e) => return Err(SdkError::transport("wait for requests", e)),
         }
     }
 }

@@ -7,9 +7,14 @@ mod common;
 use std::thread;
 use std::time::Duration;
 
-use vtt_node::statics::{StaticsClient, PORT};
+use std::time::Instant;
+
+use vtt_node::statics::{StaticsClient, BATCH_PORT, PORT};
 use vtt_node::SdkError;
-use vtt_schemas::{StaticsRequest, StaticsResponse};
+use vtt_schemas::{
+    StaticsBatchRequest, StaticsBatchResponse, StaticsRequest, StaticsResponse,
+    STATICS_BATCH_CAPACITY,
+};
 
 /// Runs a server on `ns` in a thread, after `delay`, until stopped; returns how many
 /// requests it answered. It answers `mu` doubled, so each answer shows its question.
@@ -67,4 +72,107 @@ fn a_question_asked_before_the_server_starts_is_answered_when_it_does() {
     assert_eq!(ask(&mut client, &ctx, 0.25).unwrap(), 0.5);
     common::request_stop(ns);
     assert_eq!(server.join().unwrap(), 1);
+}
+
+/// The answer the test servers give: `mu` doubled, so each answer shows its question.
+fn doubled(req: &StaticsRequest) -> StaticsResponse {
+    StaticsResponse {
+        request_id: req.request_id,
+        max_friction_ratio: 2.0 * req.mu,
+        ..Default::default()
+    }
+}
+
+/// A server of both statics ports on `ns` in a thread, until stopped; returns the batches
+/// it answered and when the first one arrived.
+fn spawn_batch_server(ns: &common::Names) -> thread::JoinHandle<(u64, Option<Instant>)> {
+    let ns = ns.clone();
+    thread::spawn(move || {
+        let ctx = common::node_with(&ns, "server", &[PORT, BATCH_PORT], false);
+        let single = ctx.server::<StaticsRequest, StaticsResponse>(PORT).unwrap();
+        let batch = ctx
+            .server::<StaticsBatchRequest, StaticsBatchResponse>(BATCH_PORT)
+            .unwrap();
+        let (batches, first) = (std::cell::Cell::new(0), std::cell::Cell::new(None));
+        let one = single.with(doubled);
+        let many = batch.with(|b| {
+            first.set(first.get().or(Some(Instant::now())));
+            batches.set(batches.get() + 1);
+            // Slow enough that a pipelining client overlaps its own work with this.
+            thread::sleep(Duration::from_millis(2));
+            let mut r = StaticsBatchResponse {
+                batch_id: b.batch_id,
+                count: b.count,
+                ..Default::default()
+            };
+            for i in 0..b.count as usize {
+                r.items[i] = doubled(&b.items[i]);
+            }
+            r
+        });
+        vtt_node::serve_all(&ctx, &[&one, &many]).unwrap();
+        (batches.get(), first.get())
+    })
+}
+
+#[test]
+fn batched_answers_come_back_in_order_each_to_its_question() {
+    let namespace = common::namespace("rpc-batch");
+    let ns = &namespace.0;
+    let server = spawn_batch_server(ns);
+    let ctx = common::node_with(ns, "client", &[PORT, BATCH_PORT], true);
+    let mut client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
+    let n = 10 * STATICS_BATCH_CAPACITY + 7;
+    let reqs: Vec<StaticsRequest> = (0..n)
+        .map(|k| StaticsRequest {
+            mu: k as f64 * 1e-3,
+            ..Default::default()
+        })
+        .collect();
+    let mut meanwhile = (None, None);
+    let answers = client
+        .ask_many_while(&ctx, &reqs, &mut || {
+            let start = Instant::now();
+            thread::sleep(Duration::from_millis(20));
+            meanwhile = (Some(start), Some(Instant::now()));
+        })
+        .unwrap();
+    assert_eq!(answers.len(), n);
+    for (k, (q, a)) in reqs.iter().zip(&answers).enumerate() {
+        assert_eq!(a.max_friction_ratio, 2.0 * q.mu, "pose {k}");
+    }
+    // Ids run on across calls: a single question after the batches is answered as its own.
+    assert_eq!(ask(&mut client, &ctx, 0.125).unwrap(), 0.25);
+    assert_eq!(client.round_trips(), 11 + 1);
+    common::request_stop(ns);
+    let (batches, first) = server.join().unwrap();
+    assert_eq!(batches, 11);
+    let (started, ended) = (meanwhile.0.unwrap(), meanwhile.1.unwrap());
+    let first = first.expect("a batch arrived");
+    assert!(
+        first < ended,
+        "the first batch was being solved while the client worked"
+    );
+    assert!(started <= ended);
+}
+
+#[test]
+fn a_client_without_the_batch_port_asks_one_by_one() {
+    let namespace = common::namespace("rpc-nobatch");
+    let ns = &namespace.0;
+    let server = spawn_batch_server(ns);
+    let ctx = common::node(ns, "client", PORT, true);
+    let mut client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
+    let reqs: Vec<StaticsRequest> = (0..5)
+        .map(|k| StaticsRequest {
+            mu: k as f64,
+            ..Default::default()
+        })
+        .collect();
+    let answers = client.ask_many(&ctx, &reqs).unwrap();
+    let got: Vec<f64> = answers.iter().map(|a| a.max_friction_ratio).collect();
+    assert_eq!(got, [0.0, 2.0, 4.0, 6.0, 8.0]);
+    assert_eq!(client.round_trips(), 5);
+    common::request_stop(ns);
+    assert_eq!(server.join().unwrap().0, 0);
 }

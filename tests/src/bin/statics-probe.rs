@@ -1,6 +1,6 @@
 //! `statics-probe`: a test plugin (run through `exec`) that asks the graph's statics server
-//! known questions and a burst of repeats, and writes the answers and round-trip times to
-//! `<out>/statics-probe.json`.
+//! known questions and a burst of repeats (one by one, or in batches with `batched`), and
+//! writes the answers and round-trip times to `<out>/statics-probe.json`.
 
 use std::time::{Duration, Instant};
 
@@ -9,7 +9,7 @@ use vtt_node::statics::{self, StaticsClient};
 use vtt_node::{Lifetime, ParamDecl, PluginDescriptor};
 use vtt_robot::wire::request;
 use vtt_robot::{Robot, RobotConfig};
-use vtt_schemas::StaticsResponse;
+use vtt_schemas::{StaticsRequest, StaticsResponse, STATICS_BATCH_CAPACITY};
 
 fn descriptor() -> PluginDescriptor {
     PluginDescriptor {
@@ -17,15 +17,16 @@ fn descriptor() -> PluginDescriptor {
         kind: "test".into(),
         summary: "test plugin: asks the statics server known questions".into(),
         lifetime: Lifetime::Task,
-        inputs: vec![statics::port()],
+        inputs: statics::ports(),
         outputs: vec![],
-        params: vec![ParamDecl::int(
-            "burst",
-            1000,
-            0,
-            1_000_000,
-            "repeated requests timed",
-        )],
+        params: vec![
+            ParamDecl::int("burst", 1000, 0, 1_000_000, "repeated requests timed"),
+            ParamDecl::bool(
+                "batched",
+                false,
+                "the burst is asked in batches (one message each)",
+            ),
+        ],
     }
 }
 
@@ -60,18 +61,38 @@ fn main() -> std::process::ExitCode {
         // with reactions summing to the weight, above it slips (the 8-face pyramid is
         // conservative down to atan(0.5 cos 22.5) = 24.8 degrees: 24-27 are not judged).
         let burst: i64 = ctx.param("burst")?;
+        let batched: bool = ctx.param("batched")?;
         let weight = robot.weight();
         let mut times = Vec::with_capacity(burst as usize);
         let mut solve = Vec::with_capacity(burst as usize);
         let mut mismatches = 0u64;
-        let clock = Instant::now();
-        for k in 0..burst {
-            let deg = (k % 30) as f64;
-            let q = DQuat::from_rotation_x(deg.to_radians());
+        let tilt_of = |k: i64| {
+            (
+                (k % 30) as f64,
+                DQuat::from_rotation_x(((k % 30) as f64).to_radians()),
+            )
+        };
+        let question = |k: i64| -> StaticsRequest {
+            let q = tilt_of(k).1;
             let pose: Vec<DVec3> = flat.iter().map(|p| q * *p).collect();
+            request(0, &pose, &ground, &[q * DVec3::Z; 3], 0.5)
+        };
+        let clock = Instant::now();
+        let chunk = if batched {
+            STATICS_BATCH_CAPACITY as i64
+        } else {
+            1
+        };
+        let mut answers = Vec::with_capacity(burst as usize);
+        for start in (0..burst).step_by(chunk as usize) {
+            let reqs: Vec<StaticsRequest> =
+                (start..(start + chunk).min(burst)).map(question).collect();
             let t = Instant::now();
-            let r = client.ask(ctx, request(0, &pose, &ground, &[q * DVec3::Z; 3], 0.5))?;
+            answers.extend(client.ask_many(ctx, &reqs)?);
             times.push(t.elapsed().as_secs_f64());
+        }
+        for (k, r) in (0..burst).zip(&answers) {
+            let deg = tilt_of(k).0;
             solve.push(r.solve_time_s);
             let total = r.reactions[..3]
                 .iter()

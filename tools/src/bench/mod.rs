@@ -64,6 +64,9 @@ pub struct CaseResult {
     pub prt_statics_calls: u64,
     /// Planner iterations (Algorithm 1's loop: one expansion each).
     pub prt_iterations: u64,
+    /// Messages to the statics server for the whole plan, planner's and MPT's (a batch of
+    /// poses is one).
+    pub statics_round_trips: u64,
     /// The same terrain, planner and MPT run in one process, files written, seconds.
     pub inprocess_s: f64,
     /// How the in-process plan compares with the graph's: `same` (bit for bit but timings),
@@ -329,6 +332,7 @@ fn case(
         revisions: 0,
         prt_statics_calls: 0,
         prt_iterations: 0,
+        statics_round_trips: 0,
         inprocess_s: f64::NAN,
         inprocess_plan: String::new(),
         start: [f64::NAN; 2],
@@ -387,6 +391,7 @@ fn case(
             r.tree_size = plan.stats.tree_size;
             r.steps = plan.stats.steps;
             r.revisions = plan.stats.revisions;
+            r.statics_round_trips = plan.stats.statics_round_trips;
             r.success = true;
             plan
         }
@@ -396,7 +401,10 @@ fn case(
         }
     };
     match planner_counts(&out.join("sequence.json")) {
-        Ok((calls, iterations)) => (r.prt_statics_calls, r.prt_iterations) = (calls, iterations),
+        Ok((calls, iterations, trips)) => {
+            (r.prt_statics_calls, r.prt_iterations) = (calls, iterations);
+            r.statics_round_trips += trips;
+        }
         Err(e) => r.error = Some(e),
     }
     let judged =
@@ -421,8 +429,9 @@ fn case(
     Ok(r)
 }
 
-/// The planner's `statics_calls` and `iterations` from the `sequence.json` it wrote.
-fn planner_counts(path: &Path) -> Result<(u64, u64), String> {
+/// The planner's `statics_calls`, `iterations` and `statics_round_trips` (0 when a planner
+/// does not report it) from the `sequence.json` it wrote.
+fn planner_counts(path: &Path) -> Result<(u64, u64, u64), String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let doc: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -431,7 +440,8 @@ fn planner_counts(path: &Path) -> Result<(u64, u64), String> {
             .as_u64()
             .ok_or_else(|| format!("{}: no {field}", path.display()))
     };
-    Ok((count("statics_calls")?, count("iterations")?))
+    let trips = doc["statics_round_trips"].as_u64().unwrap_or(0);
+    Ok((count("statics_calls")?, count("iterations")?, trips))
 }
 
 /// The scaling cases: goal distance on the first environment, then terrain resolution.

@@ -172,6 +172,15 @@ fn overhead(cases: &[CaseResult]) -> String {
     s += &format!(
         "process graph / in-process: median {ratio:.2}, p90 {p90:.2} (start-up included)\n"
     );
+    let (trips, trips_p90) = median_p90(planned.iter().map(|c| c.statics_round_trips as f64));
+    let most = planned
+        .iter()
+        .map(|c| c.statics_round_trips)
+        .max()
+        .unwrap_or(0);
+    s += &format!(
+        "statics round trips per plan: median {trips:.0}, p90 {trips_p90:.0}, most {most}\n"
+    );
     s
 }
 

@@ -60,7 +60,16 @@ pub fn namespace(tag: &str) -> Namespace {
 /// A node `id` of `ns` whose port `port` is an input (`input`) or an output, on service
 /// `test/<port>`.
 pub fn node(ns: &Names, id: &str, port: &str, input: bool) -> NodeContext {
-    let service = serde_json::json!({ port: format!("test/{port}") });
+    node_with(ns, id, &[port], input)
+}
+
+/// [`node`] with several ports, all inputs or all outputs.
+pub fn node_with(ns: &Names, id: &str, ports: &[&str], input: bool) -> NodeContext {
+    let service: serde_json::Map<String, serde_json::Value> = ports
+        .iter()
+        .map(|p| (p.to_string(), format!("test/{p}").into()))
+        .collect();
+    let service = serde_json::Value::Object(service);
     let none = serde_json::json!({});
     let (inputs, outputs) = if input {
         (service, none)
