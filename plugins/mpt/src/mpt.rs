@@ -228,6 +228,11 @@ impl Checker<'_> {
 
     /// Eq. (10) on one frame: steps its controlled nodes along the summed gradients of its
     /// violated margins until none is violated; `Err` names what is left.
+    ///
+    /// While only geometric margins are violated a step needs no statics, so the steps are
+    /// taken ahead on geometry alone (a chain of up to [`Self::CHAIN`] poses) and the chain's
+    /// statics asked in one batch; from the first pose whose statics adds a violation the
+    /// step is taken again with it. Every step is the one a pose-by-pose loop would take.
     pub fn revise(
         &mut self,
         f: &Frame,
@@ -236,44 +241,122 @@ impl Checker<'_> {
         let n = self.robot.n();
         let free = |i: usize| !f.ground.contains(&(i % n));
         let mut x = to_x(&f.nodes);
-        for _ in 0..params.max_revision_iterations {
-            let nodes = from_x(&x);
-            let (v, _) = self.check(&nodes, &f.ground)?;
-            if v.is_empty() {
-                return Ok(Ok(nodes));
-            }
-            let mut g = DVector::zeros(3 * n);
-            let mut force_kinds = false;
-            for m in &v {
-                g += &m.grad;
-                use vtt_robot::constraints::Kind::*;
-                force_kinds |= matches!(
-                    m.kind,
-                    MemberTension | MemberCompression | Friction | StaticsInfeasible
-                );
-            }
-            if force_kinds {
-                let gf = self.force_gradient(&x, &f.ground, &v, params, &free)?;
-                g += gf;
-            }
-            for i in 0..3 * n {
-                if !free(i) {
-                    g[i] = 0.0;
+        let mut it = 0;
+        loop {
+            let chain = self.geometric_chain(
+                &x,
+                &f.ground,
+                params,
+                &free,
+                params.max_revision_iterations - it,
+            );
+            let poses: Vec<Vec<DVec3>> = chain.iter().map(|(xj, _)| from_x(xj)).collect();
+            let asked: Vec<(&[DVec3], &[usize])> =
+                poses.iter().map(|p| (&p[..], &f.ground[..])).collect();
+            let states = self.forces_all(&asked)?;
+            let last = chain.len() - 1;
+            for (j, ((xj, geometric), state)) in chain.into_iter().zip(states).enumerate() {
+                let added_by_statics = state
+                    .as_ref()
+                    .is_none_or(|s| !self.force_violations(s).is_empty());
+                let (v, _) = self.with_forces(geometric, state);
+                if v.is_empty() {
+                    return Ok(Ok(from_x(&xj)));
+                }
+                if it == params.max_revision_iterations {
+                    return Ok(Err(describe(&v)));
+                }
+                let mut g = summed_gradient(&v, 3 * n);
+                if added_by_statics {
+                    g += self.force_gradient(&xj, &f.ground, &v, params, &free)?;
+                }
+                let Some(next) = step(&xj, g, params.revision_step, &free) else {
+                    return Ok(Err(describe(&v)));
+                };
+                it += 1;
+                if added_by_statics || j == last {
+                    x = next;
+                    break;
                 }
             }
-            let norm = g.norm();
-            if norm < 1e-12 {
-                return Ok(Err(describe(&v)));
-            }
-            x += g * (params.revision_step / norm);
         }
-        let (v, _) = self.check(&from_x(&x), &f.ground)?;
-        Ok(if v.is_empty() {
-            Ok(from_x(&x))
-        } else {
-            Err(describe(&v))
-        })
     }
+
+    /// Poses taken ahead by geometric steps from `x` (itself first), each with its violated
+    /// geometric margins: up to `left` steps (and [`Self::CHAIN`]), ending at a pose whose
+    /// geometry is satisfied or gives no direction.
+    fn geometric_chain(
+        &self,
+        x: &DVector<f64>,
+        ground: &[usize],
+        params: &MptParams,
+        free: &dyn Fn(usize) -> bool,
+        left: usize,
+    ) -> Vec<(DVector<f64>, Vec<Margin>)> {
+        let mut chain = Vec::new();
+        let mut xj = x.clone();
+        for _ in 0..=left.min(Self::CHAIN) {
+            let v = self.geometric_violations(&from_x(&xj), ground);
+            let next = (!v.is_empty())
+                .then(|| {
+                    step(
+                        &xj,
+                        summed_gradient(&v, xj.len()),
+                        params.revision_step,
+                        free,
+                    )
+                })
+                .flatten();
+            chain.push((xj, v));
+            match next {
+                Some(x1) => xj = x1,
+                None => break,
+            }
+        }
+        chain
+    }
+
+    /// Violated geometric margins of a pose.
+    fn geometric_violations(&self, nodes: &[DVec3], ground: &[usize]) -> Vec<Margin> {
+        geometric_margins(self.robot, self.cons, nodes, ground, Some(self.terrain))
+            .into_iter()
+            .filter(Margin::violated)
+            .collect()
+    }
+
+    /// Violated force margins of a statics answer.
+    fn force_violations(&self, s: &ForceState) -> Vec<Margin> {
+        force_margins(self.cons, self.robot.n(), s)
+            .into_iter()
+            .filter(Margin::violated)
+            .collect()
+    }
+}
+
+/// The sum of the gradients of `v`, of length `len`.
+fn summed_gradient(v: &[Margin], len: usize) -> DVector<f64> {
+    let mut g = DVector::zeros(len);
+    for m in v {
+        g += &m.grad;
+    }
+    g
+}
+
+/// One step of eq. (10): `x` moved by `length` along `g` over the controlled coordinates
+/// (`None` when `g` has no length there).
+fn step(
+    x: &DVector<f64>,
+    mut g: DVector<f64>,
+    length: f64,
+    free: &dyn Fn(usize) -> bool,
+) -> Option<DVector<f64>> {
+    for i in 0..g.len() {
+        if !free(i) {
+            g[i] = 0.0;
+        }
+    }
+    let norm = g.norm();
+    (norm >= 1e-12).then(|| x + g * (length / norm))
 }
 
 /// Inserts linearly interpolated frames wherever a node would move more than `max_step`
@@ -317,6 +400,8 @@ pub fn subdivide(frames: &[Frame], max_step: f64) -> Option<Vec<Frame>> {
 }
 
 impl Checker<'_> {
+    /// Longest chain of geometric steps [`Self::revise`] takes ahead of the statics.
+    const CHAIN: usize = 32;
     /// Friction coefficients, as multiples of mu, tried to measure how far from standing a
     /// pose is whose statics has no solution.
     const MU_SCALES: [f64; 5] = [1.5, 2.0, 3.0, 5.0, 10.0];
