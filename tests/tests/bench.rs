@@ -251,5 +251,15 @@ fn bench_takes_a_terrain_file_with_random_pairs() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert_eq!(c["violations"], 0, "{c}");
-    assert!(dir.join("cases/file-landscape-no-tc-1/plan.json").exists());
+    // The plan names the terrain file it was made on and the file's SHA-256.
+    let plan = read_json(&dir.join("cases/file-landscape-no-tc-1/plan.json"));
+    let terrain = &plan["source"]["terrain"];
+    let fixture = workspace().join("tests/fixtures/landscape.asc");
+    assert_eq!(
+        terrain["sha256"],
+        vtt_mpt::plan_file::file_sha256(&fixture).unwrap(),
+        "{plan:?}"
+    );
+    assert!(terrain["file"].as_str().unwrap().ends_with("landscape.asc"));
+    assert!(terrain.get("generator").is_none());
 }

@@ -68,6 +68,21 @@ fn every_shipped_graph_plans_through_real_processes() {
         // trajectory's mostly in batches.
         let plan = read_json(&out.join("plan.json"));
         assert_eq!(plan["format"], "vtt-plan/1");
+        // The plan says what made it: this build and the graph's generator and seed.
+        let source = &plan["source"];
+        assert_eq!(source["vtt_version"], env!("CARGO_PKG_VERSION"));
+        let graph = std::fs::read_to_string(out.join("graph.toml")).unwrap();
+        let graph: toml::Table = toml::from_str(&graph).unwrap();
+        let generator = graph["terrain"]["generator"].as_str().unwrap();
+        assert_eq!(source["terrain"]["generator"], generator, "{g}");
+        let seed = graph["terrain"]
+            .get("seed")
+            .and_then(|s| s.as_integer())
+            .unwrap_or(0);
+        assert_eq!(source["terrain"]["seed"], seed, "{g}");
+        if let Some(rev) = source.get("git_revision") {
+            assert_eq!(rev.as_str().map(str::len), Some(40), "{g}: {rev}");
+        }
         let mpt_trips = plan["stats"]["statics_round_trips"].as_u64().unwrap();
         assert_eq!(
             s["nodes"]["statics"]["msgs_in"].as_u64().unwrap(),

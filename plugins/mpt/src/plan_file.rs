@@ -6,7 +6,9 @@
 //! theta_min_deg, theta_max_deg, kappa_min, f_comp, f_tens, mu, stability_margin,
 //! contact_tolerance, max_frame_step}, `start`, `goal` ([x, y]), `sequence` [{feet,
 //! ground_nodes, pose}], `trajectory` {dt, frames [{t, step, phase, ground_nodes, nodes,
-//! lengths, member_forces}]}, `stats`. Metres, newtons, seconds; world frame, z up.
+//! lengths, member_forces}]}, `stats`, and `source` {vtt_version, git_revision, terrain
+//! {generator, seed | file, sha256}}: what made the plan (absent from plans written before it
+//! existed). Metres, newtons, seconds; world frame, z up.
 //! `lengths.csv`: `t,L1..L12`, one row per frame: the actuator commands.
 
 use std::io::Write;
@@ -16,6 +18,7 @@ use serde::{Deserialize, Serialize};
 use vtt_node::files::write_atomic;
 use vtt_robot::polygon::Polygon;
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
+use vtt_schemas::config::TerrainConfig;
 
 use crate::mpt::MptResult;
 
@@ -128,6 +131,72 @@ pub struct PlanStats {
     pub statics_round_trips: u64,
 }
 
+/// What made a plan: the code and the terrain, enough to make it again with the out dir's
+/// `graph.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanSource {
+    /// The vtt version (of the MPT plugin that wrote the plan).
+    pub vtt_version: String,
+    /// The git revision that plugin was built from, when it was built from a checkout.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub git_revision: Option<String>,
+    /// The terrain.
+    pub terrain: TerrainSource,
+}
+
+/// Where the terrain came from: a generator and its seed, or a file and its SHA-256.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TerrainSource {
+    /// The generator (`[terrain] generator`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generator: Option<String>,
+    /// Its seed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The terrain file, as the graph names it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub file: Option<String>,
+    /// SHA-256 of the file's bytes, lowercase hex.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sha256: Option<String>,
+}
+
+impl PlanSource {
+    /// The source of a plan made by this build on terrain `cfg` (a file relative to
+    /// `graph_dir`; a file that cannot be read is an error).
+    pub fn of(cfg: &TerrainConfig, graph_dir: &Path) -> Result<Self, String> {
+        let terrain = match &cfg.file {
+            Some(f) => TerrainSource {
+                generator: None,
+                seed: None,
+                file: Some(f.clone()),
+                sha256: Some(file_sha256(&graph_dir.join(f))?),
+            },
+            None => TerrainSource {
+                generator: cfg.generator.clone(),
+                seed: Some(cfg.seed),
+                file: None,
+                sha256: None,
+            },
+        };
+        Ok(Self {
+            vtt_version: env!("CARGO_PKG_VERSION").into(),
+            git_revision: option_env!("VTT_GIT_REVISION").map(str::to_string),
+            terrain,
+        })
+    }
+}
+
+/// SHA-256 of the bytes of `path`, lowercase hex.
+pub fn file_sha256(path: &Path) -> Result<String, String> {
+    use sha2::{Digest, Sha256};
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    Ok(Sha256::digest(&bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect())
+}
+
 /// The whole `plan.json`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanFile {
@@ -147,6 +216,9 @@ pub struct PlanFile {
     pub trajectory: PlanTrajectory,
     /// Times and counts.
     pub stats: PlanStats,
+    /// What made the plan (`None` in process and in plans from before it was recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub source: Option<PlanSource>,
 }
 
 impl PlanFile {
@@ -195,6 +267,7 @@ impl PlanFile {
                 statics_calls: result.statics_calls,
                 statics_round_trips: 0,
             },
+            source: None,
         }
     }
 
@@ -272,5 +345,23 @@ impl PlanFile {
             writeln!(csv)?;
         }
         write_atomic(&dir.join("lengths.csv"), &csv)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_file_hash_is_sha256() {
+        let dir = std::env::temp_dir().join(format!("vtt-sha-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("abc");
+        std::fs::write(&f, b"abc").unwrap();
+        // FIPS 180-2, appendix B.1.
+        assert_eq!(
+            super::file_sha256(&f).unwrap(),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+        assert!(super::file_sha256(&dir.join("missing")).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

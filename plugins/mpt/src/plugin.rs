@@ -16,8 +16,9 @@ use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{Pose, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
 
 use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
-use crate::plan_file::PlanFile;
+use crate::plan_file::{PlanFile, PlanSource};
 use crate::{Primitive, PrimitiveParams};
+use vtt_schemas::config::TerrainConfig;
 
 vtt_node::params! {
     /// The params of `mpt-primitive`; defaults are the algorithm's ([`PrimitiveParams`],
@@ -240,6 +241,9 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         (prt_s, mpt_s, tree_size),
     );
     plan.stats.statics_round_trips = client.round_trips();
+    let terrain_cfg: TerrainConfig = ctx_ref.section("terrain")?;
+    let graph_dir = std::path::Path::new(&ctx_ref.spec().graph_dir);
+    plan.source = Some(PlanSource::of(&terrain_cfg, graph_dir)?);
     plan.write(&ctx_ref.out_dir())?;
     ctx_ref.info(&format!(
         "mpt-primitive: {steps} steps, {} frames, {} revisions, {} statics calls in {} round trips, {mpt_s:.3} s",
