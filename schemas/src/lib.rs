@@ -90,8 +90,8 @@ mod tests {
         assert_eq!(core::mem::align_of::<NodeEvent>(), 8);
         assert_eq!(core::mem::size_of::<StaticsRequest>(), 312);
         assert_eq!(core::mem::size_of::<StaticsResponse>(), 464);
-        assert_eq!(core::mem::size_of::<StaticsBatchRequest>(), 16 + 64 * 312);
-        assert_eq!(core::mem::size_of::<StaticsBatchResponse>(), 16 + 64 * 464);
+        assert_eq!(core::mem::size_of::<StaticsBatchRequest>(), 16 + 128 * 312);
+        assert_eq!(core::mem::size_of::<StaticsBatchResponse>(), 16 + 128 * 464);
     }
 
     #[test]

@@ -179,7 +179,7 @@ impl StaticsResponse {
 }
 
 /// Poses one [`StaticsBatchRequest`] carries at most.
-pub const STATICS_BATCH_CAPACITY: usize = 64;
+pub const STATICS_BATCH_CAPACITY: usize = 128;
 
 /// Many statics questions in one message: items `0..count` are read, the rest ignored.
 #[repr(C)]

@@ -128,3 +128,46 @@ pub fn answer_batch(pool: &Pool, b: &StaticsBatchRequest) -> StaticsBatchRespons
     resp.count = b.count;
     resp
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_batch_is_answered_item_for_item_or_refused_whole() {
+        let robot = Robot::new(&RobotConfig::default()).unwrap();
+        let solver = StaticsSolver::new(robot, ConstraintsConfig::default(), FrictionModel::Cone);
+        let pool = Pool::new(2, &solver);
+        let mut b = StaticsBatchRequest {
+            batch_id: 7,
+            count: 3,
+            ..Default::default()
+        };
+        for (i, item) in b.items.iter_mut().take(3).enumerate() {
+            item.request_id = 100 + i as u64;
+        }
+        let r = answer_batch(&pool, &b);
+        assert_eq!((r.batch_id, r.count), (7, 3));
+        let ids: Vec<u64> = r.items[..3].iter().map(|a| a.request_id).collect();
+        assert_eq!(ids, [100, 101, 102]);
+        for bad in [
+            StaticsBatchRequest { count: 0, ..b },
+            StaticsBatchRequest {
+                count: STATICS_BATCH_CAPACITY as u32 + 1,
+                ..b
+            },
+            StaticsBatchRequest {
+                schema_version: SCHEMA_VERSION + 1,
+                ..b
+            },
+        ] {
+            let r = answer_batch(&pool, &bad);
+            assert_eq!(
+                (r.batch_id, r.count),
+                (7, 0),
+                "{:?}",
+                (bad.count, bad.schema_version)
+            );
+        }
+    }
+}
