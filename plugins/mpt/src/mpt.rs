@@ -136,13 +136,21 @@ pub struct Checker<'a> {
 pub type Check = (Vec<Margin>, Option<ForceState>);
 
 impl Checker<'_> {
-    /// The answers to `queries` (one batch for the oracle), counted.
-    fn ask(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, MptError> {
+    /// The answers to `queries` (one batch for the oracle), counted; `meanwhile` runs while
+    /// the oracle answers.
+    fn ask(
+        &mut self,
+        queries: &[StaticsQuery],
+        meanwhile: &mut dyn FnMut(),
+    ) -> Result<Vec<ForceState>, MptError> {
         if queries.is_empty() {
+            meanwhile();
             return Ok(Vec::new());
         }
         self.statics_calls += queries.len() as u64;
-        self.statics.forces_many(queries).map_err(MptError::Statics)
+        self.statics
+            .forces_many_while(queries, meanwhile)
+            .map_err(MptError::Statics)
     }
 
     /// The statics question of a pose at friction `mu`; `None` when a ground node is off the
@@ -175,36 +183,19 @@ impl Checker<'_> {
     /// computed while the server solves.
     pub fn check_all(&mut self, poses: &[(&[DVec3], &[usize])]) -> Result<Vec<Check>, MptError> {
         let (robot, cons, terrain) = (self.robot, self.cons, self.terrain);
-        let mu = self.statics.mu();
-        let queries: Vec<Option<StaticsQuery>> =
-            poses.iter().map(|(n, g)| self.query(n, g, mu)).collect();
-        let asked: Vec<StaticsQuery> = queries.iter().flatten().cloned().collect();
         let mut geometric = Vec::new();
         let mut geometry = || {
             geometric = poses
                 .iter()
-                .map(|(nodes, ground)| {
-                    geometric_margins(robot, cons, nodes, ground, Some(terrain))
-                        .into_iter()
-                        .filter(Margin::violated)
-                        .collect::<Vec<Margin>>()
-                })
+                .map(|(nodes, ground)| violated_geometry(robot, cons, terrain, nodes, ground))
                 .collect();
         };
-        let answers = if asked.is_empty() {
-            geometry();
-            Vec::new()
-        } else {
-            self.statics_calls += asked.len() as u64;
-            self.statics
-                .forces_many_while(&asked, &mut geometry)
-                .map_err(MptError::Statics)?
-        };
-        let mut answers = answers.into_iter();
+        let mu = self.statics.mu();
+        let states = self.forces_all_while(poses, mu, &mut geometry)?;
         Ok(geometric
             .into_iter()
-            .zip(&queries)
-            .map(|(v, q)| self.with_forces(v, q.as_ref().and_then(|_| answers.next())))
+            .zip(states)
+            .map(|(v, s)| self.with_forces(v, s))
             .collect())
     }
 
@@ -256,10 +247,9 @@ impl Checker<'_> {
             let states = self.forces_all(&asked)?;
             let last = chain.len() - 1;
             for (j, ((xj, geometric), state)) in chain.into_iter().zip(states).enumerate() {
-                let added_by_statics = state
-                    .as_ref()
-                    .is_none_or(|s| !self.force_violations(s).is_empty());
+                let geometric_only = geometric.len();
                 let (v, _) = self.with_forces(geometric, state);
+                let added_by_statics = v.len() > geometric_only;
                 if v.is_empty() {
                     return Ok(Ok(from_x(&xj)));
                 }
@@ -296,7 +286,7 @@ impl Checker<'_> {
         let mut chain = Vec::new();
         let mut xj = x.clone();
         for _ in 0..=left.min(Self::CHAIN) {
-            let v = self.geometric_violations(&from_x(&xj), ground);
+            let v = violated_geometry(self.robot, self.cons, self.terrain, &from_x(&xj), ground);
             let next = (!v.is_empty())
                 .then(|| {
                     step(
@@ -315,22 +305,20 @@ impl Checker<'_> {
         }
         chain
     }
+}
 
-    /// Violated geometric margins of a pose.
-    fn geometric_violations(&self, nodes: &[DVec3], ground: &[usize]) -> Vec<Margin> {
-        geometric_margins(self.robot, self.cons, nodes, ground, Some(self.terrain))
-            .into_iter()
-            .filter(Margin::violated)
-            .collect()
-    }
-
-    /// Violated force margins of a statics answer.
-    fn force_violations(&self, s: &ForceState) -> Vec<Margin> {
-        force_margins(self.cons, self.robot.n(), s)
-            .into_iter()
-            .filter(Margin::violated)
-            .collect()
-    }
+/// Violated geometric margins of a pose.
+fn violated_geometry(
+    robot: &Robot,
+    cons: &ConstraintsConfig,
+    terrain: &TerrainQuery,
+    nodes: &[DVec3],
+    ground: &[usize],
+) -> Vec<Margin> {
+    geometric_margins(robot, cons, nodes, ground, Some(terrain))
+        .into_iter()
+        .filter(Margin::violated)
+        .collect()
 }
 
 /// The sum of the gradients of `v`, of length `len`.
@@ -497,7 +485,7 @@ impl Checker<'_> {
                 ..q.clone()
             })
             .collect();
-        let answers = self.ask(&queries)?;
+        let answers = self.ask(&queries, &mut || {})?;
         let stands = |s: &ForceState| s.member_forces.is_some();
         let scaled = || Self::MU_SCALES.iter().zip(&answers);
         let inside =
@@ -512,10 +500,20 @@ impl Checker<'_> {
         poses: &[(&[DVec3], &[usize])],
         mu: f64,
     ) -> Result<Vec<Option<ForceState>>, MptError> {
+        self.forces_all_while(poses, mu, &mut || {})
+    }
+
+    /// [`Self::forces_all_at`], running `meanwhile` while the oracle answers.
+    fn forces_all_while(
+        &mut self,
+        poses: &[(&[DVec3], &[usize])],
+        mu: f64,
+        meanwhile: &mut dyn FnMut(),
+    ) -> Result<Vec<Option<ForceState>>, MptError> {
         let queries: Vec<Option<StaticsQuery>> =
             poses.iter().map(|(n, g)| self.query(n, g, mu)).collect();
         let asked: Vec<StaticsQuery> = queries.iter().flatten().cloned().collect();
-        let mut answers = self.ask(&asked)?.into_iter();
+        let mut answers = self.ask(&asked, meanwhile)?.into_iter();
         Ok(queries
             .iter()
             .map(|q| q.as_ref().and_then(|_| answers.next()))

@@ -377,7 +377,7 @@ impl NodeContext {
     /// Serves until the launcher asks the node to stop, handing the history of `outputs` to
     /// every reader that joins meanwhile (a restarted node, say).
     pub fn serve_history(&self, outputs: &[&dyn crate::ports::Refresh]) -> Result<(), SdkError> {
-        self.serving();
+        self.ready();
         let wakeables: Vec<&dyn Wakeable> = outputs.iter().map(|o| o.as_wakeable()).collect();
         loop {
             match self.wait(&wakeables, None) {
@@ -422,11 +422,6 @@ impl NodeContext {
         if !self.ready_sent.replace(true) {
             self.event(NodeEventKind::Ready, LogLevel::Info, "ready");
         }
-    }
-
-    /// A service loop begins: the node is ready.
-    pub(crate) fn serving(&self) {
-        self.ready();
     }
 
     /// The end of a task's body ([`crate::run`]): a task that opened outputs reports its work

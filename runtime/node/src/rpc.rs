@@ -390,7 +390,7 @@ pub fn serve_all(ctx: &NodeContext, ports: &[&dyn Answering]) -> Result<(), SdkE
             .attach_notification(ctx.control_listener())
             .map_err(|e| SdkError::transport("attach control", e))?,
     );
-    ctx.serving();
+    ctx.ready();
     ports.iter().for_each(|p| p.announce());
     loop {
         for p in ports {
