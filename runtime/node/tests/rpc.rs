@@ -4,10 +4,10 @@
 
 mod common;
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::thread;
-use std::time::Duration;
-
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use vtt_node::statics::{StaticsClient, BATCH_PORT, PORT};
 use vtt_node::SdkError;
@@ -84,8 +84,8 @@ fn doubled(req: &StaticsRequest) -> StaticsResponse {
 }
 
 /// A server of both statics ports on `ns` in a thread, until stopped; returns the batches
-/// it answered and when the first one arrived.
-fn spawn_batch_server(ns: &common::Names) -> thread::JoinHandle<(u64, Option<Instant>)> {
+/// it answered. It sets `arrived` when the first batch arrives.
+fn spawn_batch_server(ns: &common::Names, arrived: Arc<AtomicBool>) -> thread::JoinHandle<u64> {
     let ns = ns.clone();
     thread::spawn(move || {
         let ctx = common::node_with(&ns, "server", &[PORT, BATCH_PORT], false);
@@ -93,10 +93,10 @@ fn spawn_batch_server(ns: &common::Names) -> thread::JoinHandle<(u64, Option<Ins
         let batch = ctx
             .server::<StaticsBatchRequest, StaticsBatchResponse>(BATCH_PORT)
             .unwrap();
-        let (batches, first) = (std::cell::Cell::new(0), std::cell::Cell::new(None));
+        let batches = std::cell::Cell::new(0);
         let one = single.with(doubled);
         let many = batch.with(|b| {
-            first.set(first.get().or(Some(Instant::now())));
+            arrived.store(true, Ordering::SeqCst);
             batches.set(batches.get() + 1);
             // Slow enough that a pipelining client overlaps its own work with this.
             thread::sleep(Duration::from_millis(2));
@@ -111,7 +111,7 @@ fn spawn_batch_server(ns: &common::Names) -> thread::JoinHandle<(u64, Option<Ins
             r
         });
         vtt_node::serve_all(&ctx, &[&one, &many]).unwrap();
-        (batches.get(), first.get())
+        batches.get()
     })
 }
 
@@ -119,9 +119,12 @@ fn spawn_batch_server(ns: &common::Names) -> thread::JoinHandle<(u64, Option<Ins
 fn batched_answers_come_back_in_order_each_to_its_question() {
     let namespace = common::namespace("rpc-batch");
     let ns = &namespace.0;
-    let server = spawn_batch_server(ns);
+    let arrived = Arc::new(AtomicBool::new(false));
+    let server = spawn_batch_server(ns, arrived.clone());
     let ctx = common::node_with(ns, "client", &[PORT, BATCH_PORT], true);
     let mut client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
+    // One answered question first: the server is serving before the batches are sent.
+    assert_eq!(ask(&mut client, &ctx, 0.5).unwrap(), 1.0);
     let n = 10 * STATICS_BATCH_CAPACITY + 7;
     let reqs: Vec<StaticsRequest> = (0..n)
         .map(|k| StaticsRequest {
@@ -129,12 +132,16 @@ fn batched_answers_come_back_in_order_each_to_its_question() {
             ..Default::default()
         })
         .collect();
-    let mut meanwhile = (None, None);
+    // The client's own work waits (up to a generous bound, for a busy machine) for the server
+    // to receive a batch: only a client that sent before working sees one arrive meanwhile.
+    let mut seen_meanwhile = false;
     let answers = client
         .ask_many_while(&ctx, &reqs, &mut || {
-            let start = Instant::now();
-            thread::sleep(Duration::from_millis(20));
-            meanwhile = (Some(start), Some(Instant::now()));
+            let until = Instant::now() + Duration::from_secs(20);
+            while !arrived.load(Ordering::SeqCst) && Instant::now() < until {
+                thread::sleep(Duration::from_millis(1));
+            }
+            seen_meanwhile = arrived.load(Ordering::SeqCst);
         })
         .unwrap();
     assert_eq!(answers.len(), n);
@@ -143,24 +150,20 @@ fn batched_answers_come_back_in_order_each_to_its_question() {
     }
     // Ids run on across calls: a single question after the batches is answered as its own.
     assert_eq!(ask(&mut client, &ctx, 0.125).unwrap(), 0.25);
-    assert_eq!(client.round_trips(), 11 + 1);
+    assert_eq!(client.round_trips(), 1 + 11 + 1);
     common::request_stop(ns);
-    let (batches, first) = server.join().unwrap();
-    assert_eq!(batches, 11);
-    let (started, ended) = (meanwhile.0.unwrap(), meanwhile.1.unwrap());
-    let first = first.expect("a batch arrived");
+    assert_eq!(server.join().unwrap(), 11);
     assert!(
-        first < ended,
-        "the first batch was being solved while the client worked"
+        seen_meanwhile,
+        "the first batch reached the server while the client worked"
     );
-    assert!(started <= ended);
 }
 
 #[test]
 fn a_client_without_the_batch_port_asks_one_by_one() {
     let namespace = common::namespace("rpc-nobatch");
     let ns = &namespace.0;
-    let server = spawn_batch_server(ns);
+    let server = spawn_batch_server(ns, Arc::new(AtomicBool::new(false)));
     let ctx = common::node(ns, "client", PORT, true);
     let mut client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
     let reqs: Vec<StaticsRequest> = (0..5)
@@ -174,5 +177,5 @@ fn a_client_without_the_batch_port_asks_one_by_one() {
     assert_eq!(got, [0.0, 2.0, 4.0, 6.0, 8.0]);
     assert_eq!(client.round_trips(), 5);
     common::request_stop(ns);
-    assert_eq!(server.join().unwrap().0, 0);
+    assert_eq!(server.join().unwrap(), 0);
 }
