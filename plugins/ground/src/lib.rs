@@ -9,6 +9,7 @@
 //! World frame, metres, z up, everywhere.
 
 pub mod error;
+mod memo;
 pub mod mesh;
 pub mod query;
 

@@ -7,6 +7,7 @@ use parry3d::shape::{Segment, TriMesh};
 use vtt_robot::constraints::{golden_min, Clearance};
 use vtt_schemas::TriangleClass;
 
+use crate::memo::ClearanceMemo;
 use crate::{TerrainError, TerrainMesh};
 
 /// Where a vertical line meets the terrain's top surface.
@@ -28,6 +29,7 @@ pub struct TerrainQuery {
     shape: TriMesh,
     top: f64,
     bottom: f64,
+    clearances: ClearanceMemo,
 }
 
 impl TerrainQuery {
@@ -46,6 +48,7 @@ impl TerrainQuery {
             shape,
             top: hi[2] + 1.0,
             bottom: lo[2] - 1.0,
+            clearances: ClearanceMemo::default(),
         })
     }
 
@@ -261,12 +264,21 @@ impl vtt_robot::constraints::Ground for TerrainQuery {
     /// crossings (ray casts along it) split it into pieces, and the deepest point of each
     /// piece below the surface is found by [`deepest`] on its distance to the nearest
     /// surface point (to 1e-5 of the length; pieces under 2 % of it at their middle).
+    /// Recent answers are remembered (a step's members between its still feet recur).
     fn segment_clearance_over(
         &self,
         a: DVec3,
         b: DVec3,
         under: [(f64, DVec3); 2],
     ) -> Option<Clearance> {
+        self.clearances
+            .get_or(a, b, || self.clearance_over(a, b, under))
+    }
+}
+
+impl TerrainQuery {
+    /// [`vtt_robot::constraints::Ground::segment_clearance_over`], computed.
+    fn clearance_over(&self, a: DVec3, b: DVec3, under: [(f64, DVec3); 2]) -> Option<Clearance> {
         let (ha, na) = normal_height(a, under[0]);
         let (hb, nb) = normal_height(b, under[1]);
         let cuts = self.crossings(a, b);
