@@ -16,7 +16,7 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
 use vtt_node::{ParamDecl, Params};
 
@@ -138,54 +138,74 @@ pub fn plan(
             return Err(PlanError::Stopped);
         }
         iterations += 1;
-        for c in ex.candidates(&cur) {
-            for p in successors(ex, &cur, c, goal, search.distortion_margin, tree.len())? {
-                (hooks.on_add)(&p);
-                order += 1;
-                open.push(Entry {
-                    f: (e.g + 1) as f64 + h(&p),
-                    order,
-                    id: p.id,
-                    g: e.g + 1,
-                });
-                g_of.push(e.g + 1);
-                tree.push(p);
-            }
+        let cands = ex.candidates(&cur);
+        for p in successors(ex, &cur, cands, goal, search.distortion_margin, tree.len())? {
+            (hooks.on_add)(&p);
+            order += 1;
+            open.push(Entry {
+                f: (e.g + 1) as f64 + h(&p),
+                order,
+                id: p.id,
+                g: e.g + 1,
+            });
+            g_of.push(e.g + 1);
+            tree.push(p);
         }
     }
     Err(ex.unreached(true, &tree, goal, iterations))
 }
 
-/// The new polygons rolling from `cur` over the edge of `c`: the four offsets at each reach
-/// in turn, stopping at the first reach that gives one. Ids count up from `next_id`.
+/// The new polygons rolling from `cur` over the edges of `cands`, in their order; for each,
+/// the four offsets at each reach in turn, stopping at the first reach that gives one. Ids
+/// count up from `next_id`. At L_nom alone (the search not widened) every candidate's
+/// offsets are one batch of statics questions; widened, each reach of each candidate is.
 fn successors(
     ex: &mut Expander,
     cur: &Polygon,
-    mut c: Candidate,
+    mut cands: Vec<Candidate>,
     goal: DVec2,
     d: f64,
     next_id: usize,
 ) -> Result<Vec<Polygon>, PlanError> {
+    if ex.reach_count() == 1 {
+        let tries: Vec<_> = cands
+            .iter_mut()
+            .flat_map(|c| offsets(ex, cur, c, 0, goal, d))
+            .collect();
+        return ex.make_many(cur, &tries, next_id);
+    }
     let mut out = Vec::new();
-    for r in 0..ex.reach_count() {
-        let Some(foot) = ex.reach_foot(&mut c, cur, r) else {
-            continue;
-        };
-        let to_goal = (goal - foot.truncate()).normalize_or_zero();
-        let side = to_goal.perp();
-        for off in [DVec2::ZERO, to_goal * d, side * d, -side * d] {
-            let Some(f) = ex.distort(foot, foot.truncate() + off, d) else {
-                continue;
-            };
-            let id = (next_id + out.len()) as u32;
-            if let Ok(p) = ex.make(cur, c.edge, f, c.node, id)? {
-                ex.record(&p);
-                out.push(p);
+    for c in &mut cands {
+        for r in 0..ex.reach_count() {
+            let tries = offsets(ex, cur, c, r, goal, d);
+            let made = ex.make_many(cur, &tries, next_id + out.len())?;
+            if !made.is_empty() {
+                out.extend(made);
+                break;
             }
-        }
-        if !out.is_empty() {
-            break;
         }
     }
     Ok(out)
+}
+
+/// The `(edge, foot, node)` tries of candidate `c` at reach index `r`: its FootGen foot moved
+/// `d` toward the goal, sideways either way, or not at all, each back on standable ground.
+fn offsets(
+    ex: &Expander,
+    cur: &Polygon,
+    c: &mut Candidate,
+    r: usize,
+    goal: DVec2,
+    d: f64,
+) -> Vec<(usize, DVec3, usize)> {
+    let Some(foot) = ex.reach_foot(c, cur, r) else {
+        return Vec::new();
+    };
+    let to_goal = (goal - foot.truncate()).normalize_or_zero();
+    let side = to_goal.perp();
+    [DVec2::ZERO, to_goal * d, side * d, -side * d]
+        .into_iter()
+        .filter_map(|off| ex.distort(foot, foot.truncate() + off, d))
+        .map(|f| (c.edge, f, c.node))
+        .collect()
 }

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::time::Instant;
 
 use glam::{DVec2, DVec3};
-use vtt_robot::constraints::{geometric_margins, Margin, StaticsOracle};
+use vtt_robot::constraints::{geometric_margins, ForceState, Margin, StaticsOracle, StaticsQuery};
 
 use crate::fit::{fit_margins, touches};
 use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
@@ -191,18 +191,40 @@ impl<'a> Expander<'a> {
         nodes: &[usize; 3],
         fit: bool,
     ) -> Result<(Vec<DVec3>, Vec<Margin>), PlanError> {
+        let (pose, geometry) = self.fitted_pose(feet, nodes, fit);
+        let bad = match geometry {
+            Err(bad) => bad,
+            Ok(normals) => {
+                self.statics_calls += 1;
+                let state = self
+                    .statics
+                    .forces(&pose, nodes, &normals)
+                    .map_err(PlanError::Statics)?;
+                self.validity.force_violations(&state)
+            }
+        };
+        Ok((pose, bad))
+    }
+
+    /// FindPose and the geometric half of ConsViolation ([`Validity::geometry`]), with the
+    /// fitting of [`Self::pose_and_violations`].
+    fn fitted_pose(
+        &self,
+        feet: &[DVec3; 3],
+        nodes: &[usize; 3],
+        fit: bool,
+    ) -> (Vec<DVec3>, Result<Vec<DVec3>, Vec<Margin>>) {
         let v = &self.validity;
-        let mut pose = find_pose(v.robot, feet, nodes);
-        let (mut bad, mut asked) = v.violations(&pose, nodes, self.statics)?;
-        if fit && !bad.is_empty() && !asked {
-            let fitted = fit_margins(v.robot, v.cons, v.terrain, &pose, nodes, &bad);
+        let pose = find_pose(v.robot, feet, nodes);
+        let geometry = v.geometry(&pose, nodes);
+        if let (true, Err(bad)) = (fit, &geometry) {
+            let fitted = fit_margins(v.robot, v.cons, v.terrain, &pose, nodes, bad);
             if fitted != pose {
-                pose = fitted;
-                (bad, asked) = self.validity.violations(&pose, nodes, self.statics)?;
+                let geometry = v.geometry(&fitted, nodes);
+                return (fitted, geometry);
             }
         }
-        self.statics_calls += asked as u64;
-        Ok((pose, bad))
+        (pose, geometry)
     }
 
     /// Widens the search to every reach and to fitted poses, once, when adaptation is on;
@@ -326,39 +348,172 @@ impl<'a> Expander<'a> {
         node: usize,
         id: u32,
     ) -> Result<Result<Polygon, Rejection>, PlanError> {
+        let s = match self.shape(parent, edge, foot, node) {
+            Ok(s) => s,
+            Err(r) => return Ok(Err(r)),
+        };
+        self.statics_calls += 1;
+        let state = self
+            .statics
+            .forces(&s.pose, &s.nodes, &s.normals)
+            .map_err(PlanError::Statics)?;
+        if !self.validity.force_violations(&state).is_empty() {
+            return Ok(Err(Rejection::Constraint));
+        }
+        Ok(Ok(s.polygon(parent, edge, id)))
+    }
+
+    /// [`Self::make`] for each `(edge, foot, node)` of `tries` from `parent`, in order: the
+    /// polygons made, ids counting up from `next_id`, each recorded ([`Self::record`]), the
+    /// same as made one by one. Their statics is asked in batches: a try near an earlier one
+    /// of its batch (a duplicate once that one is made) waits for the next, which is asked
+    /// only if that one was not made.
+    pub fn make_many(
+        &mut self,
+        parent: &Polygon,
+        tries: &[(usize, DVec3, usize)],
+        next_id: usize,
+    ) -> Result<Vec<Polygon>, PlanError> {
+        let shaped: Vec<(usize, Shaped)> = tries
+            .iter()
+            .filter_map(|&(edge, foot, node)| {
+                Some((edge, self.shape(parent, edge, foot, node).ok()?))
+            })
+            .collect();
+        let mut answers: Vec<Option<ForceState>> = vec![None; shaped.len()];
+        let mut out = Vec::new();
+        let mut next = 0;
+        while next < shaped.len() {
+            self.ask_unshadowed(&shaped[next..], &mut answers[next..])?;
+            while let Some((edge, s)) = shaped.get(next) {
+                if !self.is_duplicate(s.centroid()) {
+                    let Some(state) = &answers[next] else { break };
+                    if self.validity.force_violations(state).is_empty() {
+                        let p = s.polygon(parent, *edge, (next_id + out.len()) as u32);
+                        self.record(&p);
+                        out.push(p);
+                    }
+                }
+                next += 1;
+            }
+        }
+        Ok(out)
+    }
+
+    /// Asks, in one batch, the statics of each of `shaped` that is not yet answered, not a
+    /// duplicate already, and not near an earlier one asked in this batch.
+    fn ask_unshadowed(
+        &mut self,
+        shaped: &[(usize, Shaped)],
+        answers: &mut [Option<ForceState>],
+    ) -> Result<(), PlanError> {
+        let mut asked: Vec<usize> = Vec::new();
+        for (k, (_, s)) in shaped.iter().enumerate() {
+            let c = s.centroid().truncate();
+            let near =
+                |&j: &usize| shaped[j].1.centroid().truncate().distance(c) < self.duplicate_radius;
+            if answers[k].is_none() && !self.is_duplicate(s.centroid()) && !asked.iter().any(near) {
+                asked.push(k);
+            }
+        }
+        let mu = self.statics.mu();
+        let queries: Vec<StaticsQuery> = asked.iter().map(|&k| shaped[k].1.query(mu)).collect();
+        self.statics_calls += queries.len() as u64;
+        let states = self
+            .statics
+            .forces_many(&queries)
+            .map_err(PlanError::Statics)?;
+        if states.len() != queries.len() {
+            let e = format!(
+                "{} statics answers to {} questions",
+                states.len(),
+                queries.len()
+            );
+            return Err(PlanError::Statics(e));
+        }
+        for (k, state) in asked.into_iter().zip(states) {
+            answers[k] = Some(state);
+        }
+        Ok(())
+    }
+
+    /// MakePolygon, FindPose and the geometric half of ConsViolation for the roll from
+    /// `parent` over `edge` onto `foot` (node `node`): the polygon still to be asked its
+    /// statics, or why not.
+    fn shape(
+        &self,
+        parent: &Polygon,
+        edge: usize,
+        foot: DVec3,
+        node: usize,
+    ) -> Result<Shaped, Rejection> {
         let t = self.validity.terrain;
         match t.surface_at(foot.x, foot.y) {
             Some(s) if s.class.is_standable() => {}
-            _ => return Ok(Err(Rejection::Ground)),
+            _ => return Err(Rejection::Ground),
         }
         let (a, b) = (edge, (edge + 1) % 3);
         let (feet, nodes) = ccw(
             [parent.feet[a], parent.feet[b], foot],
             [parent.nodes[a], parent.nodes[b], node],
         );
-        let centroid = (feet[0] + feet[1] + feet[2]) / 3.0;
-        if self.is_duplicate(centroid) {
-            return Ok(Err(Rejection::Duplicate));
+        if self.is_duplicate((feet[0] + feet[1] + feet[2]) / 3.0) {
+            return Err(Rejection::Duplicate);
         }
         if self.stance_blocked(parent, node, foot) {
-            return Ok(Err(Rejection::Constraint));
+            return Err(Rejection::Constraint);
         }
-        let (pose, v) = self.pose_and_violations(&feet, &nodes, self.widened)?;
-        if !v.is_empty() {
-            return Ok(Err(Rejection::Constraint));
+        match self.fitted_pose(&feet, &nodes, self.widened) {
+            (pose, Ok(normals)) => Ok(Shaped {
+                feet,
+                nodes,
+                pose,
+                normals,
+            }),
+            (_, Err(_)) => Err(Rejection::Constraint),
         }
+    }
+}
+
+/// A polygon whose geometry holds, its statics still to be asked.
+struct Shaped {
+    feet: [DVec3; 3],
+    nodes: [usize; 3],
+    pose: Vec<DVec3>,
+    /// Unit terrain normals under `nodes`.
+    normals: Vec<DVec3>,
+}
+
+impl Shaped {
+    fn centroid(&self) -> DVec3 {
+        (self.feet[0] + self.feet[1] + self.feet[2]) / 3.0
+    }
+
+    fn query(&self, mu: f64) -> StaticsQuery {
+        StaticsQuery {
+            pose: self.pose.clone(),
+            ground: self.nodes.to_vec(),
+            normals: self.normals.clone(),
+            mu,
+        }
+    }
+
+    /// The polygon with id `id`, rolled from `parent` over its `edge`.
+    fn polygon(&self, parent: &Polygon, edge: usize, id: u32) -> Polygon {
+        let (a, b) = (parent.nodes[edge], parent.nodes[(edge + 1) % 3]);
+        let nodes = self.nodes;
         let parent_edge = (0..3).find(|&k| {
             let e = [nodes[k], nodes[(k + 1) % 3]];
-            e.contains(&parent.nodes[a]) && e.contains(&parent.nodes[b])
+            e.contains(&a) && e.contains(&b)
         });
-        Ok(Ok(Polygon {
+        Polygon {
             id,
             parent: Some(parent.id),
-            feet,
+            feet: self.feet,
             nodes,
             parent_edge,
-            pose,
-        }))
+            pose: self.pose.clone(),
+        }
     }
 }
 

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 use vtt_ground::TerrainQuery;
-use vtt_robot::constraints::{force_margins, geometric_margins, Margin, StaticsOracle};
+use vtt_robot::constraints::{force_margins, geometric_margins, ForceState, Margin, StaticsOracle};
 use vtt_robot::{ConstraintsConfig, Robot};
 
 use crate::PlanError;
@@ -37,27 +37,42 @@ impl Validity<'_> {
         ground: &[usize],
         statics: &mut dyn StaticsOracle,
     ) -> Result<(Vec<Margin>, bool), PlanError> {
+        let normals = match self.geometry(pose, ground) {
+            Ok(normals) => normals,
+            Err(violated) => return Ok((violated, false)),
+        };
+        let state = statics
+            .forces(pose, ground, &normals)
+            .map_err(PlanError::Statics)?;
+        Ok((self.force_violations(&state), true))
+    }
+
+    /// The geometric half of [`Self::violations`]: the unit terrain normals under the ground
+    /// nodes when every geometric constraint holds (statics is still to be asked), else the
+    /// violated ones (a ground node off the terrain among them).
+    pub fn geometry(&self, pose: &[DVec3], ground: &[usize]) -> Result<Vec<DVec3>, Vec<Margin>> {
         let geo: Vec<Margin> =
             geometric_margins(self.robot, self.cons, pose, ground, Some(self.terrain))
                 .into_iter()
                 .filter(Margin::violated)
                 .collect();
         if !geo.is_empty() {
-            return Ok((geo, false));
+            return Err(geo);
         }
-        let Some(normals) = self.terrain.normals_under(pose, ground) else {
-            let off = Margin {
+        self.terrain.normals_under(pose, ground).ok_or_else(|| {
+            vec![Margin {
                 kind: vtt_robot::constraints::Kind::GroundContact,
                 index: 0,
                 value: -1.0,
                 grad: nalgebra::DVector::zeros(3 * self.robot.n()),
-            };
-            return Ok((vec![off], false));
-        };
-        let state = statics
-            .forces(pose, ground, &normals)
-            .map_err(PlanError::Statics)?;
-        let mut forces: Vec<Margin> = force_margins(self.cons, self.robot.n(), &state)
+            }]
+        })
+    }
+
+    /// The statics half of [`Self::violations`]: the violated force margins of `state`, and
+    /// a friction ratio over [`Self::friction_limit`].
+    pub fn force_violations(&self, state: &ForceState) -> Vec<Margin> {
+        let mut forces: Vec<Margin> = force_margins(self.cons, self.robot.n(), state)
             .into_iter()
             .filter(Margin::violated)
             .collect();
@@ -69,6 +84,6 @@ impl Validity<'_> {
                 grad: nalgebra::DVector::zeros(3 * self.robot.n()),
             });
         }
-        Ok((forces, true))
+        forces
     }
 }
