@@ -83,10 +83,28 @@ pub fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// Parses a JSON file.
+/// Parses a JSON file; a `plan.json` must also conform to the shipped schema.
 pub fn read_json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    let value = serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    if path.file_name().is_some_and(|n| n == "plan.json") {
+        let wrong = plan_schema_errors(&value);
+        assert!(wrong.is_empty(), "{}: {}", path.display(), wrong.join("; "));
+    }
+    value
+}
+
+/// Where `plan` departs from the shipped JSON Schema of `plan.json`
+/// (`docs/plan.schema.json`), one message per departure; empty when it conforms.
+pub fn plan_schema_errors(plan: &serde_json::Value) -> Vec<String> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/plan.schema.json");
+    let schema = read_json(Path::new(path));
+    let validator = jsonschema::validator_for(&schema)
+        .unwrap_or_else(|e| panic!("{path} is not a JSON Schema: {e}"));
+    validator
+        .iter_errors(plan)
+        .map(|e| format!("{} at {}", e, e.instance_path()))
+        .collect()
 }
 
 /// Entries of /dev/shm and of the iceoryx2 root parent that belong to vtt launches.

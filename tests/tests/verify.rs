@@ -249,6 +249,27 @@ fn a_missing_or_truncated_plan_is_an_error() {
 }
 
 #[test]
+fn the_plan_schema_takes_a_real_plan_and_names_what_is_wrong_in_a_bad_one() {
+    let good = read_json(&good_plan().join("plan.json"));
+    assert_eq!(plan_schema_errors(&good), Vec::<String>::new());
+    let mut bad = good.clone();
+    bad["format"] = Value::from("vtt-plan/2");
+    bad["stats"]["steps"] = Value::from(-1);
+    bad["trajectory"]["frames"][3]["nodes"][0] = Value::from(vec![1.0, 2.0]);
+    bad["trajectory"].as_object_mut().unwrap().remove("dt");
+    let wrong = plan_schema_errors(&bad).join("\n");
+    for at in [
+        "at /format",
+        "at /stats/steps",
+        "at /trajectory/frames/3/nodes/0",
+        "at /trajectory",
+    ] {
+        assert!(wrong.contains(at), "{at} not named in:\n{wrong}");
+    }
+    assert!(wrong.contains("\"dt\""), "{wrong}");
+}
+
+#[test]
 fn limits_loosened_in_the_plan_fail_with_a_line_each() {
     let v = judged(
         "loosen",

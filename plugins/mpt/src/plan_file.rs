@@ -14,6 +14,7 @@
 use std::io::Write;
 use std::path::Path;
 
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use vtt_node::files::write_atomic;
 use vtt_robot::polygon::Polygon;
@@ -26,7 +27,7 @@ use crate::mpt::MptResult;
 pub const FORMAT: &str = "vtt-plan/1";
 
 /// `robot`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanRobot {
     /// Members as node pairs.
     pub members: Vec<[usize; 2]>,
@@ -71,7 +72,7 @@ impl PlanRobot {
 }
 
 /// One polygon of `sequence`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanPolygon {
     /// Feet [x, y, z], metres.
     pub feet: Vec<[f64; 3]>,
@@ -82,7 +83,7 @@ pub struct PlanPolygon {
 }
 
 /// One frame of `trajectory.frames`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanFrame {
     /// Seconds from the start.
     pub t: f64,
@@ -101,7 +102,7 @@ pub struct PlanFrame {
 }
 
 /// `trajectory`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanTrajectory {
     /// Seconds between frames.
     pub dt: f64,
@@ -110,7 +111,7 @@ pub struct PlanTrajectory {
 }
 
 /// `stats`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanStats {
     /// Planner seconds (PRT time in the paper's Table II).
     pub prt_s: f64,
@@ -133,7 +134,7 @@ pub struct PlanStats {
 
 /// What made a plan: the code and the terrain, enough to make it again with the out dir's
 /// `graph.toml`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanSource {
     /// The vtt version (of the MPT plugin that wrote the plan).
     pub vtt_version: String,
@@ -145,7 +146,7 @@ pub struct PlanSource {
 }
 
 /// Where the terrain came from: a generator and its seed, or a file and its SHA-256.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct TerrainSource {
     /// The generator (`[terrain] generator`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -197,10 +198,18 @@ pub fn file_sha256(path: &Path) -> Result<String, String> {
         .collect())
 }
 
+/// The JSON Schema (draft 2020-12) of `plan.json`, derived from [`PlanFile`]; shipped as
+/// `docs/plan.schema.json` (`cargo run -p vtt-mpt --example plan_schema` writes it out).
+pub fn plan_schema() -> String {
+    let schema = schemars::schema_for!(PlanFile);
+    serde_json::to_string_pretty(&schema).expect("a schema is JSON") + "\n"
+}
+
 /// The whole `plan.json`.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanFile {
-    /// [`FORMAT`].
+    /// The format tag, "vtt-plan/1" ([`FORMAT`]).
+    #[schemars(extend("const" = "vtt-plan/1"))]
     pub format: String,
     /// The robot.
     pub robot: PlanRobot,
@@ -216,7 +225,8 @@ pub struct PlanFile {
     pub trajectory: PlanTrajectory,
     /// Times and counts.
     pub stats: PlanStats,
-    /// What made the plan (`None` in process and in plans from before it was recorded).
+    /// What made the plan (absent from in-process plans and from plans written before it
+    /// was recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<PlanSource>,
 }
@@ -363,5 +373,16 @@ mod tests {
         );
         assert!(super::file_sha256(&dir.join("missing")).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn the_shipped_schema_is_the_one_the_types_give() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/plan.schema.json");
+        let shipped = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            shipped == super::plan_schema(),
+            "{path} is not the schema of PlanFile: run \
+             `cargo run -p vtt-mpt --example plan_schema > docs/plan.schema.json`"
+        );
     }
 }

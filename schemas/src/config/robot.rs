@@ -62,7 +62,7 @@ impl RobotConfig {
 }
 
 /// `[constraints]`: paper Table I and the margins the paper leaves open.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ConstraintsConfig {
     /// Shortest member, metres.
