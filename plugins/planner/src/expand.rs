@@ -98,6 +98,13 @@ pub enum Rejection {
     Constraint,
 }
 
+/// An expander's state at one moment of a search ([`Expander::marks`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Marks {
+    recorded: usize,
+    widened: bool,
+}
+
 /// The search state both planners build on.
 pub struct Expander<'a> {
     /// Validity checking.
@@ -114,6 +121,8 @@ pub struct Expander<'a> {
     /// L_nom-only search was exhausted).
     pub widened: bool,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
+    /// The cell of each polygon recorded, in order.
+    recorded: Vec<(i64, i64)>,
     started: Instant,
 }
 
@@ -133,6 +142,7 @@ impl<'a> Expander<'a> {
             adapt,
             widened: false,
             cells: HashMap::new(),
+            recorded: Vec::new(),
             started: Instant::now(),
         }
     }
@@ -175,11 +185,30 @@ impl<'a> Expander<'a> {
         })
     }
 
+    /// What a search taken back restores ([`Self::restore`]): how many polygons were
+    /// recorded for duplicate detection and whether the search was widened.
+    pub fn marks(&self) -> Marks {
+        Marks {
+            recorded: self.recorded.len(),
+            widened: self.widened,
+        }
+    }
+
+    /// Takes the expander back to `marks`: the polygons recorded since are forgotten.
+    pub fn restore(&mut self, marks: Marks) {
+        while self.recorded.len() > marks.recorded {
+            let key = self.recorded.pop().expect("longer than marks");
+            self.cells.get_mut(&key).and_then(Vec::pop);
+        }
+        self.widened = marks.widened;
+    }
+
     /// Records an added polygon for duplicate detection.
     pub fn record(&mut self, p: &Polygon) {
         let c = p.centroid();
         let key = self.cell(c);
         self.cells.entry(key).or_default().push(c);
+        self.recorded.push(key);
     }
 
     /// FindPose + ConsViolation: the pose fitted to L_nom on `feet` and its violations; with
@@ -418,29 +447,33 @@ impl<'a> Expander<'a> {
         }
         let mu = self.statics.mu();
         let queries: Vec<StaticsQuery> = asked.iter().map(|&k| shaped[k].1.query(mu)).collect();
-        self.statics_calls += queries.len() as u64;
-        let states = self
-            .statics
-            .forces_many(&queries)
-            .map_err(PlanError::Statics)?;
-        if states.len() != queries.len() {
-            let e = format!(
-                "{} statics answers to {} questions",
-                states.len(),
-                queries.len()
-            );
-            return Err(PlanError::Statics(e));
-        }
-        for (k, state) in asked.into_iter().zip(states) {
+        for (k, state) in asked.into_iter().zip(self.ask(&queries)?) {
             answers[k] = Some(state);
         }
         Ok(())
     }
 
+    /// The answers to `queries`, asked in one batch and counted in [`Self::statics_calls`];
+    /// an oracle that answers fewer or more is an error.
+    pub fn ask(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, PlanError> {
+        self.statics_calls += queries.len() as u64;
+        let states = self
+            .statics
+            .forces_many(queries)
+            .map_err(PlanError::Statics)?;
+        if states.len() != queries.len() {
+            let (a, q) = (states.len(), queries.len());
+            return Err(PlanError::Statics(format!(
+                "{a} statics answers to {q} questions"
+            )));
+        }
+        Ok(states)
+    }
+
     /// MakePolygon, FindPose and the geometric half of ConsViolation for the roll from
     /// `parent` over `edge` onto `foot` (node `node`): the polygon still to be asked its
     /// statics, or why not.
-    fn shape(
+    pub fn shape(
         &self,
         parent: &Polygon,
         edge: usize,
@@ -475,8 +508,8 @@ impl<'a> Expander<'a> {
     }
 }
 
-/// A polygon whose geometry holds, its statics still to be asked.
-struct Shaped {
+/// A polygon whose geometry holds, its statics still to be asked ([`Expander::shape`]).
+pub struct Shaped {
     feet: [DVec3; 3],
     nodes: [usize; 3],
     pose: Vec<DVec3>,
@@ -489,7 +522,8 @@ impl Shaped {
         (self.feet[0] + self.feet[1] + self.feet[2]) / 3.0
     }
 
-    fn query(&self, mu: f64) -> StaticsQuery {
+    /// Its statics question at friction `mu`.
+    pub fn query(&self, mu: f64) -> StaticsQuery {
         StaticsQuery {
             pose: self.pose.clone(),
             ground: self.nodes.to_vec(),
@@ -499,7 +533,7 @@ impl Shaped {
     }
 
     /// The polygon with id `id`, rolled from `parent` over its `edge`.
-    fn polygon(&self, parent: &Polygon, edge: usize, id: u32) -> Polygon {
+    pub fn polygon(&self, parent: &Polygon, edge: usize, id: u32) -> Polygon {
         let (a, b) = (parent.nodes[edge], parent.nodes[(edge + 1) % 3]);
         let nodes = self.nodes;
         let parent_edge = (0..3).find(|&k| {

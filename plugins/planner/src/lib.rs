@@ -6,7 +6,8 @@
 //! - [`expand`]: what both searches share: candidates at several reaches and their variants;
 //!   [`stand`]: the start polygon and the goal test as searches.
 //! - [`validity`]: ConsViolation, every constraint of the robot model plus statics.
-//! - [`prt`]: the Polygon-based Random Tree search (paper Algorithm 1).
+//! - [`prt`]: the Polygon-based Random Tree search (paper Algorithm 1); [`lookahead`] its
+//!   statics asked ahead of need.
 //! - [`astar`]: a deterministic best-first search over the same successors, as a baseline.
 //! - [`registry`]: the [`Planner`] trait and [`PLANNERS`], the one table of planners.
 //! - [`plugin`]: the process body every planner binary runs.
@@ -14,6 +15,7 @@
 pub mod astar;
 pub mod expand;
 pub mod fit;
+pub mod lookahead;
 pub mod plugin;
 pub mod polygon;
 pub mod prt;

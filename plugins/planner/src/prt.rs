@@ -29,7 +29,8 @@ use rand_core::{Rng, SeedableRng};
 
 use vtt_node::{ParamDecl, Params};
 
-use crate::expand::{extract_sequence, Candidate, Expander};
+use crate::expand::{Candidate, Expander, Marks};
+use crate::lookahead::Ahead;
 use crate::registry::{Hooks, Planner, Problem, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
@@ -40,6 +41,8 @@ vtt_node::params! {
         pub mixing_factor: f64 = 0.1, range(0.0, 1.0);
         /// distortions toward objective points a candidate foot gets before its fixed variants (other reaches and directions)
         pub max_candidate_attempts: u32 = 3, range(1, 1000);
+        /// most statics questions guessed to stand before they are asked in one batch (1: each asked before the search goes on; the plan is the same)
+        pub statics_lookahead: u32 = 8, range(1, 128);
     }
 }
 
@@ -79,7 +82,8 @@ fn unit(rng: &mut ChaCha8Rng) -> f64 {
 }
 
 /// Runs PRT from `start` to `goal`. `hooks.on_add` sees every polygon as it is added (the
-/// start first); `hooks.stop` is polled every iteration.
+/// start first); `hooks.stop` is polled every iteration. Statics is asked ahead of need
+/// ([`crate::lookahead`]): the tree, sequence and iterations are those of asking one by one.
 pub fn plan(
     ex: &mut Expander,
     start: DVec2,
@@ -89,88 +93,203 @@ pub fn plan(
     search: &SearchParams,
     hooks: &mut Hooks,
 ) -> Result<Plan, PlanError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let root = ex.start(start, goal)?;
     (hooks.on_add)(&root);
-    let (lo, hi) = ex.validity.terrain.mesh().bounds();
-    let mut cands = Candidates::from(ex.candidates(&root));
-    let mut used = Candidates::default();
-    let mut tree = vec![root];
-    let mut iterations = 0u64;
-    let done = |tree: &Vec<Polygon>, last: u32, iterations, ex: &Expander| Plan {
-        sequence: extract_sequence(tree, last),
-        tree: tree.clone(),
-        iterations,
-        statics_calls: ex.statics_calls,
+    let mut s = Search {
+        rng: ChaCha8Rng::seed_from_u64(seed),
+        cands: Candidates::from(ex.candidates(&root)),
+        used: Candidates::default(),
+        tree: vec![root],
+        iterations: 0,
     };
-    if tree[0].contains_xy(goal) {
-        return Ok(done(&tree, 0, 0, ex));
+    if s.tree[0].contains_xy(goal) {
+        return Ok(ex.reached(s.tree, 0, 0));
     }
+    let run = Run {
+        goal,
+        bounds: ex.validity.terrain.mesh().bounds(),
+        params,
+        search,
+    };
+    let mut ahead = Ahead::default();
+    // Guesses per batch: halved after a wrong one, doubled after a batch that held, up to
+    // `statics_lookahead`, so that ground where many poses fail wastes few questions.
+    let most = params.statics_lookahead.max(1) as usize;
+    let mut window = most;
     loop {
-        if cands.is_empty() {
-            cands = std::mem::take(&mut used);
+        let end = run.iterate(&mut s, ex, &mut ahead, hooks);
+        if matches!(end, Some(Err(PlanError::Stopped))) {
+            return Err(PlanError::Stopped);
         }
-        if cands.is_empty() && ex.widen() {
-            cands = Candidates::from(
-                tree.iter()
+        if ahead.outstanding() == 0 {
+            match end {
+                Some(end) => return end,
+                None => continue,
+            }
+        }
+        if end.is_none() && ahead.outstanding() < window {
+            continue;
+        }
+        match ahead.settle(ex, hooks.on_add)? {
+            Some(back) => {
+                s.go_back(back, ex);
+                window = (window / 2).max(1);
+            }
+            None => {
+                window = (window * 2).min(most);
+                if let Some(end) = end {
+                    return end.map(|plan| Plan {
+                        statics_calls: ex.statics_calls,
+                        ..plan
+                    });
+                }
+            }
+        }
+    }
+}
+
+/// Everything one iteration changes.
+struct Search {
+    rng: ChaCha8Rng,
+    /// Live candidates.
+    cands: Candidates,
+    /// Candidates set aside after making a polygon.
+    used: Candidates,
+    tree: Vec<Polygon>,
+    iterations: u64,
+}
+
+/// The search at the start of an iteration, to go back to (the tree only grows: its length).
+struct Back {
+    rng: ChaCha8Rng,
+    cands: Candidates,
+    used: Candidates,
+    tree_len: usize,
+    iterations: u64,
+    marks: Marks,
+}
+
+impl Search {
+    fn go_back(&mut self, back: Back, ex: &mut Expander) {
+        self.rng = back.rng;
+        self.cands = back.cands;
+        self.used = back.used;
+        self.tree.truncate(back.tree_len);
+        self.iterations = back.iterations;
+        ex.restore(back.marks);
+    }
+}
+
+/// What no iteration changes.
+struct Run<'a> {
+    goal: DVec2,
+    /// The terrain's bounds, where Obj_Point is drawn.
+    bounds: ([f64; 3], [f64; 3]),
+    params: &'a PrtParams,
+    search: &'a SearchParams,
+}
+
+impl Run<'_> {
+    /// One iteration of Algorithm 1 on `s`; `Some` when the search ends. A statics answer
+    /// `ahead` does not know is guessed, with the search as it was before this iteration to
+    /// go back to (copied only then: the candidates, with the one this iteration changed as
+    /// it was, or all of them when it took the set-aside or widened ones).
+    fn iterate(
+        &self,
+        s: &mut Search,
+        ex: &mut Expander,
+        ahead: &mut Ahead<Back>,
+        hooks: &mut Hooks,
+    ) -> Option<Result<Plan, PlanError>> {
+        let (rng, iterations, marks) = (s.rng.clone(), s.iterations, ex.marks());
+        let whole = s
+            .cands
+            .is_empty()
+            .then(|| (s.cands.clone(), s.used.clone()));
+        if s.cands.is_empty() {
+            s.cands = std::mem::take(&mut s.used);
+        }
+        if s.cands.is_empty() && ex.widen() {
+            s.cands = Candidates::from(
+                s.tree
+                    .iter()
                     .flat_map(|p| ex.candidates(p))
                     .collect::<Vec<_>>(),
             );
         }
-        let spent = search.spent(iterations, ex);
-        if spent || cands.is_empty() {
-            let exhausted = !spent;
-            return Err(ex.unreached(exhausted, &tree, goal, iterations));
+        let spent = self.search.spent(s.iterations, ex);
+        if spent || s.cands.is_empty() {
+            return Some(Err(ex.unreached(!spent, &s.tree, self.goal, s.iterations)));
         }
         if (hooks.stop)() {
-            return Err(PlanError::Stopped);
+            return Some(Err(PlanError::Stopped));
         }
-        iterations += 1;
-        let obj = if unit(&mut rng) >= params.mixing_factor {
+        s.iterations += 1;
+        let obj = self.objective(&mut s.rng);
+        let ci = s.cands.nearest(obj);
+        let unchanged = s.cands.items[ci].clone();
+        let c = &mut s.cands.items[ci];
+        let parent = &s.tree[c.parent as usize];
+        let margin = self.search.distortion_margin;
+        let foot = if c.attempts < self.params.max_candidate_attempts {
+            c.attempts += 1;
+            ex.distort(c.foot, obj, margin)
+        } else {
+            let Some(f) = ex.next_variant(c, parent, margin) else {
+                s.cands.remove(ci);
+                return None;
+            };
+            Some(f)
+        };
+        let (edge, node) = (c.edge, c.node);
+        let shaped = foot.and_then(|foot| ex.shape(parent, edge, foot, node).ok())?;
+        let q = shaped.query(ex.statics.mu());
+        let before = || {
+            let (cands, used) = whole.unwrap_or_else(|| {
+                let mut cands = s.cands.clone();
+                cands.items[ci] = unchanged;
+                (cands, s.used.clone())
+            });
+            Back {
+                rng,
+                cands,
+                used,
+                tree_len: s.tree.len(),
+                iterations,
+                marks,
+            }
+        };
+        if !ahead.stands(ex, q, before) {
+            return None;
+        }
+        let p = shaped.polygon(parent, edge, s.tree.len() as u32);
+        s.used.push(s.cands.remove(ci));
+        ex.record(&p);
+        ahead.add(&p, hooks.on_add);
+        s.cands.extend(ex.candidates(&p));
+        let reached = p.contains_xy(self.goal);
+        s.tree.push(p);
+        let last = s.tree.len() as u32 - 1;
+        reached.then(|| Ok(ex.reached(s.tree.clone(), last, s.iterations)))
+    }
+
+    /// Obj_Point: uniform over the terrain, or the goal with probability `mixing_factor`.
+    fn objective(&self, rng: &mut ChaCha8Rng) -> DVec2 {
+        let (lo, hi) = self.bounds;
+        if unit(rng) >= self.params.mixing_factor {
             DVec2::new(
-                lo[0] + unit(&mut rng) * (hi[0] - lo[0]),
-                lo[1] + unit(&mut rng) * (hi[1] - lo[1]),
+                lo[0] + unit(rng) * (hi[0] - lo[0]),
+                lo[1] + unit(rng) * (hi[1] - lo[1]),
             )
         } else {
-            goal
-        };
-        let ci = cands.nearest(obj);
-        let c = &mut cands.items[ci];
-        let parent = &tree[c.parent as usize];
-        let foot = if c.attempts < params.max_candidate_attempts {
-            c.attempts += 1;
-            ex.distort(c.foot, obj, search.distortion_margin)
-        } else {
-            match ex.next_variant(c, parent, search.distortion_margin) {
-                Some(f) => Some(f),
-                None => {
-                    cands.remove(ci);
-                    continue;
-                }
-            }
-        };
-        let (edge, node) = (cands.items[ci].edge, cands.items[ci].node);
-        let made = match foot {
-            Some(foot) => ex.make(parent, edge, foot, node, tree.len() as u32)?,
-            None => Err(crate::expand::Rejection::Ground),
-        };
-        if let Ok(p) = made {
-            used.push(cands.remove(ci));
-            ex.record(&p);
-            (hooks.on_add)(&p);
-            cands.extend(ex.candidates(&p));
-            let reached = p.contains_xy(goal);
-            tree.push(p);
-            if reached {
-                return Ok(done(&tree, tree.len() as u32 - 1, iterations, ex));
-            }
+            self.goal
         }
     }
 }
 
 /// The live candidates, with their feet in a plain array beside them: FindNextFoot scans
 /// every candidate every iteration, and the scan is the planner's hottest loop.
-#[derive(Default)]
+#[derive(Default, Clone)]
 struct Candidates {
     items: Vec<Candidate>,
     /// `items[i].foot` in the ground plane.
