@@ -453,9 +453,12 @@ impl<'a> Expander<'a> {
         Ok(())
     }
 
-    /// The answers to `queries`, asked in one batch and counted in [`Self::statics_calls`];
-    /// an oracle that answers fewer or more is an error.
+    /// The answers to `queries`, asked in one batch (none for none) and counted in
+    /// [`Self::statics_calls`]; an oracle that answers fewer or more is an error.
     pub fn ask(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, PlanError> {
+        if queries.is_empty() {
+            return Ok(Vec::new());
+        }
         self.statics_calls += queries.len() as u64;
         let states = self
             .statics

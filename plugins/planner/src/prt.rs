@@ -169,7 +169,48 @@ struct Back {
     marks: Marks,
 }
 
+/// What an iteration keeps of the search as it found it, to make a [`Back`] only when asked.
+struct Start {
+    rng: ChaCha8Rng,
+    iterations: u64,
+    marks: Marks,
+    /// All candidates, when the iteration is to refill them.
+    whole: Option<(Candidates, Candidates)>,
+}
+
+impl Start {
+    /// The search before the iteration, from `s` as it is now: the candidates copied, with
+    /// candidate `ci` as it was (`unchanged`), or all of them as they were when refilled.
+    fn back(self, s: &Search, ci: usize, unchanged: Candidate) -> Back {
+        let (cands, used) = self.whole.unwrap_or_else(|| {
+            let mut cands = s.cands.clone();
+            cands.items[ci] = unchanged;
+            (cands, s.used.clone())
+        });
+        Back {
+            rng: self.rng,
+            cands,
+            used,
+            tree_len: s.tree.len(),
+            iterations: self.iterations,
+            marks: self.marks,
+        }
+    }
+}
+
 impl Search {
+    /// When no candidate is live: the set-aside ones come back, and when those are spent
+    /// too, the search is widened (once) to every polygon's candidates again.
+    fn refill(&mut self, ex: &mut Expander) {
+        if self.cands.is_empty() {
+            self.cands = std::mem::take(&mut self.used);
+        }
+        if self.cands.is_empty() && ex.widen() {
+            let all: Vec<Candidate> = self.tree.iter().flat_map(|p| ex.candidates(p)).collect();
+            self.cands = Candidates::from(all);
+        }
+    }
+
     fn go_back(&mut self, back: Back, ex: &mut Expander) {
         self.rng = back.rng;
         self.cands = back.cands;
@@ -192,8 +233,7 @@ struct Run<'a> {
 impl Run<'_> {
     /// One iteration of Algorithm 1 on `s`; `Some` when the search ends. A statics answer
     /// `ahead` does not know is guessed, with the search as it was before this iteration to
-    /// go back to (copied only then: the candidates, with the one this iteration changed as
-    /// it was, or all of them when it took the set-aside or widened ones).
+    /// go back to ([`Start::back`], copied only then).
     fn iterate(
         &self,
         s: &mut Search,
@@ -201,22 +241,16 @@ impl Run<'_> {
         ahead: &mut Ahead<Back>,
         hooks: &mut Hooks,
     ) -> Option<Result<Plan, PlanError>> {
-        let (rng, iterations, marks) = (s.rng.clone(), s.iterations, ex.marks());
-        let whole = s
-            .cands
-            .is_empty()
-            .then(|| (s.cands.clone(), s.used.clone()));
-        if s.cands.is_empty() {
-            s.cands = std::mem::take(&mut s.used);
-        }
-        if s.cands.is_empty() && ex.widen() {
-            s.cands = Candidates::from(
-                s.tree
-                    .iter()
-                    .flat_map(|p| ex.candidates(p))
-                    .collect::<Vec<_>>(),
-            );
-        }
+        let start = Start {
+            rng: s.rng.clone(),
+            iterations: s.iterations,
+            marks: ex.marks(),
+            whole: s
+                .cands
+                .is_empty()
+                .then(|| (s.cands.clone(), s.used.clone())),
+        };
+        s.refill(ex);
         let spent = self.search.spent(s.iterations, ex);
         if spent || s.cands.is_empty() {
             return Some(Err(ex.unreached(!spent, &s.tree, self.goal, s.iterations)));
@@ -244,22 +278,7 @@ impl Run<'_> {
         let (edge, node) = (c.edge, c.node);
         let shaped = foot.and_then(|foot| ex.shape(parent, edge, foot, node).ok())?;
         let q = shaped.query(ex.statics.mu());
-        let before = || {
-            let (cands, used) = whole.unwrap_or_else(|| {
-                let mut cands = s.cands.clone();
-                cands.items[ci] = unchanged;
-                (cands, s.used.clone())
-            });
-            Back {
-                rng,
-                cands,
-                used,
-                tree_len: s.tree.len(),
-                iterations,
-                marks,
-            }
-        };
-        if !ahead.stands(ex, q, before) {
+        if !ahead.stands(ex, q, || start.back(s, ci, unchanged)) {
             return None;
         }
         let p = shaped.polygon(parent, edge, s.tree.len() as u32);

@@ -3,10 +3,8 @@
 
 use glam::DVec3;
 use vtt_ground::TerrainQuery;
-use vtt_robot::constraints::{force_margins, geometric_margins, ForceState, Margin, StaticsOracle};
+use vtt_robot::constraints::{force_margins, geometric_margins, ForceState, Margin};
 use vtt_robot::{ConstraintsConfig, Robot};
-
-use crate::PlanError;
 
 /// Default of [`Validity::friction_limit`] (the planners' `friction_limit` param).
 pub const DEFAULT_FRICTION_LIMIT: f64 = 0.9;
@@ -28,28 +26,9 @@ pub struct Validity<'a> {
 }
 
 impl Validity<'_> {
-    /// The violated constraints of `pose` standing on `ground` (empty when it is valid), and
-    /// whether statics was asked: geometry is checked first, statics only for a geometrically
-    /// valid pose.
-    pub fn violations(
-        &self,
-        pose: &[DVec3],
-        ground: &[usize],
-        statics: &mut dyn StaticsOracle,
-    ) -> Result<(Vec<Margin>, bool), PlanError> {
-        let normals = match self.geometry(pose, ground) {
-            Ok(normals) => normals,
-            Err(violated) => return Ok((violated, false)),
-        };
-        let state = statics
-            .forces(pose, ground, &normals)
-            .map_err(PlanError::Statics)?;
-        Ok((self.force_violations(&state), true))
-    }
-
-    /// The geometric half of [`Self::violations`]: the unit terrain normals under the ground
-    /// nodes when every geometric constraint holds (statics is still to be asked), else the
-    /// violated ones (a ground node off the terrain among them).
+    /// The geometric half of ConsViolation, checked first: the unit terrain normals under the
+    /// ground nodes when every geometric constraint holds (statics is still to be asked),
+    /// else the violated ones (a ground node off the terrain among them).
     pub fn geometry(&self, pose: &[DVec3], ground: &[usize]) -> Result<Vec<DVec3>, Vec<Margin>> {
         let geo: Vec<Margin> =
             geometric_margins(self.robot, self.cons, pose, ground, Some(self.terrain))
@@ -69,8 +48,8 @@ impl Validity<'_> {
         })
     }
 
-    /// The statics half of [`Self::violations`]: the violated force margins of `state`, and
-    /// a friction ratio over [`Self::friction_limit`].
+    /// The statics half of ConsViolation, for a pose whose geometry holds: the violated force
+    /// margins of `state`, and a friction ratio over [`Self::friction_limit`].
     pub fn force_violations(&self, state: &ForceState) -> Vec<Margin> {
         let mut forces: Vec<Margin> = force_margins(self.cons, self.robot.n(), state)
             .into_iter()
