@@ -23,6 +23,8 @@
 //! - A polygon whose centroid lies within `duplicate_radius` of one already in the tree is
 //!   not added (rolling around a node comes back to the same place).
 
+use std::rc::Rc;
+
 use glam::DVec2;
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
@@ -181,7 +183,7 @@ struct Start {
 impl Start {
     /// The search before the iteration, from `s` as it is now: the candidates copied, with
     /// candidate `ci` as it was (`unchanged`), or all of them as they were when refilled.
-    fn back(self, s: &Search, ci: usize, unchanged: Candidate) -> Back {
+    fn back(self, s: &Search, ci: usize, unchanged: Rc<Candidate>) -> Back {
         let (cands, used) = self.whole.unwrap_or_else(|| {
             let mut cands = s.cands.clone();
             cands.items[ci] = unchanged;
@@ -261,8 +263,8 @@ impl Run<'_> {
         s.iterations += 1;
         let obj = self.objective(&mut s.rng);
         let ci = s.cands.nearest(obj);
-        let unchanged = s.cands.items[ci].clone();
-        let c = &mut s.cands.items[ci];
+        let unchanged = Rc::clone(&s.cands.items[ci]);
+        let c = Rc::make_mut(&mut s.cands.items[ci]);
         let parent = &s.tree[c.parent as usize];
         let margin = self.search.distortion_margin;
         let foot = if c.attempts < self.params.max_candidate_attempts {
@@ -307,10 +309,12 @@ impl Run<'_> {
 }
 
 /// The live candidates, with their feet in a plain array beside them: FindNextFoot scans
-/// every candidate every iteration, and the scan is the planner's hottest loop.
+/// every candidate every iteration, and the scan is the planner's hottest loop. Shared, so
+/// that a copy kept to go back to ([`Back`]) costs no candidate copies; one is copied when
+/// it changes while shared.
 #[derive(Default, Clone)]
 struct Candidates {
-    items: Vec<Candidate>,
+    items: Vec<Rc<Candidate>>,
     /// `items[i].foot` in the ground plane.
     feet: Vec<DVec2>,
 }
@@ -318,6 +322,7 @@ struct Candidates {
 impl From<Vec<Candidate>> for Candidates {
     fn from(items: Vec<Candidate>) -> Self {
         let feet = items.iter().map(|c| c.foot.truncate()).collect();
+        let items = items.into_iter().map(Rc::new).collect();
         Self { items, feet }
     }
 }
@@ -327,18 +332,18 @@ impl Candidates {
         self.items.is_empty()
     }
 
-    fn remove(&mut self, i: usize) -> Candidate {
+    fn remove(&mut self, i: usize) -> Rc<Candidate> {
         self.feet.remove(i);
         self.items.remove(i)
     }
 
-    fn push(&mut self, c: Candidate) {
+    fn push(&mut self, c: Rc<Candidate>) {
         self.feet.push(c.foot.truncate());
         self.items.push(c);
     }
 
     fn extend(&mut self, cs: Vec<Candidate>) {
-        cs.into_iter().for_each(|c| self.push(c));
+        cs.into_iter().for_each(|c| self.push(Rc::new(c)));
     }
 
     /// FindNextFoot: the candidate nearest `obj` (the first of equals, for determinism).
