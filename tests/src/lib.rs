@@ -97,10 +97,12 @@ pub fn read_json(path: &Path) -> serde_json::Value {
 /// Where `plan` departs from the shipped JSON Schema of `plan.json`
 /// (`docs/plan.schema.json`), one message per departure; empty when it conforms.
 pub fn plan_schema_errors(plan: &serde_json::Value) -> Vec<String> {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/plan.schema.json");
-    let schema = read_json(Path::new(path));
-    let validator = jsonschema::validator_for(&schema)
-        .unwrap_or_else(|e| panic!("{path} is not a JSON Schema: {e}"));
+    static VALIDATOR: std::sync::OnceLock<jsonschema::Validator> = std::sync::OnceLock::new();
+    let validator = VALIDATOR.get_or_init(|| {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/plan.schema.json");
+        jsonschema::validator_for(&read_json(Path::new(path)))
+            .unwrap_or_else(|e| panic!("{path} is not a JSON Schema: {e}"))
+    });
     validator
         .iter_errors(plan)
         .map(|e| format!("{} at {}", e, e.instance_path()))

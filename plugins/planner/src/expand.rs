@@ -223,14 +223,7 @@ impl<'a> Expander<'a> {
         let (pose, geometry) = self.fitted_pose(feet, nodes, fit);
         let bad = match geometry {
             Err(bad) => bad,
-            Ok(normals) => {
-                self.statics_calls += 1;
-                let state = self
-                    .statics
-                    .forces(&pose, nodes, &normals)
-                    .map_err(PlanError::Statics)?;
-                self.validity.force_violations(&state)
-            }
+            Ok(normals) => self.force_violations(&pose, nodes, &normals)?,
         };
         Ok((pose, bad))
     }
@@ -381,15 +374,29 @@ impl<'a> Expander<'a> {
             Ok(s) => s,
             Err(r) => return Ok(Err(r)),
         };
-        self.statics_calls += 1;
-        let state = self
-            .statics
-            .forces(&s.pose, &s.nodes, &s.normals)
-            .map_err(PlanError::Statics)?;
-        if !self.validity.force_violations(&state).is_empty() {
+        if !self
+            .force_violations(&s.pose, &s.nodes, &s.normals)?
+            .is_empty()
+        {
             return Ok(Err(Rejection::Constraint));
         }
         Ok(Ok(s.polygon(parent, edge, id)))
+    }
+
+    /// The statics half of ConsViolation for `pose` on `ground` (normals `normals` under it),
+    /// asked alone and counted.
+    fn force_violations(
+        &mut self,
+        pose: &[DVec3],
+        ground: &[usize],
+        normals: &[DVec3],
+    ) -> Result<Vec<Margin>, PlanError> {
+        self.statics_calls += 1;
+        let state = self
+            .statics
+            .forces(pose, ground, normals)
+            .map_err(PlanError::Statics)?;
+        Ok(self.validity.force_violations(&state))
     }
 
     /// [`Self::make`] for each `(edge, foot, node)` of `tries` from `parent`, in order: the

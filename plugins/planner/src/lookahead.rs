@@ -79,8 +79,11 @@ impl<S> Ahead<S> {
         ex: &mut Expander,
         on_add: &mut dyn FnMut(&Polygon),
     ) -> Result<Option<S>, PlanError> {
-        let guesses = std::mem::take(&mut self.guesses);
-        let queries: Vec<StaticsQuery> = guesses.iter().map(|g| g.0.clone()).collect();
+        let (queries, befores): (Vec<StaticsQuery>, Vec<(S, usize)>) =
+            std::mem::take(&mut self.guesses)
+                .into_iter()
+                .map(|(q, before, published)| (q, (before, published)))
+                .unzip();
         let states = ex.ask(&queries)?;
         let wrong = states
             .iter()
@@ -88,8 +91,8 @@ impl<S> Ahead<S> {
         for (q, s) in queries.iter().zip(states) {
             self.known.insert(key(q), s);
         }
-        let (back, published) = match wrong.and_then(|i| guesses.into_iter().nth(i)) {
-            Some((_, before, published)) => (Some(before), published),
+        let (back, published) = match wrong.and_then(|i| befores.into_iter().nth(i)) {
+            Some((before, published)) => (Some(before), published),
             None => (None, self.deferred.len()),
         };
         self.deferred
