@@ -19,6 +19,7 @@
 
 pub mod config;
 mod events;
+pub mod layout;
 mod plan;
 mod statics;
 mod terrain;

@@ -19,6 +19,7 @@ mod ports;
 mod rpc;
 mod spec;
 pub mod statics;
+pub mod tap;
 pub mod topics;
 pub mod transport;
 

@@ -102,7 +102,7 @@ fn joined(service: &str) -> String {
 }
 
 /// Tells the writer of `service` that a reader joined (so it delivers its history).
-fn announce(node: &Node<Svc>, service: &str) -> Result<(), SdkError> {
+pub(crate) fn announce(node: &Node<Svc>, service: &str) -> Result<(), SdkError> {
     let n = transport::open_event(node, &joined(service))?
         .notifier_builder()
         .create()

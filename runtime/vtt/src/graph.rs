@@ -28,9 +28,21 @@ pub struct GraphFile {
     /// `[plan]`.
     #[serde(default)]
     pub plan: PlanConfig,
+    /// `[record]`: the launcher's recording of the graph's messages.
+    #[serde(default)]
+    pub record: RecordConfig,
     /// `[[node]]` entries.
     #[serde(default)]
     pub node: Vec<NodeEntry>,
+}
+
+/// `[record]`.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RecordConfig {
+    /// Record every topic message into `messages.mcap` in the out dir (as `--record`).
+    #[serde(default)]
+    pub enabled: bool,
 }
 
 /// When the launcher restarts a node.

@@ -31,6 +31,8 @@ use thiserror::Error;
 
 use crate::check::CheckedGraph;
 use crate::cleanup::{self, LaunchNamespace};
+use crate::record::RecordReport;
+use crate::replay::{PlayReport, Recorded};
 use crate::supervise::supervise;
 
 /// Time between the stop steps (stop event + SIGINT, SIGTERM, SIGKILL).
@@ -43,6 +45,10 @@ pub struct LaunchOptions {
     pub out_dir: PathBuf,
     /// Print node log events to stdout as they arrive.
     pub echo: bool,
+    /// Record every topic message into `messages.mcap` in the out dir ([`crate::record`]).
+    pub record: bool,
+    /// Play this recording's topics that no node of the graph writes ([`crate::replay`]).
+    pub replay: Option<std::sync::Arc<Recorded>>,
 }
 
 /// What became of one node.
@@ -91,6 +97,12 @@ pub struct LaunchReport {
     pub iox_prefix: String,
     /// Files of the launch left after cleanup (empty unless something is badly wrong).
     pub leftovers: Vec<String>,
+    /// The recording, when the launch recorded.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub record: Option<RecordReport>,
+    /// What was played back, when the launch replayed a recording.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub replay: Option<PlayReport>,
     /// Per node.
     pub nodes: BTreeMap<String, NodeReport>,
 }

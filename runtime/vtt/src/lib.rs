@@ -2,10 +2,14 @@
 //!
 //! The `vtt` binary only parses arguments and calls into here (see `main.rs`).
 
+mod background;
 pub mod check;
 pub mod cleanup;
 pub mod graph;
+pub mod inspect;
 pub mod launch;
+pub mod record;
 pub mod registry;
+pub mod replay;
 mod supervise;
 pub mod viewer;

@@ -54,11 +54,49 @@ enum Cmd {
         /// graph's viz-rerun node (adds one, id `viz`, if there is none).
         #[arg(long, value_name = "MODE")]
         viewer: Option<String>,
+        /// Record every topic message into <out>/messages.mcap (as `[record] enabled = true`).
+        #[arg(long)]
+        record: bool,
+    },
+    /// Run a graph with the --live nodes (and every statics server) live and every other
+    /// node's topics played back from a recording, in recorded order.
+    Replay {
+        /// The recording (`messages.mcap` of `vtt launch --record`).
+        file: PathBuf,
+        /// The graph to run (default: the one the recording was made with).
+        #[arg(long)]
+        graph: Option<PathBuf>,
+        /// Ids of the nodes to run live, comma-separated.
+        #[arg(long, value_delimiter = ',', value_name = "ID,ID")]
+        live: Vec<String>,
+        /// Override a field: `key=value` (value as TOML), nodes by id: `node.<id>.<field>`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Output directory (default: `replay` beside the recording).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Do not echo node log lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Recordings of launches (`vtt launch --record`).
+    Record {
+        #[command(subcommand)]
+        command: RecordCmd,
     },
     /// Any other verb runs the executable `vtt-<verb>` beside vtt with the remaining
     /// arguments (this workspace builds `vtt-bench` and `vtt-verify`; `vtt bench --help`).
     #[command(external_subcommand)]
     External(Vec<OsString>),
+}
+
+#[derive(Subcommand)]
+enum RecordCmd {
+    /// Channels (type, producer, messages, bytes), time span and attachments of a recording.
+    Inspect {
+        /// The MCAP file (`messages.mcap` in a launch's out dir).
+        file: PathBuf,
+    },
 }
 
 fn load_checked(
@@ -97,13 +135,25 @@ fn main() -> ExitCode {
         Cmd::Plugins { json } => plugins(json),
         Cmd::Check { graph, set } => check_graph(&graph, &set),
         Cmd::External(args) => external(&args),
+        Cmd::Record {
+            command: RecordCmd::Inspect { file },
+        } => inspect(&file),
+        Cmd::Replay {
+            file,
+            graph,
+            live,
+            set,
+            out,
+            quiet,
+        } => replay(&file, graph.as_deref(), &live, &set, out, quiet),
         Cmd::Launch {
             graph,
             out,
             set,
             quiet,
             viewer,
-        } => launch_graph(&graph, out, &set, quiet, viewer.as_deref()),
+            record,
+        } => launch_graph(&graph, out, &set, quiet, viewer.as_deref(), record),
     }
 }
 
@@ -169,6 +219,7 @@ fn launch_graph(
     set: &[String],
     quiet: bool,
     viewer: Option<&str>,
+    record: bool,
 ) -> ExitCode {
     let cg = match load_checked(graph, set, viewer) {
         Ok(cg) => cg,
@@ -179,14 +230,79 @@ fn launch_graph(
     let opts = LaunchOptions {
         out_dir: out_dir.clone(),
         echo: !quiet,
+        record: record || cg.graph.file.record.enabled,
+        replay: None,
     };
-    match launch(&cg, &opts) {
+    run_launch(&graph.display().to_string(), &cg, &opts)
+}
+
+/// `vtt replay FILE`.
+fn replay(
+    file: &Path,
+    graph: Option<&Path>,
+    live: &[String],
+    set: &[String],
+    out: Option<PathBuf>,
+    quiet: bool,
+) -> ExitCode {
+    let fail = |e: String| {
+        eprintln!("error: {e}");
+        ExitCode::from(2)
+    };
+    let recorded = match vtt::replay::read(file) {
+        Ok(r) => r,
+        Err(e) => return fail(e),
+    };
+    let cg = match graph {
+        Some(g) => load_checked(g, set, None),
+        None => {
+            let Some(text) = recorded.graph.clone() else {
+                return fail(format!(
+                    "{}: no graph.toml attached; give --graph",
+                    file.display()
+                ));
+            };
+            let origin = file.with_file_name(vtt::record::GRAPH_ATTACHMENT);
+            match Graph::parse(&origin, text, set) {
+                Ok(g) => check(g).map_err(|errors| {
+                    errors.iter().for_each(|e| eprintln!("error: {e}"));
+                    ExitCode::from(2)
+                }),
+                Err(e) => return fail(e.to_string()),
+            }
+        }
+    };
+    let cg = match cg.map(|cg| vtt::replay::live_graph(cg, &recorded, live)) {
+        Ok(Ok(cg)) => cg,
+        Ok(Err(e)) => return fail(e),
+        Err(code) => return code,
+    };
+    let out_dir = out.unwrap_or_else(|| file.with_file_name("replay"));
+    let opts = LaunchOptions {
+        out_dir,
+        echo: !quiet,
+        record: false,
+        replay: Some(std::sync::Arc::new(recorded)),
+    };
+    run_launch(&file.display().to_string(), &cg, &opts)
+}
+
+/// Runs `cg` (`what` names it) and says how it ended.
+fn run_launch(what: &str, cg: &vtt::check::CheckedGraph, opts: &LaunchOptions) -> ExitCode {
+    let result = launch(cg, opts);
+    if let Some(rec) = result.as_ref().ok().and_then(|r| r.record.as_ref()) {
+        warn_recording(rec);
+    }
+    if let Some(e) = (result.as_ref().ok()).and_then(|r| r.replay.as_ref()?.error.as_ref()) {
+        eprintln!("vtt: the playback stopped early: {e}");
+    }
+    match result {
         Ok(r) if r.success => {
             println!(
                 "vtt: {} finished in {:.2} s; outputs in {}",
-                graph.display(),
+                what,
                 r.wall_s,
-                out_dir.display()
+                opts.out_dir.display()
             );
             ExitCode::SUCCESS
         }
@@ -198,11 +314,42 @@ fn launch_graph(
                     eprintln!("  | {l}");
                 }
             }
-            eprintln!("vtt: summary in {}", out_dir.join("summary.json").display());
+            eprintln!(
+                "vtt: summary in {}",
+                opts.out_dir.join("summary.json").display()
+            );
             ExitCode::FAILURE
         }
         Err(e) => {
             eprintln!("vtt: cannot launch: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// Says on stderr what a recording may lack.
+fn warn_recording(rec: &vtt::record::RecordReport) {
+    if let Some(e) = &rec.error {
+        eprintln!("vtt: the recording {} stopped early: {e}", rec.file);
+    }
+    if !rec.possibly_lost.is_empty() {
+        eprintln!(
+            "vtt: the recorder fell behind on {}: its buffer was full, so messages may be missing from {}",
+            rec.possibly_lost.join(", "),
+            rec.file
+        );
+    }
+}
+
+/// `vtt record inspect FILE`.
+fn inspect(file: &Path) -> ExitCode {
+    match vtt::inspect::inspect(file) {
+        Ok(summary) => {
+            print!("{summary}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("vtt: {}: {e}", file.display());
             ExitCode::FAILURE
         }
     }

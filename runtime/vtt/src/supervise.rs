@@ -23,9 +23,13 @@ use crate::check::{CheckedGraph, CheckedNode};
 use crate::cleanup::LaunchNamespace;
 use crate::graph::Restart;
 use crate::launch::{io_err, LaunchError, LaunchOptions, LaunchReport, NodeReport, STOP_GRACE};
+use crate::record::{Recorder, Wire, RECORD_FILE};
+use crate::replay::Player;
 
 /// How often the launcher looks at its children between status events.
 const REAP_PERIOD: Duration = Duration::from_millis(20);
+/// The messaging pattern of topic ports in descriptors.
+const TOPIC_PATTERN: &str = "publish-subscribe";
 /// Log lines kept in the report of each node.
 const LOG_TAIL: usize = 12;
 
@@ -267,6 +271,11 @@ pub(crate) fn supervise(
     let _guard = waitset
         .attach_notification(&ports.status_listener)
         .map_err(|e| SdkError::transport("attach status", e))?;
+    let recorder = start_recorder(cg, opts, ns)?;
+    let player = (opts.replay.clone())
+        .map(|rec| Player::start(&ns.prefix, &ns.root, rec, cg))
+        .transpose()
+        .map_err(io_err(&opts.out_dir))?;
     let outcome = match start_all(&mut procs) {
         Some(failed) => failed,
         None => follow(&ports, &waitset, &mut procs, opts.echo),
@@ -274,8 +283,48 @@ pub(crate) fn supervise(
     if matches!(outcome, Outcome::Completed) {
         linger(&ports, &waitset, &mut procs, opts.echo);
     }
+    let record = recorder.map(Recorder::finish);
+    let replay = player.map(Player::finish);
     stop_all(&ports, &mut procs, &outcome, opts.echo);
-    Ok(report(cg, ns, &procs, outcome, t0))
+    let mut report = report(cg, ns, &procs, outcome, t0);
+    (report.record, report.replay) = (record, replay);
+    Ok(report)
+}
+
+/// Every topic output of the graph, as the recorder taps it.
+fn topic_wires(cg: &CheckedGraph) -> Vec<Wire> {
+    let mut wires = Vec::new();
+    for n in &cg.nodes {
+        for p in (n.descriptor.outputs.iter()).filter(|p| p.pattern == TOPIC_PATTERN) {
+            wires.push(Wire {
+                service: n.outputs[&p.name].clone(),
+                producer: n.entry.id.clone(),
+                port: p.name.clone(),
+                message: p.message.clone(),
+            });
+        }
+    }
+    wires
+}
+
+/// The recorder of the launch when it records (before any node starts, so that it is
+/// among the readers every writer waits for).
+fn start_recorder(
+    cg: &CheckedGraph,
+    opts: &LaunchOptions,
+    ns: &LaunchNamespace,
+) -> Result<Option<Recorder>, LaunchError> {
+    if !opts.record {
+        return Ok(None);
+    }
+    let path = opts.out_dir.join(RECORD_FILE);
+    let graph = cg
+        .graph
+        .effective_toml()
+        .expect("a loaded graph serialises");
+    Recorder::start(&ns.prefix, &ns.root, topic_wires(cg), path.clone(), graph)
+        .map(Some)
+        .map_err(io_err(&path))
 }
 
 /// The graph's shared sections as every node receives them.
@@ -315,8 +364,12 @@ fn prepare<'a>(
             graph: sections.clone(),
             inputs: n.inputs.clone(),
             outputs: n.outputs.clone(),
-            readers: (n.outputs.iter())
-                .map(|(port, svc)| (port.clone(), cg.readers_of(svc)))
+            readers: (n.descriptor.outputs.iter())
+                .map(|p| {
+                    let recorded = opts.record && p.pattern == TOPIC_PATTERN;
+                    let svc = &n.outputs[&p.name];
+                    (p.name.clone(), cg.readers_of(svc) + usize::from(recorded))
+                })
                 .collect(),
             graph_dir: graph_dir.display().to_string(),
             index,
@@ -509,6 +562,8 @@ fn report(
         wall_s: t0.elapsed().as_secs_f64(),
         iox_prefix: ns.prefix.clone(),
         leftovers: vec![],
+        record: None,
+        replay: None,
         nodes: procs
             .iter()
             .map(|p| (p.node.entry.id.clone(), p.report()))

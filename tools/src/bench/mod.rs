@@ -364,6 +364,8 @@ fn case(
         &LaunchOptions {
             out_dir: out.clone(),
             echo: false,
+            record: cg.graph.file.record.enabled,
+            replay: None,
         },
     ) {
         Ok(rep) => rep,

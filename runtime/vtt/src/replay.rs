@@ -1,0 +1,234 @@
+//! `vtt replay FILE`: a graph run with the named nodes live and every other node's topic
+//! outputs played back from a recording (`vtt launch --record`), in the order recorded.
+//!
+//! The player is a thread of the launcher with its own iceoryx2 node: for each recorded topic
+//! that a live node reads and no live node writes, it opens a writer ([`vtt_node::tap::Plug`])
+//! with the recorded history and buffer, waits like any writer for the live readers, sends
+//! the messages in their recorded order as fast as the readers take them, and keeps them
+//! readable until the graph is stopped. Statics servers (nodes with a request-response
+//! output) always run live: they answer questions, which a recording cannot.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use mcap::read::{ChunkFlattener, Options};
+use mcap::records::Record;
+use serde::Serialize;
+use vtt_node::tap::Plug;
+use vtt_node::{transport, Qos};
+
+use crate::background::Background;
+use crate::check::CheckedGraph;
+use crate::record::GRAPH_ATTACHMENT;
+
+/// One recorded topic.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordedTopic {
+    /// Service name.
+    pub service: String,
+    /// Wire type name (a slice topic's item type).
+    pub message: String,
+    /// The node that wrote it.
+    pub producer: String,
+    /// Its history and buffer.
+    pub qos: Qos,
+}
+
+/// A recording, read into memory.
+#[derive(Default)]
+pub struct Recorded {
+    /// Topics by channel id.
+    pub topics: BTreeMap<u16, RecordedTopic>,
+    /// Messages in recorded order: channel id and bytes.
+    pub messages: Vec<(u16, Vec<u8>)>,
+    /// The effective graph it was recorded with.
+    pub graph: Option<String>,
+}
+
+impl std::fmt::Debug for Recorded {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Recorded({} topics, {} messages)",
+            self.topics.len(),
+            self.messages.len()
+        )
+    }
+}
+
+/// The wire type a channel's schema (the JSON of its layout) names.
+fn schema_type(data: &[u8]) -> Option<String> {
+    let v: serde_json::Value = serde_json::from_slice(data).ok()?;
+    v["type_name"].as_str().map(str::to_string)
+}
+
+/// A channel's topic from its record, with the schema's type.
+fn topic_of(
+    c: &mcap::records::Channel,
+    types: &BTreeMap<u16, String>,
+) -> Result<RecordedTopic, String> {
+    let meta = |k: &str| c.metadata.get(k).cloned().unwrap_or_default();
+    let number = |k: &str| {
+        meta(k)
+            .parse::<usize>()
+            .map_err(|_| format!("channel {}: no `{k}`", c.topic))
+    };
+    Ok(RecordedTopic {
+        service: c.topic.clone(),
+        message: (types.get(&c.schema_id).cloned())
+            .ok_or(format!("channel {}: no vtt schema", c.topic))?,
+        producer: meta("producer"),
+        qos: Qos {
+            history: number("history")?,
+            buffer: number("buffer")?,
+        },
+    })
+}
+
+/// Reads a recording (one cut off by a kill, up to its last whole chunk).
+pub fn read(path: &Path) -> Result<Recorded, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let records = ChunkFlattener::new_with_options(&bytes, Options::IgnoreEndMagic.into())
+        .map_err(|e| format!("{}: not an MCAP file: {e}", path.display()))?;
+    let mut out = Recorded::default();
+    let mut types = BTreeMap::new();
+    for r in records {
+        let Ok(r) = r else { break };
+        match r {
+            Record::Schema { header, data } => {
+                if let Some(t) = schema_type(&data) {
+                    types.insert(header.id, t);
+                }
+            }
+            Record::Channel(c) => {
+                out.topics.insert(c.id, topic_of(&c, &types)?);
+            }
+            Record::Message { header, data } => {
+                out.messages.push((header.channel_id, data.into_owned()))
+            }
+            Record::Attachment { header, data, .. } if header.name == GRAPH_ATTACHMENT => {
+                out.graph = Some(String::from_utf8_lossy(&data).into_owned());
+            }
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+/// `cg` with only the nodes that run live: those named in `live` and every statics server;
+/// an error names an unknown id, or a live node's input that the recording cannot feed.
+pub fn live_graph(
+    mut cg: CheckedGraph,
+    recorded: &Recorded,
+    live: &[String],
+) -> Result<CheckedGraph, String> {
+    let ids: BTreeSet<&str> = cg.nodes.iter().map(|n| n.entry.id.as_str()).collect();
+    if let Some(unknown) = live.iter().find(|id| !ids.contains(id.as_str())) {
+        return Err(format!(
+            "--live {unknown}: the graph has no node `{unknown}` (it has: {})",
+            ids.into_iter().collect::<Vec<_>>().join(", ")
+        ));
+    }
+    let serves = |n: &crate::check::CheckedNode| {
+        n.descriptor
+            .outputs
+            .iter()
+            .any(|p| p.pattern == "request-response")
+    };
+    cg.nodes.retain(|n| live.contains(&n.entry.id) || serves(n));
+    let written: BTreeSet<&String> = cg.nodes.iter().flat_map(|n| n.outputs.values()).collect();
+    let recorded_services: BTreeSet<&String> =
+        recorded.topics.values().map(|t| &t.service).collect();
+    for n in &cg.nodes {
+        for (port, svc) in &n.inputs {
+            if !written.contains(svc) && !recorded_services.contains(svc) {
+                return Err(format!(
+                    "node `{}` reads `{svc}` on `{port}`, which the recording does not hold and no live node writes (add its writer to --live)",
+                    n.entry.id
+                ));
+            }
+        }
+    }
+    Ok(cg)
+}
+
+/// What the player sent (in `summary.json` as `replay`).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct PlayReport {
+    /// Messages sent per service.
+    pub played: BTreeMap<String, u64>,
+    /// Why it stopped early, if it did.
+    pub error: Option<String>,
+}
+
+/// A running player.
+pub struct Player(Background<PlayReport>);
+
+impl Player {
+    /// Starts playing the topics of `recorded` that `cg`'s live nodes read and none writes,
+    /// in the launch namespace (`prefix`, `root`).
+    pub fn start(
+        prefix: &str,
+        root: &Path,
+        recorded: Arc<Recorded>,
+        cg: &CheckedGraph,
+    ) -> std::io::Result<Self> {
+        let written: BTreeSet<&String> = cg.nodes.iter().flat_map(|n| n.outputs.values()).collect();
+        let readers: BTreeMap<u16, usize> = (recorded.topics.iter())
+            .filter(|(_, t)| !written.contains(&t.service))
+            .map(|(&id, t)| (id, cg.readers_of(&t.service)))
+            .filter(|&(_, r)| r > 0)
+            .collect();
+        let (prefix, root) = (prefix.to_string(), root.display().to_string());
+        let work = move |stop: &AtomicBool| {
+            let mut report = PlayReport::default();
+            report.error = play(&prefix, &root, &recorded, &readers, stop, &mut report).err();
+            report
+        };
+        Background::spawn("vtt-player", work).map(Self)
+    }
+
+    /// Stops holding the played messages and reports.
+    pub fn finish(self) -> PlayReport {
+        self.0.finish().unwrap_or_else(|| PlayReport {
+            error: Some("the player thread panicked".into()),
+            ..PlayReport::default()
+        })
+    }
+}
+
+/// Sends the messages of the channels in `readers`, then holds them until `stop`.
+fn play(
+    prefix: &str,
+    root: &str,
+    recorded: &Recorded,
+    readers: &BTreeMap<u16, usize>,
+    stop: &AtomicBool,
+    report: &mut PlayReport,
+) -> Result<(), String> {
+    let node =
+        transport::create_supervisor_node(prefix, root, "vtt-player").map_err(|e| e.to_string())?;
+    let mut plugs = BTreeMap::new();
+    for (&id, &count) in readers {
+        let t = &recorded.topics[&id];
+        let plug =
+            Plug::open(&node, &t.service, &t.message, t.qos, count).map_err(|e| e.to_string())?;
+        plugs.insert(id, (plug, &t.service));
+    }
+    for (id, bytes) in &recorded.messages {
+        if stop.load(Ordering::Acquire) {
+            return Ok(());
+        }
+        if let Some((plug, service)) = plugs.get(id) {
+            plug.send(bytes).map_err(|e| e.to_string())?;
+            *report.played.entry((*service).clone()).or_default() += 1;
+        }
+    }
+    while !stop.load(Ordering::Acquire) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(())
+}
