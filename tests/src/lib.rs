@@ -31,6 +31,23 @@ pub fn bin_dir() -> &'static Path {
         let mut cmd = Command::new(env!("CARGO"));
         cmd.current_dir(workspace())
             .args(["build", "--workspace", "--bins"]);
+        // Without the variables cargo sets for this test (`CARGO_PKG_NAME`, ...): `ring`'s build
+        // script watches them, and with them this build and a `cargo build` from the shell
+        // rebuilt ring and Rerun in turn.
+        for (k, _) in std::env::vars_os() {
+            let k = k.to_string_lossy();
+            let per_test = [
+                "CARGO_PKG_",
+                "CARGO_MANIFEST_",
+                "CARGO_BIN_",
+                "CARGO_CRATE_",
+            ];
+            if per_test.iter().any(|p| k.starts_with(p))
+                || ["CARGO_PRIMARY_PACKAGE", "CARGO_TARGET_TMPDIR"].contains(&&*k)
+            {
+                cmd.env_remove(&*k);
+            }
+        }
         if release {
             cmd.arg("--release");
         }

@@ -238,7 +238,8 @@ fn whole_messages(file: &Path) -> usize {
 #[test]
 fn a_recording_cut_off_by_a_kill_is_read_up_to_its_last_chunk() {
     let out = scratch("record-killed");
-    let mut launcher = launch_command(&holes(), &out, &["--record"])
+    // The graph's switch this time, not the flag.
+    let mut launcher = launch_command(&holes(), &out, &["--set", "record.enabled=true"])
         .spawn()
         .unwrap();
     let file = out.join("messages.mcap");

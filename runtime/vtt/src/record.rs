@@ -20,6 +20,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::File;
+use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -50,8 +51,17 @@ const BYTE_ORDER: &str = if cfg!(target_endian = "little") {
 const CHUNK_BYTES: u64 = 256 * 1024;
 /// Longest time a taken message waits in an unwritten chunk.
 const FLUSH_PERIOD: Duration = Duration::from_secs(1);
-/// Sleep between two rounds over the taps.
-const POLL: Duration = Duration::from_millis(2);
+/// Sleep between two rounds over the taps while a topic is not open yet: a writer waits for
+/// the recorder to join before its first message.
+const POLL_JOINING: Duration = Duration::from_millis(1);
+/// Sleep between two rounds once every tap is open (a topic's buffer holds 4 096 messages,
+/// seconds of the fastest stream).
+const POLL_OPEN: Duration = Duration::from_millis(10);
+
+/// The recording's writer.
+type Sink = mcap::Writer<BufWriter<File>>;
+/// Bytes gathered before a write to the file.
+const WRITE_BUFFER: usize = 64 * 1024;
 
 /// One topic the recorder taps.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -153,7 +163,9 @@ fn record(
         .chunk_size(Some(CHUNK_BYTES))
         .profile("vtt")
         .library(concat!("vtt ", env!("CARGO_PKG_VERSION")))
-        .create(file)
+        // Buffered: without a compressor, mcap writes each record's fields to its writer
+        // one by one, which on the bare file was several write calls per message.
+        .create(BufWriter::with_capacity(WRITE_BUFFER, file))
         .map_err(|e| e.to_string())?;
     w.attach(&mcap::Attachment {
         log_time: now_ns(),
@@ -178,7 +190,11 @@ fn record(
             w.flush().map_err(|e| e.to_string())?;
             flushed = Instant::now();
         }
-        std::thread::sleep(POLL);
+        std::thread::sleep(if pending.is_empty() {
+            POLL_OPEN
+        } else {
+            POLL_JOINING
+        });
     }
     w.finish().map_err(|e| e.to_string())?;
     Ok(())
@@ -189,7 +205,7 @@ fn open_taps(
     node: &iceoryx2::node::Node<transport::Svc>,
     pending: &mut Vec<Wire>,
     open: &mut Vec<Open>,
-    w: &mut mcap::Writer<File>,
+    w: &mut Sink,
 ) -> Result<(), String> {
     let mut still = Vec::new();
     for wire in pending.drain(..) {
@@ -222,7 +238,7 @@ pub fn schema_json(l: &TopicLayout) -> String {
     v.to_string()
 }
 
-fn add_channel(w: &mut mcap::Writer<File>, wire: &Wire, tap: &Tap) -> mcap::McapResult<u16> {
+fn add_channel(w: &mut Sink, wire: &Wire, tap: &Tap) -> mcap::McapResult<u16> {
     let l = tap.layout();
     let name = match &l.header {
         Some(_) => format!("{}[]", l.item.type_name),
@@ -241,7 +257,7 @@ fn add_channel(w: &mut mcap::Writer<File>, wire: &Wire, tap: &Tap) -> mcap::Mcap
 }
 
 /// Writes every message `o`'s tap has queued.
-fn take(o: &mut Open, w: &mut mcap::Writer<File>, report: &mut RecordReport) -> Result<(), String> {
+fn take(o: &mut Open, w: &mut Sink, report: &mut RecordReport) -> Result<(), String> {
     let mut failed = None;
     let drained = o
         .tap
@@ -259,13 +275,15 @@ fn take(o: &mut Open, w: &mut mcap::Writer<File>, report: &mut RecordReport) -> 
             o.sequence += 1;
             report.messages += 1;
             report.bytes += bytes.len() as u64;
-            *report.channels.entry(o.wire.service.clone()).or_default() += 1;
             failed = w.write_to_known_channel(&header, bytes).err();
         })
         .map_err(|e| e.to_string())?;
     if let Some(e) = failed {
         return Err(e.to_string());
     }
+    report
+        .channels
+        .insert(o.wire.service.clone(), u64::from(o.sequence));
     if drained.full && !report.possibly_lost.contains(&o.wire.service) {
         report.possibly_lost.push(o.wire.service.clone());
     }
