@@ -8,6 +8,7 @@ pub mod cleanup;
 pub mod graph;
 pub mod inspect;
 pub mod launch;
+pub mod python;
 pub mod record;
 pub mod registry;
 pub mod replay;

@@ -79,6 +79,13 @@ enum Cmd {
         #[arg(long)]
         quiet: bool,
     },
+    /// The wire types: their layouts as JSON (size, alignment, fields with offsets and C
+    /// types), or with --python the `ctypes` module of the Python SDK.
+    Schemas {
+        /// Print `runtime/python/vtt_node/messages.py` instead.
+        #[arg(long)]
+        python: bool,
+    },
     /// Recordings of launches (`vtt launch --record`).
     Record {
         #[command(subcommand)]
@@ -138,6 +145,16 @@ fn main() -> ExitCode {
         Cmd::Record {
             command: RecordCmd::Inspect { file },
         } => inspect(&file),
+        Cmd::Schemas { python } => {
+            if python {
+                print!("{}", vtt::python::messages_module());
+            } else {
+                let layouts = vtt_schemas::layout::all_layouts();
+                let json = serde_json::to_string_pretty(&layouts).expect("layouts serialise");
+                println!("{json}");
+            }
+            ExitCode::SUCCESS
+        }
         Cmd::Replay {
             file,
             graph,
