@@ -55,3 +55,94 @@ fn python_ctypes_lay_every_message_out_as_rust_does() {
     assert_eq!(python, rust);
     assert_eq!(rust.as_array().unwrap().len(), 12, "every wire type");
 }
+
+/// The directory of a Python that has iceoryx2's bindings (`VTT_IOX_PYTHON`, else `python3`
+/// on PATH), or `None` after saying why the Python-node part does not run (a failure with
+/// `VTT_REQUIRE_IOX_PYTHON`, as .ci/run sets).
+fn iceoryx2_python() -> Option<String> {
+    let python = std::env::var("VTT_IOX_PYTHON").unwrap_or_else(|_| "python3".into());
+    let ok = Command::new(&python)
+        .args(["-c", "import iceoryx2, sys; print(sys.executable)"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success());
+    match ok {
+        Some(o) => {
+            let exe = String::from_utf8_lossy(&o.stdout).trim().to_string();
+            Some(std::path::Path::new(&exe).parent()?.display().to_string())
+        }
+        None => {
+            let why = format!("{python} cannot import iceoryx2 (pip install iceoryx2==0.10.0)");
+            assert!(
+                std::env::var_os("VTT_REQUIRE_IOX_PYTHON").is_none(),
+                "{why}"
+            );
+            eprintln!("{why}: the Python node tests were NOT run");
+            None
+        }
+    }
+}
+
+/// `vtt launch` of the Python-listener graph with `bin` first on PATH (the script's
+/// `#!/usr/bin/env python3` finds that Python).
+fn listener_launch(bin: &str, out: &std::path::Path) -> Command {
+    let graph = workspace().join("graphs/holes-listener-python.toml");
+    let mut cmd = launch_command(&graph, out, &[]);
+    let path = std::env::var("PATH").unwrap_or_default();
+    cmd.env("PATH", format!("{bin}:{path}"));
+    cmd
+}
+
+#[test]
+fn a_python_listener_hears_the_whole_plan() {
+    let Some(bin) = iceoryx2_python() else { return };
+    let out = scratch("python-listener");
+    let o = listener_launch(&bin, &out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let heard = read_json(&out.join("listener-python.json"));
+    let plan = read_json(&out.join("plan.json"));
+    let frames = plan["trajectory"]["frames"].as_array().unwrap();
+    assert_eq!(heard["trajectory"].as_u64(), Some(frames.len() as u64));
+    assert_eq!(heard["last_t"], frames.last().unwrap()["t"]);
+    let sequence = plan["sequence"].as_array().unwrap().len() as u64;
+    assert_eq!(heard["sequence"].as_u64(), Some(sequence));
+    assert_eq!(heard["tree"], plan["stats"]["tree_size"]);
+    let summary = read_json(&out.join("summary.json"));
+    let node = &summary["nodes"]["listen"];
+    assert_eq!(node["exit_code"], 0);
+    let total = frames.len() as u64 + sequence + plan["stats"]["tree_size"].as_u64().unwrap();
+    assert_eq!(
+        node["msgs_in"].as_u64(),
+        Some(total),
+        "its counters reached the launcher"
+    );
+    assert_clean(&out);
+}
+
+#[test]
+fn a_killed_python_node_is_named_like_any_other() {
+    let Some(bin) = iceoryx2_python() else { return };
+    let out = scratch("python-killed");
+    let mut launcher = listener_launch(&bin, &out).spawn().unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    let pid = loop {
+        if let Some(p) = node_pid(launcher.id(), "listen") {
+            break p;
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "the listener never started"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    };
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    assert!(!launcher.wait().unwrap().success(), "the launch failed");
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["failed_node"], "listen");
+    let error = summary["error"].as_str().unwrap();
+    assert!(
+        error.contains("node `listen` (listener-python) failed"),
+        "{error}"
+    );
+    assert_clean(&out);
+}

@@ -1,0 +1,8 @@
+"""The vtt node SDK for Python: a node of a vtt graph over iceoryx2 shared memory, speaking
+the node protocol of docs/node-protocol.md. Message classes are generated from the Rust
+types (`vtt schemas --python`)."""
+
+from . import messages
+from .node import LATEST, STREAM, Input, Node, Output, StopRequested
+
+__all__ = ["messages", "Node", "Input", "Output", "StopRequested", "STREAM", "LATEST"]
