@@ -146,3 +146,60 @@ fn a_killed_python_node_is_named_like_any_other() {
     );
     assert_clean(&out);
 }
+
+#[test]
+fn a_python_client_asks_the_real_statics_server() {
+    let Some(bin) = iceoryx2_python() else { return };
+    let dir = scratch("python-statics");
+    let graph = dir.join("graph.toml");
+    let probe = workspace().join("examples/python/statics_probe.py");
+    let text = format!(
+        "[terrain]\ngenerator = \"flat\"\n\n[[node]]\nid = \"statics\"\nplugin = \"statics-socp\"\n\n[[node]]\nid = \"probe\"\nplugin = \"statics-probe-python\"\nexec = \"{}\"\nparams = {{ burst = 200 }}\n",
+        probe.display()
+    );
+    std::fs::write(&graph, text).unwrap();
+    let out = dir.join("out");
+    let path = format!("{bin}:{}", std::env::var("PATH").unwrap_or_default());
+    let o = launch_command(&graph, &out, &[])
+        .env("PATH", path)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = read_json(&out.join("statics-probe-python.json"));
+    assert_eq!(r["status"], 0, "the nominal pose stands");
+    // REFERENCE.md: W = 30 kg x 9.81 m/s^2; three vertical reactions of W/3, the six side
+    // members at -30.037 N and the top face's three at +10.012 N.
+    let weight = 30.0 * 9.81;
+    for reaction in r["reactions"].as_array().unwrap().iter().take(3) {
+        let z = reaction[2].as_f64().unwrap();
+        assert!(
+            (z - weight / 3.0).abs() < 1e-4 * weight,
+            "normal reaction {z} N"
+        );
+    }
+    let mut forces: Vec<f64> = (r["member_forces"].as_array().unwrap().iter())
+        .map(|f| f.as_f64().unwrap())
+        .collect();
+    forces.sort_by(f64::total_cmp);
+    assert!(
+        forces[..6].iter().all(|f| (f + 30.037).abs() < 1e-3),
+        "{forces:?}"
+    );
+    assert!(
+        forces[9..].iter().all(|f| (f - 10.012).abs() < 1e-3),
+        "{forces:?}"
+    );
+    assert_eq!(r["round_trip_us"]["n"], 200);
+    assert_clean(&out);
+}
+
+#[test]
+fn the_python_page_shows_the_tested_example() {
+    let page = std::fs::read_to_string(workspace().join("docs/python-nodes.md")).unwrap();
+    let example = std::fs::read_to_string(workspace().join("examples/python/listener.py")).unwrap();
+    let block = format!("```python\n{example}```\n");
+    assert!(
+        page.contains(&block),
+        "docs/python-nodes.md must show examples/python/listener.py as it is"
+    );
+}

@@ -20,6 +20,10 @@ MAX_GRAPH_NODES = 64
 STOP_EVENT = 1
 READER_WAIT_S = 10.0
 ACK_WAIT_S = 1.0
+# Requests a client may have in flight, as the Rust SDK opens the service.
+MAX_ACTIVE_REQUESTS = 4
+# How long a client polls for an answer before it sleeps on the responses event.
+SPIN_S = 300e-6
 # (history, buffer) of the graph's topics: streams (tree, sequence, trajectory) and the mesh.
 STREAM = (16, 4096)
 LATEST = (1, 2)
@@ -94,6 +98,60 @@ class Output:
         self.publisher.send_copy(value)
         self._node.msgs_out += 1
         self.notifier.notify()
+
+
+class StaticsClient:
+    """Asks the graph's statics server whether poses stand (port `statics`, one question at a
+    time): numbered requests, each answer checked against its question; a question sent while
+    no server is connected waits for one (servers announce themselves on `S/responses`)."""
+
+    def __init__(self, node, port="statics", timeout_s=10.0):
+        service = node.spec["inputs"][port]
+        rr = (
+            node._builder(service)
+            .request_response(m.StaticsRequest, m.StaticsResponse)
+            .max_clients(MAX_GRAPH_NODES)
+            .max_servers(4)
+            .max_nodes(MAX_GRAPH_NODES)
+            .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
+            .max_response_buffer_size(2)
+            .open_or_create_with_attributes(node._verifier)
+        )
+        self._node, self.port, self.timeout_s = node, port, timeout_s
+        self.client = rr.client_builder().create()
+        self.requests = node.event(service + "/requests").notifier_builder().create()
+        self.responses = node.event(service + "/responses").listener_builder().create()
+        self.next_id = 1
+
+    def _sleep(self, deadline):
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError(f"no answer on `{self.port}` within {self.timeout_s} s")
+        if self._node.stop_requested():
+            raise StopRequested()
+        self.responses.timed_wait(iox.Duration.from_secs_f64(min(left, 0.1)))
+
+    def ask(self, request):
+        """The server's answer (`StaticsResponse`) to `request` (`StaticsRequest`; its
+        `schema_version` and `request_id` are set here)."""
+        request.schema_version, request.request_id = m.SCHEMA_VERSION, self.next_id
+        self.next_id += 1
+        deadline = time.monotonic() + self.timeout_s
+        while (pending := self.client.send_copy(request)).number_of_server_connections == 0:
+            pending.delete()
+            self._sleep(deadline)
+        self.requests.notify()
+        self._node.msgs_out += 1
+        spin_until = time.monotonic() + SPIN_S
+        while (response := pending.receive()) is None:
+            if time.monotonic() > spin_until:
+                self._sleep(deadline)
+        answer = _copy(response, m.StaticsResponse)
+        pending.delete()
+        self._node.msgs_in += 1
+        if answer.request_id != request.request_id:
+            raise ValueError(f"`{self.port}`: answer {answer.request_id} to request {request.request_id}")
+        return answer
 
 
 class Node:
