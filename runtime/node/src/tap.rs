@@ -113,7 +113,24 @@ macro_rules! open_tap {
     }};
 }
 
+/// The wire types a tap reads and a plug writes (a slice topic by its item type): the
+/// graph's standard topics.
+pub fn tapped_types() -> [&'static str; 5] {
+    [
+        wire_type_name::<SupportPolygon>(),
+        wire_type_name::<TrajectoryFrame>(),
+        wire_type_name::<PlanRequest>(),
+        wire_type_name::<TerrainVertex>(),
+        wire_type_name::<TerrainTriangle>(),
+    ]
+}
+
 impl Tap {
+    /// True when a tap reads topics of wire type `message`.
+    pub fn reads(message: &str) -> bool {
+        tapped_types().contains(&message)
+    }
+
     /// Opens a tap on `service`, a topic of wire type `message` (for a slice topic, its item
     /// type); `None` while the topic does not exist yet, an error for a type it cannot read.
     pub fn open(node: &Node<Svc>, service: &str, message: &str) -> Result<Option<Tap>, SdkError> {

@@ -349,6 +349,12 @@ fn warn_recording(rec: &vtt::record::RecordReport) {
     if let Some(e) = &rec.error {
         eprintln!("vtt: the recording {} stopped early: {e}", rec.file);
     }
+    if !rec.unrecorded.is_empty() {
+        eprintln!(
+            "vtt: not recorded (a message type the recorder cannot read): {}",
+            rec.unrecorded.join(", ")
+        );
+    }
     if !rec.possibly_lost.is_empty() {
         eprintln!(
             "vtt: the recorder fell behind on {}: its buffer was full, so messages may be missing from {}",

@@ -90,6 +90,9 @@ pub struct RecordReport {
     /// Services whose tap found its buffer full: the writer may have overwritten messages
     /// the recorder had not taken.
     pub possibly_lost: Vec<String>,
+    /// Services of a type the recorder cannot read (a plugin's own message type): not
+    /// recorded, and their writers do not wait for the recorder.
+    pub unrecorded: Vec<String>,
     /// Why the recording stopped early, if it did.
     pub error: Option<String>,
 }
@@ -115,10 +118,13 @@ impl Recorder {
     ) -> std::io::Result<Self> {
         let file = File::create(&path)?;
         let (prefix, root) = (prefix.to_string(), root.display().to_string());
+        let (wires, unread): (Vec<Wire>, Vec<Wire>) =
+            wires.into_iter().partition(|w| Tap::reads(&w.message));
         let work = move |stop: &AtomicBool| {
             let mut report = RecordReport {
                 file: path.display().to_string(),
                 channels: wires.iter().map(|w| (w.service.clone(), 0)).collect(),
+                unrecorded: unread.into_iter().map(|w| w.service).collect(),
                 ..RecordReport::default()
             };
             let result = record(&prefix, &root, wires, file, &graph_toml, stop, &mut report);

@@ -25,6 +25,7 @@ use crate::graph::Restart;
 use crate::launch::{io_err, LaunchError, LaunchOptions, LaunchReport, NodeReport, STOP_GRACE};
 use crate::record::{Recorder, Wire, RECORD_FILE};
 use crate::replay::Player;
+use vtt_node::tap::Tap;
 
 /// How often the launcher looks at its children between status events.
 const REAP_PERIOD: Duration = Duration::from_millis(20);
@@ -366,7 +367,8 @@ fn prepare<'a>(
             outputs: n.outputs.clone(),
             readers: (n.descriptor.outputs.iter())
                 .map(|p| {
-                    let recorded = opts.record && p.pattern == TOPIC_PATTERN;
+                    let recorded =
+                        opts.record && p.pattern == TOPIC_PATTERN && Tap::reads(&p.message);
                     let svc = &n.outputs[&p.name];
                     (p.name.clone(), cg.readers_of(svc) + usize::from(recorded))
                 })
