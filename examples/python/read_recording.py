@@ -1,6 +1,5 @@
-"""Reads a vtt recording (`vtt launch G --record`) with the mcap package (PyPI): the messages
-per channel, then some trajectory frames, decoded with the field offsets the recording carries
-as each channel's schema. Usage: python read_recording.py out/holes/messages.mcap"""
+"""A vtt recording (`vtt launch G --record`) read with the mcap package: messages per channel,
+then trajectory frames decoded by the offsets in each schema. Usage: read_recording.py FILE"""
 import json, struct, sys
 from collections import Counter
 from mcap.reader import make_reader
