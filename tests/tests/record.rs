@@ -194,6 +194,22 @@ fn a_recorded_launch_holds_every_message_the_plan_was_made_of() {
         "{text}"
     );
 
+    let json = run_vtt(&[
+        "record",
+        "inspect",
+        "--json",
+        out.join("messages.mcap").to_str().unwrap(),
+    ]);
+    let json: serde_json::Value = serde_json::from_slice(&json.stdout).unwrap();
+    let channels = json["channels"].as_object().unwrap();
+    let trajectory = channels
+        .values()
+        .find(|c| c["topic"] == "mpt/trajectory")
+        .unwrap();
+    assert_eq!(trajectory["messages"].as_u64(), Some(frames.len() as u64));
+    assert_eq!(trajectory["producer"], "mpt");
+    assert_eq!(json["cut_off"], serde_json::Value::Null);
+
     python_reads(&out.join("messages.mcap"), &frames);
 }
 

@@ -8,9 +8,10 @@ use std::path::Path;
 
 use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
+use serde::Serialize;
 
 /// One channel of a recording.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct ChannelSummary {
     /// Topic (the service, `<node>/<port>`).
     pub topic: String,
@@ -26,8 +27,8 @@ pub struct ChannelSummary {
     pub span_ns: Option<(u64, u64)>,
 }
 
-/// What a recording holds.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+/// What a recording holds (`vtt record inspect --json` prints it).
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize)]
 pub struct Inspection {
     /// By channel id.
     pub channels: BTreeMap<u16, ChannelSummary>,

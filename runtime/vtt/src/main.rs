@@ -103,6 +103,10 @@ enum RecordCmd {
     Inspect {
         /// The MCAP file (`messages.mcap` in a launch's out dir).
         file: PathBuf,
+        /// Print it as JSON (`channels` by id with `topic`, `schema`, `producer`, `messages`,
+        /// `bytes`, `span_ns`; `attachments`; `cut_off`).
+        #[arg(long)]
+        json: bool,
     },
 }
 
@@ -143,8 +147,8 @@ fn main() -> ExitCode {
         Cmd::Check { graph, set } => check_graph(&graph, &set),
         Cmd::External(args) => external(&args),
         Cmd::Record {
-            command: RecordCmd::Inspect { file },
-        } => inspect(&file),
+            command: RecordCmd::Inspect { file, json },
+        } => inspect(&file, json),
         Cmd::Schemas { python } => {
             if python {
                 print!("{}", vtt::python::messages_module());
@@ -364,9 +368,14 @@ fn warn_recording(rec: &vtt::record::RecordReport) {
     }
 }
 
-/// `vtt record inspect FILE`.
-fn inspect(file: &Path) -> ExitCode {
+/// `vtt record inspect FILE [--json]`.
+fn inspect(file: &Path, json: bool) -> ExitCode {
     match vtt::inspect::inspect(file) {
+        Ok(summary) if json => {
+            let text = serde_json::to_string_pretty(&summary).expect("an inspection serialises");
+            println!("{text}");
+            ExitCode::SUCCESS
+        }
         Ok(summary) => {
             print!("{summary}");
             ExitCode::SUCCESS
