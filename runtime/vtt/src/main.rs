@@ -151,13 +151,12 @@ fn main() -> ExitCode {
         } => inspect(&file, json),
         Cmd::Schemas { python } => {
             if python {
-                print!("{}", vtt::python::messages_module());
+                print_out(&vtt::python::messages_module())
             } else {
                 let layouts = vtt_schemas::layout::all_layouts();
                 let json = serde_json::to_string_pretty(&layouts).expect("layouts serialise");
-                println!("{json}");
+                print_out(&format!("{json}\n"))
             }
-            ExitCode::SUCCESS
         }
         Cmd::Replay {
             file,
@@ -368,18 +367,27 @@ fn warn_recording(rec: &vtt::record::RecordReport) {
     }
 }
 
+/// Writes `text` to stdout; a reader that stopped reading (`| head`) ends it quietly.
+fn print_out(text: &str) -> ExitCode {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("vtt: cannot write to stdout: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
 /// `vtt record inspect FILE [--json]`.
 fn inspect(file: &Path, json: bool) -> ExitCode {
     match vtt::inspect::inspect(file) {
         Ok(summary) if json => {
             let text = serde_json::to_string_pretty(&summary).expect("an inspection serialises");
-            println!("{text}");
-            ExitCode::SUCCESS
+            print_out(&format!("{text}\n"))
         }
-        Ok(summary) => {
-            print!("{summary}");
-            ExitCode::SUCCESS
-        }
+        Ok(summary) => print_out(&summary.to_string()),
         Err(e) => {
             eprintln!("vtt: {}: {e}", file.display());
             ExitCode::FAILURE
