@@ -83,14 +83,22 @@ fn iceoryx2_python() -> Option<String> {
     }
 }
 
-/// `vtt launch` of the Python-listener graph with `bin` first on PATH (the script's
-/// `#!/usr/bin/env python3` finds that Python).
-fn listener_launch(bin: &str, out: &std::path::Path) -> Command {
-    let graph = workspace().join("graphs/holes-listener-python.toml");
-    let mut cmd = launch_command(&graph, out, &[]);
+/// `vtt launch GRAPH` with `bin` first on PATH (a script's `#!/usr/bin/env python3` finds
+/// that Python).
+fn python_launch(bin: &str, graph: &std::path::Path, out: &std::path::Path) -> Command {
+    let mut cmd = launch_command(graph, out, &[]);
     let path = std::env::var("PATH").unwrap_or_default();
     cmd.env("PATH", format!("{bin}:{path}"));
     cmd
+}
+
+/// [`python_launch`] of the Python-listener graph.
+fn listener_launch(bin: &str, out: &std::path::Path) -> Command {
+    python_launch(
+        bin,
+        &workspace().join("graphs/holes-listener-python.toml"),
+        out,
+    )
 }
 
 #[test]
@@ -159,11 +167,7 @@ fn a_python_client_asks_the_real_statics_server() {
     );
     std::fs::write(&graph, text).unwrap();
     let out = dir.join("out");
-    let path = format!("{bin}:{}", std::env::var("PATH").unwrap_or_default());
-    let o = launch_command(&graph, &out, &[])
-        .env("PATH", path)
-        .output()
-        .unwrap();
+    let o = python_launch(&bin, &graph, &out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let r = read_json(&out.join("statics-probe-python.json"));
     assert_eq!(r["status"], 0, "the nominal pose stands");
