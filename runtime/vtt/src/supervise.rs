@@ -318,11 +318,10 @@ fn start_recorder(
     if !opts.record {
         return Ok(None);
     }
+    // The graph as it runs, as `launch` wrote it: the recording's attachment is that file.
+    let graph_file = opts.out_dir.join("graph.toml");
+    let graph = std::fs::read_to_string(&graph_file).map_err(io_err(&graph_file))?;
     let path = opts.out_dir.join(RECORD_FILE);
-    let graph = cg
-        .graph
-        .effective_toml()
-        .expect("a loaded graph serialises");
     Recorder::start(&ns.prefix, &ns.root, topic_wires(cg), path.clone(), graph)
         .map(Some)
         .map_err(io_err(&path))
