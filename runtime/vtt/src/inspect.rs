@@ -82,26 +82,29 @@ pub fn inspect(path: &Path) -> Result<Inspection, String> {
     inspect_bytes(&bytes)
 }
 
-/// Reads a recording from its bytes.
-pub fn inspect_bytes(bytes: &[u8]) -> Result<Inspection, String> {
+/// Hands every whole record of a recording to `each`, chunks unpacked, in file order; the
+/// reason reading stopped before the footer, if it did (a recording cut off by a kill).
+pub fn each_record<'a>(
+    bytes: &'a [u8],
+    mut each: impl FnMut(Record<'a>),
+) -> Result<Option<String>, String> {
     let records = ChunkFlattener::new_with_options(bytes, Options::IgnoreEndMagic.into())
         .map_err(|e| format!("not an MCAP file: {e}"))?;
-    let mut out = Inspection::default();
-    let mut schemas = BTreeMap::new();
-    let mut footer = false;
     for r in records {
         match r {
-            Ok(Record::Footer(_)) => footer = true,
-            Ok(r) => out.add(r, &mut schemas),
-            Err(e) => {
-                out.cut_off = Some(e.to_string());
-                break;
-            }
+            Ok(Record::Footer(_)) => return Ok(None),
+            Ok(r) => each(r),
+            Err(e) => return Ok(Some(e.to_string())),
         }
     }
-    if !footer && out.cut_off.is_none() {
-        out.cut_off = Some("the file ends before its footer".into());
-    }
+    Ok(Some("the file ends before its footer".into()))
+}
+
+/// Reads a recording from its bytes.
+pub fn inspect_bytes(bytes: &[u8]) -> Result<Inspection, String> {
+    let mut out = Inspection::default();
+    let mut schemas = BTreeMap::new();
+    out.cut_off = each_record(bytes, |r| out.add(r, &mut schemas))?;
     Ok(out)
 }
 

@@ -14,7 +14,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use mcap::read::{ChunkFlattener, Options};
 use mcap::records::Record;
 use serde::Serialize;
 use vtt_node::tap::Plug;
@@ -22,6 +21,7 @@ use vtt_node::{transport, Qos};
 
 use crate::background::Background;
 use crate::check::CheckedGraph;
+use crate::inspect::each_record;
 use crate::record::GRAPH_ATTACHMENT;
 
 /// One recorded topic.
@@ -91,31 +91,36 @@ fn topic_of(
 /// Reads a recording (one cut off by a kill, up to its last whole chunk).
 pub fn read(path: &Path) -> Result<Recorded, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let records = ChunkFlattener::new_with_options(&bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| format!("{}: not an MCAP file: {e}", path.display()))?;
     let mut out = Recorded::default();
     let mut types = BTreeMap::new();
-    for r in records {
-        let Ok(r) = r else { break };
-        match r {
-            Record::Schema { header, data } => {
-                if let Some(t) = schema_type(&data) {
-                    types.insert(header.id, t);
-                }
+    let mut bad_channel = None;
+    each_record(&bytes, |r| match r {
+        Record::Schema { header, data } => {
+            if let Some(t) = schema_type(&data) {
+                types.insert(header.id, t);
             }
-            Record::Channel(c) => {
-                out.topics.insert(c.id, topic_of(&c, &types)?);
-            }
-            Record::Message { header, data } => {
-                out.messages.push((header.channel_id, data.into_owned()))
-            }
-            Record::Attachment { header, data, .. } if header.name == GRAPH_ATTACHMENT => {
-                out.graph = Some(String::from_utf8_lossy(&data).into_owned());
-            }
-            _ => {}
         }
+        Record::Channel(c) => match topic_of(&c, &types) {
+            Ok(t) => {
+                out.topics.insert(c.id, t);
+            }
+            Err(e) => {
+                bad_channel.get_or_insert(e);
+            }
+        },
+        Record::Message { header, data } => {
+            out.messages.push((header.channel_id, data.into_owned()))
+        }
+        Record::Attachment { header, data, .. } if header.name == GRAPH_ATTACHMENT => {
+            out.graph = Some(String::from_utf8_lossy(&data).into_owned());
+        }
+        _ => {}
+    })
+    .map_err(|e| format!("{}: {e}", path.display()))?;
+    match bad_channel {
+        Some(e) => Err(e),
+        None => Ok(out),
     }
-    Ok(out)
 }
 
 /// `cg` with only the nodes that run live: those named in `live` and every statics server;
