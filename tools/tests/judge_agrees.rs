@@ -86,7 +86,8 @@ fn the_judge_and_the_planners_agree_on_every_margin_and_force() {
     let surface = Surface::new(&mesh).unwrap();
     let terrain = TerrainQuery::new(mesh).unwrap();
     let mut cones = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
-        .with_formulation(Formulation::Full);
+        .with_formulation(Formulation::Full)
+        .with_closed_form(false);
     let reduced = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let radius = robot.config.member_diameter / 2.0;
     let (mut compared, mut violated, mut solved) = (0, 0, 0);

@@ -20,6 +20,8 @@ vtt_node::params! {
         pub formulation: String = String::from("reduced"), choices["reduced", "full"];
         /// threads that solve the poses of a batched request, each with its own solver; 0: one per available core
         pub workers: usize = 0, range(0, 256);
+        /// solve the program without its cones in closed form first, and use it when it lies inside every friction cone (then it is the optimum); else, or when false, Clarabel
+        pub closed_form: bool = true;
     }
 }
 
@@ -58,22 +60,27 @@ pub fn descriptor(pyramid: bool) -> PluginDescriptor {
     }
 }
 
-/// The solver settings of a statics plugin's parameter map (`pyramid`: `statics-pyramid`).
-pub fn settings(
+/// The solver a statics plugin's parameter map asks for (`pyramid`: `statics-pyramid`).
+pub fn solver(
     params: &vtt_node::Params,
     pyramid: bool,
-) -> Result<(FrictionModel, Formulation), vtt_node::SdkError> {
+    robot: Robot,
+    limits: ConstraintsConfig,
+) -> Result<StaticsSolver, vtt_node::SdkError> {
     let model = if pyramid {
         let facets = PyramidParams::from_params(params)?.facets;
         FrictionModel::Pyramid { facets }
     } else {
         FrictionModel::Cone
     };
-    let formulation = match StaticsParams::from_params(params)?.formulation.as_str() {
+    let common = StaticsParams::from_params(params)?;
+    let formulation = match common.formulation.as_str() {
         "full" => Formulation::Full,
         _ => Formulation::Reduced,
     };
-    Ok((model, formulation))
+    Ok(StaticsSolver::new(robot, limits, model)
+        .with_formulation(formulation)
+        .with_closed_form(common.closed_form))
 }
 
 /// The server process body: single questions answered on the main thread, a batch's poses
@@ -81,8 +88,7 @@ pub fn settings(
 pub fn run(ctx: &mut NodeContext, pyramid: bool) -> Result<(), Box<dyn std::error::Error>> {
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let limits: ConstraintsConfig = ctx.section("constraints")?;
-    let (model, formulation) = settings(&ctx.spec().params, pyramid)?;
-    let solver = StaticsSolver::new(robot, limits, model).with_formulation(formulation);
+    let solver = solver(&ctx.spec().params, pyramid, robot, limits)?;
     let workers = match StaticsParams::from_params(&ctx.spec().params)?.workers {
         0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
         n => n,

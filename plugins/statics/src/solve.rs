@@ -25,6 +25,7 @@
 //! vector from its first to its second node. A solution is then checked against the member
 //! force limits.
 
+use crate::closed_form;
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
@@ -32,6 +33,9 @@ use clarabel::solver::{
 use glam::DVec3;
 use thiserror::Error;
 use vtt_robot::{ConstraintsConfig, Robot};
+
+/// [`StaticsResult::solver_status`] of an answer taken from the closed form, no cone active.
+pub const CLOSED_FORM: &str = "ClosedForm";
 
 /// Largest coordinate accepted, metres: beyond it the program is too badly scaled to solve
 /// (found by fuzzing: a node 7e9 m away gave a "solution" out of equilibrium).
@@ -118,7 +122,7 @@ pub struct StaticsResult {
     pub friction_ratio: Vec<f64>,
     /// Largest equilibrium residual, newtons or newton-metres.
     pub residual: f64,
-    /// Clarabel's status.
+    /// Clarabel's status, or [`CLOSED_FORM`] when no cone was active and Clarabel was not run.
     pub solver_status: String,
 }
 
@@ -141,6 +145,7 @@ pub struct StaticsSolver {
     limits: ConstraintsConfig,
     model: FrictionModel,
     formulation: Formulation,
+    closed_form: bool,
 }
 
 /// Which unknowns the cone program is written in; both give the same member forces and
@@ -197,6 +202,43 @@ impl Rows {
     fn len(&self) -> usize {
         self.b.len()
     }
+
+    /// Largest |b - A x| over the first `n_eq` rows (the equalities).
+    fn residual(&self, x: &[f64], n_eq: usize) -> f64 {
+        let mut res = self.b[..n_eq].to_vec();
+        for ((&i, &j), &v) in self.i.iter().zip(&self.j).zip(&self.v) {
+            if i < n_eq {
+                res[i] -= v * x[j];
+            }
+        }
+        res.iter().fold(0.0f64, |m, r| m.max(r.abs()))
+    }
+
+    /// True when s = b - A x lies in `cones` (the rows in order; zero cones are not checked:
+    /// they are the equalities, see [`Self::residual`]).
+    fn inside(&self, x: &[f64], cones: &[SupportedConeT<f64>]) -> bool {
+        let mut s = self.b.clone();
+        for ((&i, &j), &v) in self.i.iter().zip(&self.j).zip(&self.v) {
+            s[i] -= v * x[j];
+        }
+        let mut at = 0;
+        cones.iter().all(|cone| match *cone {
+            SupportedConeT::ZeroConeT(n) => {
+                at += n;
+                true
+            }
+            SupportedConeT::SecondOrderConeT(n) => {
+                let c = &s[at..at + n];
+                at += n;
+                c[0] >= c[1..].iter().map(|v| v * v).sum::<f64>().sqrt()
+            }
+            SupportedConeT::NonnegativeConeT(n) => {
+                at += n;
+                s[at - n..at].iter().all(|&v| v >= 0.0)
+            }
+            _ => false,
+        })
+    }
 }
 
 impl StaticsSolver {
@@ -207,7 +249,16 @@ impl StaticsSolver {
             limits,
             model,
             formulation: Formulation::default(),
+            closed_form: true,
         }
+    }
+
+    /// The same solver trying (`true`, the default) or not the program without its cones in
+    /// closed form before Clarabel (module [`crate::closed_form`]); same answers within the
+    /// solver's tolerance (tested), the closed form is exact.
+    pub fn with_closed_form(mut self, closed_form: bool) -> Self {
+        self.closed_form = closed_form;
+        self
     }
 
     /// The same solver writing the program in `formulation`.
@@ -447,36 +498,19 @@ impl StaticsSolver {
             q,
             reaction_col,
         } = program;
-        let nv = p_diag.len();
-        let rr = |g: usize, k: usize| reaction_col + 3 * g + k;
         let n_eq = eq.len();
-
-        // Cone rows: s = b - A x, so A holds the negated cone coordinates.
-        let mut cones = vec![SupportedConeT::ZeroConeT(n_eq)];
         let mut all = eq;
-        for (g, &nrm) in p.normals.iter().enumerate() {
-            let nrm = nrm.normalize();
-            let (t1, t2) = perpendiculars(nrm);
-            let cols = |v: DVec3| [(rr(g, 0), -v.x), (rr(g, 1), -v.y), (rr(g, 2), -v.z)];
-            match self.model {
-                FrictionModel::Cone => {
-                    all.row(&cols(nrm * p.mu), 0.0);
-                    all.row(&cols(t1), 0.0);
-                    all.row(&cols(t2), 0.0);
-                    cones.push(SupportedConeT::SecondOrderConeT(3));
-                }
-                FrictionModel::Pyramid { facets } => {
-                    let k = facets.max(3);
-                    let inner = p.mu * (std::f64::consts::PI / k as f64).cos();
-                    for j in 0..k {
-                        let th = 2.0 * std::f64::consts::PI * j as f64 / k as f64;
-                        let d = t1 * th.cos() + t2 * th.sin();
-                        all.row(&cols(nrm * inner - d), 0.0);
-                    }
-                    cones.push(SupportedConeT::NonnegativeConeT(k));
-                }
+        let cones = self.friction_rows(p, reaction_col, &mut all);
+        let limit = RESIDUAL_LIMIT * (1.0 + self.robot.weight());
+        if self.closed_form {
+            let triplets = (&all.i[..], &all.j[..], &all.v[..]);
+            let x = closed_form::equality_qp(n_eq, triplets, &all.b[..n_eq], &p_diag, &q)
+                .filter(|x| all.residual(x, n_eq) <= limit && all.inside(x, &cones));
+            if let Some(x) = x {
+                return Ok(self.evaluate(p, &x, reaction_col, all.residual(&x, n_eq), CLOSED_FORM));
             }
         }
+        let nv = p_diag.len();
         let a = CscMatrix::new_from_triplets(
             all.len(),
             nv,
@@ -514,18 +548,60 @@ impl StaticsSolver {
             _ => return Ok(failed(Infeasibility::Solver)),
         }
         let x = &solver.solution.x;
-        // Equilibrium residual of the equality rows.
-        let mut res = all.b[..n_eq].to_vec();
-        for ((&i, &j), &v) in all.i.iter().zip(&all.j).zip(&all.v) {
-            if i < n_eq {
-                res[i] -= v * x[j];
-            }
-        }
-        let residual = res.iter().fold(0.0f64, |m, r| m.max(r.abs()));
-        if residual > RESIDUAL_LIMIT * (1.0 + self.robot.weight()) {
+        let residual = all.residual(x, n_eq);
+        if residual > limit {
             // The interior-point method stopped short of equilibrium (badly scaled poses).
             return Ok(failed(Infeasibility::Solver));
         }
+        Ok(self.evaluate(p, x, reaction_col, residual, &solver_status))
+    }
+
+    /// Appends the friction rows of every ground node to `rows` (cone coordinates s = b - A x,
+    /// so A holds them negated) and returns the cones of all rows, the equalities first.
+    fn friction_rows(
+        &self,
+        p: &StaticsProblem,
+        reaction_col: usize,
+        rows: &mut Rows,
+    ) -> Vec<SupportedConeT<f64>> {
+        let rr = |g: usize, k: usize| reaction_col + 3 * g + k;
+        let mut cones = vec![SupportedConeT::ZeroConeT(rows.len())];
+        for (g, &nrm) in p.normals.iter().enumerate() {
+            let nrm = nrm.normalize();
+            let (t1, t2) = perpendiculars(nrm);
+            let cols = |v: DVec3| [(rr(g, 0), -v.x), (rr(g, 1), -v.y), (rr(g, 2), -v.z)];
+            match self.model {
+                FrictionModel::Cone => {
+                    rows.row(&cols(nrm * p.mu), 0.0);
+                    rows.row(&cols(t1), 0.0);
+                    rows.row(&cols(t2), 0.0);
+                    cones.push(SupportedConeT::SecondOrderConeT(3));
+                }
+                FrictionModel::Pyramid { facets } => {
+                    let k = facets.max(3);
+                    let inner = p.mu * (std::f64::consts::PI / k as f64).cos();
+                    for j in 0..k {
+                        let th = 2.0 * std::f64::consts::PI * j as f64 / k as f64;
+                        let d = t1 * th.cos() + t2 * th.sin();
+                        rows.row(&cols(nrm * inner - d), 0.0);
+                    }
+                    cones.push(SupportedConeT::NonnegativeConeT(k));
+                }
+            }
+        }
+        cones
+    }
+
+    /// Member forces, reactions, friction ratios and the limit check of the solution `x`.
+    fn evaluate(
+        &self,
+        p: &StaticsProblem,
+        x: &[f64],
+        reaction_col: usize,
+        residual: f64,
+        solver_status: &str,
+    ) -> StaticsResult {
+        let rr = |g: usize, k: usize| reaction_col + 3 * g + k;
         let forces: Vec<f64> = (0..self.robot.topology.members.len())
             .map(|m| self.axial(p, x, m))
             .collect();
@@ -562,14 +638,14 @@ impl StaticsSolver {
                 infeasible = Some(Infeasibility::MemberCompression(m));
             }
         }
-        Ok(StaticsResult {
+        StaticsResult {
             infeasible,
             member_forces: Some(forces),
             reactions,
             friction_ratio,
             residual,
-            solver_status,
-        })
+            solver_status: solver_status.to_string(),
+        }
     }
 }
 

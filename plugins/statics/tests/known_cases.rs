@@ -291,3 +291,54 @@ fn the_answer_does_not_depend_on_the_order_the_ground_nodes_are_listed_in() {
     }
     assert!(listed.reactions[0].distance(listed.reactions[1]) > 1.0);
 }
+
+/// The closed form (no cone active) and Clarabel give the same verdicts, forces and reactions
+/// over tilted, distorted poses on uneven normals, and both paths are taken.
+#[test]
+fn the_closed_form_equals_the_cone_program() {
+    use vtt_statics::solve::CLOSED_FORM;
+    use vtt_statics::Formulation;
+    let (mut closed, mut coned) = (0, 0);
+    for model in [FrictionModel::Cone, FrictionModel::Pyramid { facets: 8 }] {
+        for formulation in [Formulation::Reduced, Formulation::Full] {
+            let fast = solver(model).with_formulation(formulation);
+            let ipm = solver(model)
+                .with_formulation(formulation)
+                .with_closed_form(false);
+            for case in 0..60 {
+                let mut p = on_slope(-33.0 + 1.1 * case as f64);
+                for (i, q) in p.pose.iter_mut().enumerate().skip(3) {
+                    let t = (case * 5 + i * 11) as f64;
+                    *q += DVec3::new(0.25 * t.cos(), 0.3 * (1.7 * t).sin(), 0.2 * t.sin());
+                }
+                for (k, n) in p.normals.iter_mut().enumerate() {
+                    let t = (case * 3 + k) as f64;
+                    *n = (*n + DVec3::new(0.2 * t.sin(), 0.2 * (2.1 * t).cos(), 0.0)).normalize();
+                }
+                let a = fast.solve(&p).unwrap();
+                let b = ipm.solve(&p).unwrap();
+                assert_ne!(b.solver_status, CLOSED_FORM);
+                assert_eq!(a.infeasible, b.infeasible, "case {case}: {p:?}");
+                if a.solver_status == CLOSED_FORM {
+                    closed += 1;
+                    assert!(a.residual < 1e-9, "residual {}", a.residual);
+                    assert!(a.max_friction_ratio() <= 1.0);
+                } else {
+                    coned += 1;
+                }
+                if let (Some(fa), Some(fb)) = (&a.member_forces, &b.member_forces) {
+                    for (x, y) in fa.iter().zip(fb) {
+                        assert!((x - y).abs() < 1e-5, "case {case}: member force {x} vs {y}");
+                    }
+                    for (x, y) in a.reactions.iter().zip(&b.reactions) {
+                        assert!(x.distance(*y) < 1e-5, "case {case}: reaction {x} vs {y}");
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        closed > 60 && coned > 60,
+        "closed form {closed}, Clarabel {coned}"
+    );
+}

@@ -17,7 +17,6 @@ use vtt_planner::plugin::NodeParams;
 use vtt_planner::registry::{self, Hooks, Problem};
 use vtt_planner::Validity;
 use vtt_robot::Robot;
-use vtt_statics::StaticsSolver;
 use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
 
@@ -124,6 +123,8 @@ pub struct BenchOptions {
     pub pairs: Pairs,
     /// Busy-loop threads running beside the benchmark ([`Load`]).
     pub load: usize,
+    /// `PATH=VALUE` overrides applied to every case's graph, after the case's own.
+    pub set: Vec<String>,
 }
 
 /// A description of this machine (cores, processor, memory).
@@ -216,10 +217,9 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
     let statics_node = node_params(cg, "statics")?;
     let pyramid = statics_node.descriptor.name == "statics-pyramid";
-    let (model, formulation) =
-        vtt_statics::plugin::settings(&statics_node.params, pyramid).map_err(|e| e.to_string())?;
     let mut statics =
-        StaticsSolver::new(robot.clone(), cons.clone(), model).with_formulation(formulation);
+        vtt_statics::plugin::solver(&statics_node.params, pyramid, robot.clone(), cons.clone())
+            .map_err(|e| e.to_string())?;
     let planner = node_params(cg, "planner")?;
     let (start, goal) = (
         DVec2::from_array(f.plan.start),
@@ -342,6 +342,7 @@ fn case(
     };
     let cg = case_overrides(opts, env, seed, tc).and_then(|mut set| {
         set.extend(extra.iter().cloned());
+        set.extend(opts.set.iter().cloned());
         case_graph(opts, env, tc, &set)
     });
     let cg = match cg {

@@ -54,6 +54,10 @@ struct Args {
     /// measure on shared cores.
     #[arg(long, default_value_t = 0)]
     load: usize,
+    /// Override a graph value in every case, as for `vtt launch` (repeatable), for example
+    /// `--set node.statics.params.closed_form=false`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
 }
 
 fn main() -> ExitCode {
@@ -70,6 +74,7 @@ fn main() -> ExitCode {
         graphs,
         out,
         load,
+        set,
     } = Args::parse();
     let tc = match tc.as_str() {
         "both" => vec![true, false],
@@ -97,6 +102,7 @@ fn main() -> ExitCode {
         out_dir: out,
         pairs,
         load,
+        set,
     };
     let _load = bench::Load::start(load);
     bench(&opts, json, ompl_log, scaling)
@@ -139,15 +145,24 @@ fn bench(
     }
     bar.finish_and_clear();
     println!(
-        "vtt bench on {machine} ({} cases, load {}{})",
+        "vtt bench on {machine} ({} cases, load {}{}{})",
         cases.len(),
         opts.load,
+        opts.set
+            .iter()
+            .map(|s| format!(", --set {s}"))
+            .collect::<String>(),
         if interrupted { ", interrupted" } else { "" }
     );
     println!("{}", bench::table(&cases, &opts.envs));
     let mut unwritten = false;
     if let Some(p) = &json {
-        let doc = serde_json::json!({ "machine": machine, "load": opts.load, "cases": cases });
+        let doc = serde_json::json!({
+            "machine": machine,
+            "load": opts.load,
+            "set": opts.set,
+            "cases": cases,
+        });
         if let Err(e) = bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
             eprintln!("vtt bench: {}: {e}", p.display());
             unwritten = true;

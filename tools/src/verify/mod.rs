@@ -116,8 +116,10 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
         r.finding(kind, line);
     }
     let model = Model::new(&judge.robot, robot.topology.members.clone());
+    // The judge always runs the cone solver on eq. 4 as written, never the planners' fast path.
     let cones = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
-        .with_formulation(Formulation::Full);
+        .with_formulation(Formulation::Full)
+        .with_closed_form(false);
 
     match (plan.sequence.first(), plan.sequence.last()) {
         (Some(first), Some(last)) => {
