@@ -1,5 +1,6 @@
 //! The hot kernels of a plan: FindPose, one constraint check, one statics solve (both
-//! friction models) and one primitive transform. `cargo bench -p vtt-mpt`.
+//! friction models; closed form and Clarabel) and one primitive transform.
+//! `cargo bench -p vtt-tests --bench kernels`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DVec2, DVec3};
@@ -80,6 +81,12 @@ fn kernels(c: &mut Criterion) {
     };
     c.bench_function("statics_socp", |b| {
         b.iter(|| solver.solve(black_box(&problem)).unwrap())
+    });
+    // The same question to Clarabel, as every question goes where a friction cone binds.
+    let clarabel = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
+        .with_closed_form(false);
+    c.bench_function("statics_socp_clarabel", |b| {
+        b.iter(|| clarabel.solve(black_box(&problem)).unwrap())
     });
     let full = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone)
         .with_formulation(Formulation::Full);

@@ -223,6 +223,54 @@ pub fn assert_clean(out: &Path) {
     assert!(processes_of_prefix(prefix).is_empty());
 }
 
+/// The numbers of a JSON array.
+pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
+    let items = v.as_array().expect("a JSON array");
+    items
+        .iter()
+        .map(|x| x.as_f64().expect("a number"))
+        .collect()
+}
+
+/// The directory of a Python that imports every one of `modules` (`VTT_IOX_PYTHON`, else
+/// `python3` on PATH), or `None` after saying why the Python-node tests do not run (a failure
+/// with `VTT_REQUIRE_IOX_PYTHON`, as .ci/run sets).
+pub fn python_with(modules: &[&str]) -> Option<String> {
+    let python = std::env::var("VTT_IOX_PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = format!("import sys, {}; print(sys.executable)", modules.join(", "));
+    let ok = std::process::Command::new(&python)
+        .args(["-c", &script])
+        .output()
+        .ok()
+        .filter(|o| o.status.success());
+    match ok {
+        Some(o) => {
+            let exe = String::from_utf8_lossy(&o.stdout).trim().to_string();
+            Some(Path::new(&exe).parent()?.display().to_string())
+        }
+        None => {
+            let why = format!(
+                "{python} cannot import {} (pip install iceoryx2==0.10.0 numpy==2.4.6)",
+                modules.join(", ")
+            );
+            assert!(
+                std::env::var_os("VTT_REQUIRE_IOX_PYTHON").is_none(),
+                "{why}"
+            );
+            eprintln!("{why}: the Python node tests were NOT run");
+            None
+        }
+    }
+}
+
+/// `cmd` with the directory `bin` first on its PATH (a script's `#!/usr/bin/env python3`
+/// then finds that Python).
+pub fn with_python(mut cmd: Command, bin: &str) -> Command {
+    let path = std::env::var("PATH").unwrap_or_default();
+    cmd.env("PATH", format!("{bin}:{path}"));
+    cmd
+}
+
 /// Busy-loop processes (`sh` spinning), running until dropped: the load of a robot's shared
 /// computer, for the reliability runs (`VTT_SOAK_LOAD=N`).
 pub struct BusyLoad(Vec<std::process::Child>);

@@ -56,40 +56,16 @@ fn python_ctypes_lay_every_message_out_as_rust_does() {
     assert_eq!(rust.as_array().unwrap().len(), 12, "every wire type");
 }
 
-/// The directory of a Python that has iceoryx2's bindings (`VTT_IOX_PYTHON`, else `python3`
-/// on PATH), or `None` after saying why the Python-node part does not run (a failure with
-/// `VTT_REQUIRE_IOX_PYTHON`, as .ci/run sets).
+/// The directory of a Python that runs the Python nodes (iceoryx2's bindings), or `None`
+/// after saying why they do not run.
 fn iceoryx2_python() -> Option<String> {
-    let python = std::env::var("VTT_IOX_PYTHON").unwrap_or_else(|_| "python3".into());
-    let ok = Command::new(&python)
-        .args(["-c", "import iceoryx2, sys; print(sys.executable)"])
-        .output()
-        .ok()
-        .filter(|o| o.status.success());
-    match ok {
-        Some(o) => {
-            let exe = String::from_utf8_lossy(&o.stdout).trim().to_string();
-            Some(std::path::Path::new(&exe).parent()?.display().to_string())
-        }
-        None => {
-            let why = format!("{python} cannot import iceoryx2 (pip install iceoryx2==0.10.0)");
-            assert!(
-                std::env::var_os("VTT_REQUIRE_IOX_PYTHON").is_none(),
-                "{why}"
-            );
-            eprintln!("{why}: the Python node tests were NOT run");
-            None
-        }
-    }
+    python_with(&["iceoryx2"])
 }
 
 /// `vtt launch GRAPH` with `bin` first on PATH (a script's `#!/usr/bin/env python3` finds
 /// that Python).
 fn python_launch(bin: &str, graph: &std::path::Path, out: &std::path::Path) -> Command {
-    let mut cmd = launch_command(graph, out, &[]);
-    let path = std::env::var("PATH").unwrap_or_default();
-    cmd.env("PATH", format!("{bin}:{path}"));
-    cmd
+    with_python(launch_command(graph, out, &[]), bin)
 }
 
 /// [`python_launch`] of the Python-listener graph.
@@ -198,12 +174,119 @@ fn a_python_client_asks_the_real_statics_server() {
 }
 
 #[test]
-fn the_python_page_shows_the_tested_example() {
+fn the_python_page_shows_the_tested_examples() {
     let page = std::fs::read_to_string(workspace().join("docs/python-nodes.md")).unwrap();
-    let example = std::fs::read_to_string(workspace().join("examples/python/listener.py")).unwrap();
-    let block = format!("```python\n{example}```\n");
+    for file in ["listener.py", "planner_greedy.py"] {
+        let path = workspace().join("examples/python").join(file);
+        let block = format!("```python\n{}```\n", std::fs::read_to_string(path).unwrap());
+        assert!(
+            page.contains(&block),
+            "docs/python-nodes.md must show examples/python/{file} as it is"
+        );
+    }
+}
+
+/// [`python_launch`] of the Python-planner graph.
+fn planner_launch(bin: &str, out: &std::path::Path) -> Command {
+    python_launch(bin, &workspace().join("graphs/holes-python.toml"), out)
+}
+
+/// The Python planner's graph plans holes, the plan passes `vtt verify`, and every pose of its
+/// sequence holds in the Rust robot model: FindPose's pose on its feet, inside every geometric
+/// constraint (the exact member clearance included, where Python samples), and standing in
+/// Rust's statics within the planner's friction limit.
+#[test]
+fn the_python_planner_plans_holes_and_its_poses_hold_in_the_rust_model() {
+    use glam::DVec3;
+    use vtt_robot::constraints::geometric_margins;
+    use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
+    use vtt_statics::{FrictionModel, StaticsProblem, StaticsSolver};
+
+    let Some(bin) = python_with(&["iceoryx2", "numpy"]) else {
+        return;
+    };
+    let out = scratch("python-planner");
+    let o = planner_launch(&bin, &out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let graph = workspace().join("graphs/holes-python.toml");
+    let v = run_vtt(&[
+        "verify",
+        &out.display().to_string(),
+        "--graph",
+        &graph.display().to_string(),
+    ]);
+    let report = String::from_utf8_lossy(&v.stdout);
     assert!(
-        page.contains(&block),
-        "docs/python-nodes.md must show examples/python/listener.py as it is"
+        v.status.success() && report.contains("0 violation(s)"),
+        "{report}"
+    );
+    let seq = read_json(&out.join("sequence.json"));
+    assert_eq!(seq["planner"], "planner-greedy-python");
+    let plan = read_json(&out.join("plan.json"));
+    let sequence = seq["sequence"].as_array().unwrap();
+    assert_eq!(plan["sequence"].as_array().unwrap().len(), sequence.len());
+    assert!(sequence.len() > 10, "holes is 24 m across");
+
+    let robot = Robot::new(&RobotConfig::default()).unwrap();
+    let cons = ConstraintsConfig::default();
+    let mesh = vtt_terrain::load::load(&out.join("terrain.obj"), 0.25, 1.0).unwrap();
+    let terrain = vtt_terrain::TerrainQuery::new(mesh).unwrap();
+    let statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+    let v3 = |v: &serde_json::Value| DVec3::from_slice(&f64s(v));
+    for (k, p) in sequence.iter().enumerate() {
+        let feet: Vec<DVec3> = p["feet"].as_array().unwrap().iter().map(v3).collect();
+        let pose: Vec<DVec3> = p["pose"].as_array().unwrap().iter().map(v3).collect();
+        let nodes: Vec<usize> = (p["ground_nodes"].as_array().unwrap().iter())
+            .map(|n| n.as_u64().unwrap() as usize)
+            .collect();
+        let rust = vtt_robot::polygon::find_pose(
+            &robot,
+            &[feet[0], feet[1], feet[2]],
+            &[nodes[0], nodes[1], nodes[2]],
+        );
+        let apart = rust
+            .iter()
+            .zip(&pose)
+            .map(|(a, b)| a.distance(*b))
+            .fold(0.0, f64::max);
+        assert!(apart < 1e-6, "polygon {k}: FindPose differs by {apart} m");
+        let violated: Vec<_> = geometric_margins(&robot, &cons, &pose, &nodes, Some(&terrain))
+            .into_iter()
+            .filter(|m| m.violated())
+            .map(|m| (m.kind.name(), m.index, m.value))
+            .collect();
+        assert!(violated.is_empty(), "polygon {k}: {violated:?}");
+        let normals = terrain.normals_under(&pose, &nodes).unwrap();
+        let r = statics
+            .solve(&StaticsProblem {
+                pose,
+                ground: nodes,
+                normals,
+                mu: cons.mu,
+            })
+            .unwrap();
+        assert!(r.feasible(), "polygon {k}: {:?}", r.infeasible);
+        assert!(r.max_friction_ratio() <= 0.9 + 1e-9, "polygon {k}");
+    }
+    assert_clean(&out);
+}
+
+/// `vtt check` reads the Python planner's ports and params from its `--describe`, as it does
+/// a Rust plugin's, with no transport installed: the graph checks, a param it does not
+/// declare is refused by name.
+#[test]
+fn vtt_check_reads_the_python_planner_through_describe() {
+    let graph = workspace().join("graphs/holes-python.toml");
+    let g = graph.display().to_string();
+    let o = run_vtt(&["check", &g]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ok = String::from_utf8_lossy(&o.stdout);
+    assert!(ok.contains("planner=planner-greedy-python"), "{ok}");
+    let o = run_vtt(&["check", &g, "--set", "node.planner.params.max_iteration=3"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("plugin planner-greedy-python has no param `max_iteration`"),
+        "{err}"
     );
 }

@@ -139,13 +139,12 @@ fn a_recorded_launch_holds_every_message_the_plan_was_made_of() {
     for (f, p) in frames.iter().zip(planned) {
         assert_eq!(f.t, p["t"].as_f64().unwrap());
         for (node, xyz) in f.pose.nodes.iter().zip(p["nodes"].as_array().unwrap()) {
-            let xyz: Vec<f64> = xyz
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect();
-            assert_eq!(node.as_slice(), xyz.as_slice(), "frame at t = {}", f.t);
+            assert_eq!(
+                node.as_slice(),
+                f64s(xyz).as_slice(),
+                "frame at t = {}",
+                f.t
+            );
         }
     }
     assert_eq!(frames.last().unwrap().last, 1, "the last frame is marked");

@@ -53,53 +53,73 @@ fn sigkill_of_each_node_kind_twenty_times() {
     let load = BusyLoad::from_env();
     eprintln!("kill soak under a load of {} busy processes", load.len());
     for id in ["terrain", "statics", "planner", "mpt", "viz"] {
-        let (mut hit, mut missed, mut report_s) = (0, 0, Vec::new());
-        for i in 0..20u64 {
-            let dir = scratch(&format!("soak_kill_{id}_{i}"));
-            let out = dir.join("out");
-            let mut child = start(&out, &["--set", &format!("terrain.seed={}", i + 1)]);
-            let launcher = child.id();
-            let t = Instant::now();
-            let pid = loop {
-                if let Some(p) = node_pid(launcher, id) {
-                    break Some(p);
-                }
-                if t.elapsed() > Duration::from_secs(10) || child.try_wait().unwrap().is_some() {
-                    break None;
-                }
-                std::thread::sleep(Duration::from_millis(5));
-            };
-            std::thread::sleep(Duration::from_millis(moment(i)));
-            let killed = pid.is_some_and(|p| {
-                is_alive(p) && unsafe { libc::kill(p as i32, libc::SIGKILL) } == 0
-            });
-            let k = Instant::now();
-            let o = child.wait_with_output().unwrap();
-            if !killed || o.status.success() {
-                // The node had finished its part before the kill landed.
-                missed += 1;
-                assert_clean(&out);
-                continue;
-            }
-            hit += 1;
-            report_s.push(k.elapsed().as_secs_f64());
-            let err = String::from_utf8_lossy(&o.stderr);
-            assert!(err.contains(&format!("node `{id}`")), "{id} #{i}: {err}");
-            assert!(
-                k.elapsed() < Duration::from_secs(5),
-                "{id} #{i}: {:?}",
-                k.elapsed()
-            );
-            let s = read_json(&out.join("summary.json"));
-            assert_eq!(s["failed_node"], id, "{id} #{i}");
-            assert_clean(&out);
-        }
-        let max = report_s.iter().copied().fold(0.0, f64::max);
-        eprintln!(
-            "kill {id}: {hit} of 20 hit a live node ({missed} had finished), launcher exit after the kill: median {:.2} s, max {max:.2} s",
-            if report_s.is_empty() { 0.0 } else { median(&mut report_s) }
-        );
+        kill_twenty_times(id, id, |out, seed| {
+            start(out, &["--set", &format!("terrain.seed={seed}")])
+        });
     }
+    // The Python planner (graphs/holes-python.toml), a node like any other.
+    if let Some(bin) = python_with(&["iceoryx2", "numpy"]) {
+        kill_twenty_times("planner-greedy-python", "planner", |out, seed| {
+            let graph = Path::new("graphs/holes-python.toml");
+            let seed = format!("terrain.seed={seed}");
+            with_python(launch_command(graph, out, &["--set", &seed]), &bin)
+                .stdout(Stdio::null())
+                .stderr(Stdio::piped())
+                .spawn()
+                .unwrap()
+        });
+    }
+}
+
+/// Twenty launches by `launch(out, terrain seed)`, each with node `id` SIGKILLed at a
+/// different moment: every hit names the node, in `summary.json` too, within 5 s, and leaves
+/// nothing behind. `label` names the runs in the output.
+fn kill_twenty_times(label: &str, id: &str, launch: impl Fn(&Path, u64) -> Child) {
+    let (mut hit, mut missed, mut report_s) = (0, 0, Vec::new());
+    for i in 0..20u64 {
+        let dir = scratch(&format!("soak_kill_{label}_{i}"));
+        let out = dir.join("out");
+        let mut child = launch(&out, i + 1);
+        let launcher = child.id();
+        let t = Instant::now();
+        let pid = loop {
+            if let Some(p) = node_pid(launcher, id) {
+                break Some(p);
+            }
+            if t.elapsed() > Duration::from_secs(10) || child.try_wait().unwrap().is_some() {
+                break None;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        };
+        std::thread::sleep(Duration::from_millis(moment(i)));
+        let killed =
+            pid.is_some_and(|p| is_alive(p) && unsafe { libc::kill(p as i32, libc::SIGKILL) } == 0);
+        let k = Instant::now();
+        let o = child.wait_with_output().unwrap();
+        if !killed || o.status.success() {
+            // The node had finished its part before the kill landed.
+            missed += 1;
+            assert_clean(&out);
+            continue;
+        }
+        hit += 1;
+        report_s.push(k.elapsed().as_secs_f64());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(&format!("node `{id}`")), "{id} #{i}: {err}");
+        assert!(
+            k.elapsed() < Duration::from_secs(5),
+            "{id} #{i}: {:?}",
+            k.elapsed()
+        );
+        let s = read_json(&out.join("summary.json"));
+        assert_eq!(s["failed_node"], id, "{id} #{i}");
+        assert_clean(&out);
+    }
+    let max = report_s.iter().copied().fold(0.0, f64::max);
+    eprintln!(
+        "kill {label}: {hit} of 20 hit a live node ({missed} had finished), launcher exit after the kill: median {:.2} s, max {max:.2} s",
+        if report_s.is_empty() { 0.0 } else { median(&mut report_s) }
+    );
 }
 
 #[test]

@@ -3,6 +3,6 @@ the node protocol of docs/node-protocol.md. Message classes are generated from t
 types (`vtt schemas --python`)."""
 
 from . import messages
-from .node import LATEST, STREAM, Input, Node, Output, StaticsClient, StopRequested
+from .node import LATEST, STREAM, Input, Mesh, Node, Output, StaticsClient, StopRequested
 
-__all__ = ["messages", "Node", "Input", "Output", "StaticsClient", "StopRequested", "STREAM", "LATEST"]
+__all__ = ["messages", "Node", "Input", "Mesh", "Output", "StaticsClient", "StopRequested", "STREAM", "LATEST"]

@@ -67,6 +67,62 @@ class Input:
         self.listener.timed_wait(iox.Duration.from_secs_f64(timeout_s))
 
 
+class Mesh:
+    """A terrain mesh: `header` (`TerrainMeshHeader`), `vertices` (a ctypes array of
+    `TerrainVertex`, metres, world frame) and `triangles` (of `TerrainTriangle`: vertex indices
+    and class), copied out of shared memory."""
+
+    def __init__(self, header, vertices, triangles):
+        self.header, self.vertices, self.triangles = header, vertices, triangles
+
+
+class MeshInput:
+    """The two slice inputs of the terrain mesh, `vertices` and `triangles`, each with the
+    mesh header as iceoryx2 user header; both keep the last mesh (history 1)."""
+
+    PORTS = (("vertices", m.TerrainVertex), ("triangles", m.TerrainTriangle))
+
+    def __init__(self, node):
+        self._node, self._readers = node, []
+        for port, item in self.PORTS:
+            service = node.spec["inputs"][port]
+            topic = node.topic(service, iox.Slice[item], LATEST, m.TerrainMeshHeader)
+            self._readers.append((port, item, topic.subscriber_builder().create()))
+            node.event(service + "/joined").notifier_builder().create().notify()
+        self._wake = node.event(node.spec["inputs"]["vertices"]).listener_builder().create()
+
+    def _newest(self, port, item, subscriber):
+        newest = None
+        while (sample := subscriber.receive()) is not None:
+            header = m.TerrainMeshHeader.from_buffer_copy(sample.user_header().contents)
+            count = header.vertex_count if port == "vertices" else header.triangle_count
+            # iceoryx2 0.10's Python `Slice.len()` is the payload's length in bytes, not in
+            # items (iceoryx2 issue #1533); either is accepted, nothing past it is read.
+            length = sample.payload().len()
+            if length not in (count, count * ctypes.sizeof(item)):
+                sample.delete()
+                raise ValueError(f"`{port}`: a slice of {length} where the header says {count} items")
+            raw = ctypes.string_at(sample.payload_ptr, count * ctypes.sizeof(item))
+            newest = (header, (item * count).from_buffer_copy(raw))
+            sample.delete()
+            self._node.msgs_in += 1
+        return newest
+
+    def receive(self, timeout_s):
+        deadline = time.monotonic() + timeout_s
+        halves = {}
+        while True:
+            for port, item, subscriber in self._readers:
+                if (got := self._newest(port, item, subscriber)) is not None:
+                    halves[port] = got
+            if len(halves) == 2:
+                (hv, verts), (ht, tris) = halves["vertices"], halves["triangles"]
+                if hv.mesh_id == ht.mesh_id:
+                    return Mesh(hv, verts, tris)
+            what = f"no terrain mesh on `vertices` and `triangles` within {timeout_s} s"
+            self._node.nap(self._wake, deadline, what)
+
+
 class Output:
     """A writer of one topic of single messages."""
 
@@ -124,12 +180,7 @@ class StaticsClient:
         self.next_id = 1
 
     def _sleep(self, deadline):
-        left = deadline - time.monotonic()
-        if left <= 0:
-            raise TimeoutError(f"no answer on `{self.port}` within {self.timeout_s} s")
-        if self._node.stop_requested():
-            raise StopRequested()
-        self.responses.timed_wait(iox.Duration.from_secs_f64(min(left, 0.1)))
+        self._node.nap(self.responses, deadline, f"no answer on `{self.port}` within {self.timeout_s} s")
 
     def ask(self, request):
         """The server's answer (`StaticsResponse`) to `request` (`StaticsRequest`; its
@@ -220,11 +271,14 @@ class Node:
             .open_or_create_with_attributes(self._verifier)
         )
 
-    def topic(self, name, msg_type, qos):
-        """The publish-subscribe service `name` of `msg_type` with `qos` (history, buffer)."""
+    def topic(self, name, msg_type, qos, header=None):
+        """The publish-subscribe service `name` of `msg_type` (or `iox.Slice[T]`) with `qos`
+        (history, buffer) and, for a slice, the user header type `header`."""
+        builder = self._builder(name).publish_subscribe(msg_type)
+        if header is not None:
+            builder = builder.user_header(header)
         return (
-            self._builder(name)
-            .publish_subscribe(msg_type)
+            builder
             .history_size(qos[0])
             .subscriber_max_buffer_size(qos[1])
             .max_publishers(4)
@@ -246,10 +300,26 @@ class Node:
     def input(self, port, msg_type, qos=STREAM):
         return Input(self, port, msg_type, qos)
 
+    def receive_mesh(self, timeout_s=30.0):
+        """The terrain mesh of the `vertices` and `triangles` inputs (docs/node-protocol.md,
+        section 4), waiting up to `timeout_s` seconds for both halves of one mesh."""
+        return MeshInput(self).receive(timeout_s)
+
     def output(self, port, msg_type, qos=STREAM):
         out = Output(self, port, msg_type, qos)
         self._outputs.append(out)
         return out
+
+    def nap(self, listener, deadline, what):
+        """Sleeps on the event `listener` until it fires, 0.05 s pass or `deadline` (a
+        `time.monotonic()`); raises `TimeoutError(what)` past the deadline and `StopRequested`
+        once the node is asked to stop."""
+        left = deadline - time.monotonic()
+        if left <= 0:
+            raise TimeoutError(what)
+        if self.stop_requested():
+            raise StopRequested()
+        listener.timed_wait(iox.Duration.from_secs_f64(min(left, 0.05)))
 
     def stop_requested(self):
         """True once the launcher asked the node to stop (event 1 on `vtt/control`) or a
