@@ -181,6 +181,16 @@ fn each_kind_of_error_is_located() {
         &[],
         "node.terrain.exec: plugin executable",
     );
+    // A plugin of the graph's [plugins] table: a missing program is located at its entry.
+    expect_error(
+        "missing_plugin_path",
+        &format!(
+            "[plugins]\nx = \"./nope\"\n\n{}",
+            GOOD.replace("plugin = \"terrain-slope\"", "plugin = \"x\"")
+        ),
+        &[],
+        "g.toml:2:5: plugins.x: plugin executable",
+    );
     expect_error(
         "no_nodes",
         "[terrain]\ngenerator = \"flat\"\n",

@@ -32,7 +32,8 @@ fn node_params(
                     .map(|(sk, sv)| (node_steps(i, &["params", k, sk]), sk, sv)),
             ),
             Some(_) => {
-                if registry::resolve(k, None, &graph.dir()).is_err() {
+                let exec = graph.file.plugins.get(k).map(String::as_str);
+                if registry::resolve(k, exec, &graph.dir()).is_err() {
                     errors.push(graph.error(
                         &node_steps(i, &["params", k]),
                         format!("params section `{k}` names no plugin (a section holds the params of the plugin it is named for)"),
@@ -215,7 +216,7 @@ fn describe_nodes(
     let mut described = Vec::new();
     for (i, n) in graph.file.node.iter().enumerate() {
         check_entry(graph, i, n, &mut ids, errors);
-        let d = registry::resolve(&n.plugin, n.exec.as_deref(), &graph.dir())
+        let d = registry::resolve(&n.plugin, graph.file.exec_of(n), &graph.dir())
             .and_then(|exe| registry::describe(&exe).map(|d| (exe, d)));
         described.push(match d {
             Ok((exe, d)) if d.name != n.plugin => {
@@ -230,8 +231,12 @@ fn describe_nodes(
             }
             Ok(x) => Some(x),
             Err(m) => {
-                let field = if n.exec.is_some() { "exec" } else { "plugin" };
-                errors.push(graph.error(&node_steps(i, &[field]), m));
+                let steps = match (&n.exec, graph.file.plugins.contains_key(&n.plugin)) {
+                    (Some(_), _) => node_steps(i, &["exec"]),
+                    (None, true) => vec![Step::Key("plugins".into()), Step::Key(n.plugin.clone())],
+                    (None, false) => node_steps(i, &["plugin"]),
+                };
+                errors.push(graph.error(&steps, m));
                 None
             }
         });

@@ -31,9 +31,24 @@ pub struct GraphFile {
     /// `[record]`: the launcher's recording of the graph's messages.
     #[serde(default)]
     pub record: RecordConfig,
+    /// `[plugins]`: the executables of plugins outside the plugin directory (a Python node,
+    /// a plugin of another project), by plugin name, paths relative to the graph file. A node
+    /// then names such a plugin by `plugin` alone, so swapping it for another is one `--set`.
+    #[serde(default)]
+    pub plugins: BTreeMap<String, String>,
     /// `[[node]]` entries.
     #[serde(default)]
     pub node: Vec<NodeEntry>,
+}
+
+impl GraphFile {
+    /// The program node `n` runs when it is not a plugin of the plugin directory: its own
+    /// `exec`, else the `[plugins]` entry of its plugin.
+    pub fn exec_of<'a>(&'a self, n: &'a NodeEntry) -> Option<&'a str> {
+        n.exec
+            .as_deref()
+            .or_else(|| self.plugins.get(&n.plugin).map(String::as_str))
+    }
 }
 
 /// `[record]`.
@@ -302,7 +317,7 @@ impl Graph {
     }
 
     /// The graph as it runs (after `--set` and `--viewer`), as TOML that runs the same from
-    /// any directory: its relative paths (`[terrain] file`, each node's `exec`) made absolute.
+    /// any directory: its relative paths (`[terrain] file`, each node's `exec`, `[plugins]`) made absolute.
     pub fn effective_toml(&self) -> Result<String, toml::ser::Error> {
         let dir = std::fs::canonicalize(self.dir()).unwrap_or_else(|_| self.dir());
         let absolute = |p: &str| dir.join(p).to_string_lossy().into_owned();
@@ -310,6 +325,9 @@ impl Graph {
         file.terrain.file = file.terrain.file.as_deref().map(absolute);
         for n in &mut file.node {
             n.exec = n.exec.as_deref().map(absolute);
+        }
+        for path in file.plugins.values_mut() {
+            *path = absolute(path);
         }
         toml::to_string(&file)
     }
@@ -430,7 +448,7 @@ params = { keep_band_fraction = 0.3 }
 
     #[test]
     fn the_graph_as_run_keeps_overrides_and_makes_paths_absolute() {
-        let text = "[terrain]\nfile = \"ground/site.asc\"\n\n[[node]]\nid = \"p\"\nplugin = \"planner-x\"\nexec = \"bin/x\"\n";
+        let text = "[terrain]\nfile = \"ground/site.asc\"\n\n[plugins]\nplanner-y = \"py/y.py\"\n\n[[node]]\nid = \"p\"\nplugin = \"planner-x\"\nexec = \"bin/x\"\n";
         let g = Graph::parse(
             Path::new("/data/g.toml"),
             text.into(),
@@ -440,6 +458,7 @@ params = { keep_band_fraction = 0.3 }
         assert_eq!(again.terrain.seed, 7);
         assert_eq!(again.terrain.file.as_deref(), Some("/data/ground/site.asc"));
         assert_eq!(again.node[0].exec.as_deref(), Some("/data/bin/x"));
+        assert_eq!(again.plugins["planner-y"], "/data/py/y.py");
     }
 
     #[test]

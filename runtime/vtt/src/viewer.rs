@@ -74,12 +74,22 @@ fn bind_port(t: &mut toml::Table, port_param: &str, spec: &str, arg: &str) -> Re
 /// Sets the viewer of every viewer node of `file` (adding node `viz` if there is none),
 /// describing each node's plugin to learn its kind (`graph_dir` resolves `exec` paths).
 pub fn apply(file: &mut GraphFile, spec: &str, graph_dir: &Path) -> Result<(), String> {
-    apply_with(file, spec, |n| kind_of(n, graph_dir), the_viewer_plugin)
+    let paths = GraphFile {
+        node: vec![],
+        ..file.clone()
+    };
+    apply_with(
+        file,
+        spec,
+        |n| kind_of(&paths, n, graph_dir),
+        the_viewer_plugin,
+    )
 }
 
-/// The kind of node `n`'s plugin, from its descriptor (`None` when it cannot be described).
-pub fn kind_of(n: &NodeEntry, graph_dir: &Path) -> Option<String> {
-    registry::resolve(&n.plugin, n.exec.as_deref(), graph_dir)
+/// The kind of node `n` of `file`, from its plugin's descriptor (`None` when it cannot be
+/// described).
+pub fn kind_of(file: &GraphFile, n: &NodeEntry, graph_dir: &Path) -> Option<String> {
+    registry::resolve(&n.plugin, file.exec_of(n), graph_dir)
         .and_then(|exe| registry::describe(&exe))
         .map(|d| d.kind)
         .ok()

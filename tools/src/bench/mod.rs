@@ -162,10 +162,11 @@ pub fn case_graph(
     set.push(format!("node.planner.plugin={}", opts.planner));
     let mut g = envs::load(&opts.graphs, env, tc, &set)?;
     // The bench times planning: a viewer node is left out.
-    let dir = g.dir();
-    g.file
-        .node
-        .retain(|n| vtt::viewer::kind_of(n, &dir).as_deref() != Some(vtt::viewer::VIEWER_KIND));
+    let (dir, file) = (g.dir(), g.file.clone());
+    let viewer = |n: &vtt::graph::NodeEntry| {
+        vtt::viewer::kind_of(&file, n, &dir).as_deref() == Some(vtt::viewer::VIEWER_KIND)
+    };
+    g.file.node.retain(|n| !viewer(n));
     check(g).map_err(|es| {
         es.iter()
             .map(|e| e.to_string())
