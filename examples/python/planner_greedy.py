@@ -2,9 +2,9 @@
 """A vtt planner in Python: greedy best-first search over support polygons (paper Sec. III-C),
 numpy for the geometry and the graph's statics server for statics. From the open polygon
 nearest the goal it rolls over each edge onto FootGen's foot at L_nom (then at other reaches),
-fits the pose with FindPose, checks Table I's geometric constraints here and statics on the
-server, and keeps every polygon that stands; it stops at the first polygon containing the
-goal. Needs the SDK (pip install runtime/python), iceoryx2 and numpy."""
+refuses a roll whose four-foot stance breaks a constraint among the feet, fits the pose with
+FindPose, checks Table I's geometric constraints here and statics on the server, and keeps
+every polygon that stands; it stops at the first polygon containing the goal. Needs the SDK (pip install runtime/python), iceoryx2 and numpy."""
 
 import heapq
 import json
@@ -76,6 +76,14 @@ class Search:
         return any(np.linalg.norm((q["feet"].mean(axis=0) - c)[:2]) < self.params["duplicate_radius"]
                    for q in self.tree)
 
+    def roll_blocked(self, p, node, foot):
+        """True when rolling from `p` onto `foot` passes a four-foot stance that violates a
+        constraint among the feet alone (a pivot angle, a member between feet), which MPT,
+        moving only the free nodes, cannot revise."""
+        stance = p["pose"].copy()
+        stance[node] = foot
+        return bool(self.robot.stance_violations(stance, list(p["nodes"]) + [node]))
+
     def stands(self, feet, nodes):
         """The pose on `feet` (ground `nodes`) when it passes every constraint, else None."""
         _, normals, cls = self.ground.surface(feet[:, :2])
@@ -124,7 +132,7 @@ class Search:
                 if foot is None:
                     continue
                 feet, nodes = ccw(np.array([a, b, foot]), (p["nodes"][i], p["nodes"][j], node))
-                if self.duplicate(feet):
+                if self.duplicate(feet) or self.roll_blocked(p, node, foot):
                     continue
                 if (pose := self.stands(feet, nodes)) is not None:
                     yield feet, nodes, pose

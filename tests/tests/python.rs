@@ -186,29 +186,90 @@ fn the_python_page_shows_the_tested_examples() {
     }
 }
 
-/// [`python_launch`] of the Python-planner graph.
-fn planner_launch(bin: &str, out: &std::path::Path) -> Command {
-    python_launch(bin, &workspace().join("graphs/holes-python.toml"), out)
+/// The constraints among the feet alone (those whose gradient is zero at every free node)
+/// that the four-foot stance of the roll from `before` (on `under`) onto the polygon of
+/// `feet` and `nodes` violates: the Rust planners' rule for a roll MPT can execute.
+fn feet_only_violations(
+    robot: &vtt_robot::Robot,
+    cons: &vtt_robot::ConstraintsConfig,
+    before: &[glam::DVec3],
+    under: &[usize],
+    feet: &[glam::DVec3],
+    nodes: &[usize],
+) -> Vec<(&'static str, usize)> {
+    let k = nodes
+        .iter()
+        .position(|n| !under.contains(n))
+        .expect("one node lands");
+    let mut stance = before.to_vec();
+    stance[nodes[k]] = feet[k];
+    let ground: Vec<usize> = under.iter().copied().chain([nodes[k]]).collect();
+    let n = robot.n();
+    let free: Vec<usize> = (0..n).filter(|i| !ground.contains(i)).collect();
+    let at_free = |m: &vtt_robot::constraints::Margin| {
+        free.iter()
+            .any(|&f| (0..3).any(|c| m.grad[c * n + f] != 0.0))
+    };
+    vtt_robot::constraints::geometric_margins(robot, cons, &stance, &ground, None)
+        .into_iter()
+        .filter(|m| m.violated() && !at_free(m))
+        .map(|m| (m.kind.name(), m.index))
+        .collect()
 }
 
-/// The Python planner's graph plans holes, the plan passes `vtt verify`, and every pose of its
-/// sequence holds in the Rust robot model: FindPose's pose on its feet, inside every geometric
-/// constraint (the exact member clearance included, where Python samples), and standing in
-/// Rust's statics within the planner's friction limit.
+/// The Python planner's graph plans holes; see [`python_plan_holds`].
 #[test]
 fn the_python_planner_plans_holes_and_its_poses_hold_in_the_rust_model() {
+    let Some(bin) = python_with(&["iceoryx2", "numpy"]) else {
+        return;
+    };
+    let out = scratch("python-planner");
+    let graph = workspace().join("graphs/holes-python.toml");
+    let sequence = python_plan_holds(&bin, &graph, &out);
+    assert!(sequence > 10, "holes is 24 m across");
+}
+
+/// The Python planner in the terrain suite's wall-gap graph (its terrain, plan and limits in
+/// `graphs/holes-python.toml`): a 1.5 m wall whose gap is off the straight line, where a
+/// roll's four-foot stance rules out pivots that no pose of either polygon shows.
+#[test]
+fn the_python_planner_finds_the_gap_in_the_wall() {
+    let Some(bin) = python_with(&["iceoryx2", "numpy"]) else {
+        return;
+    };
+    let dir = scratch("python-planner-wall-gap");
+    let read = |g: &str| -> toml::Table {
+        let text = std::fs::read_to_string(workspace().join("graphs").join(g)).unwrap();
+        toml::from_str(&text).unwrap()
+    };
+    let (mut graph, wall) = (read("holes-python.toml"), read("wall-gap.toml"));
+    for section in ["robot", "constraints", "terrain", "plan"] {
+        graph.insert(section.into(), wall[section].clone());
+    }
+    let plugins = graph["plugins"].as_table().unwrap().clone();
+    for (name, path) in plugins {
+        let path = workspace().join("graphs").join(path.as_str().unwrap());
+        graph["plugins"][&name] = toml::Value::String(path.display().to_string());
+    }
+    let path = dir.join("wall-gap-python.toml");
+    std::fs::write(&path, toml::to_string(&graph).unwrap()).unwrap();
+    python_plan_holds(&bin, &path, &dir.join("out"));
+}
+
+/// Launches `graph` (its planner the Python one) into `out` and checks the plan: it passes
+/// `vtt verify`, and every pose of its sequence holds in the Rust robot model: FindPose's
+/// pose on its feet, inside every geometric constraint (the exact member clearance included,
+/// where Python samples), standing in Rust's statics within the planner's friction limit, and
+/// each roll's four-foot stance within the constraints among the feet. Returns the length
+/// of the sequence.
+fn python_plan_holds(bin: &str, graph: &std::path::Path, out: &std::path::Path) -> usize {
     use glam::DVec3;
     use vtt_robot::constraints::geometric_margins;
     use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
     use vtt_statics::{FrictionModel, StaticsProblem, StaticsSolver};
 
-    let Some(bin) = python_with(&["iceoryx2", "numpy"]) else {
-        return;
-    };
-    let out = scratch("python-planner");
-    let o = planner_launch(&bin, &out).output().unwrap();
+    let o = python_launch(bin, graph, out).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let graph = workspace().join("graphs/holes-python.toml");
     let v = run_vtt(&[
         "verify",
         &out.display().to_string(),
@@ -225,14 +286,16 @@ fn the_python_planner_plans_holes_and_its_poses_hold_in_the_rust_model() {
     let plan = read_json(&out.join("plan.json"));
     let sequence = seq["sequence"].as_array().unwrap();
     assert_eq!(plan["sequence"].as_array().unwrap().len(), sequence.len());
-    assert!(sequence.len() > 10, "holes is 24 m across");
 
-    let robot = Robot::new(&RobotConfig::default()).unwrap();
-    let cons = ConstraintsConfig::default();
+    let sections: toml::Table = toml::from_str(&std::fs::read_to_string(graph).unwrap()).unwrap();
+    let robot_cfg: RobotConfig = sections["robot"].clone().try_into().unwrap();
+    let robot = Robot::new(&robot_cfg).unwrap();
+    let cons: ConstraintsConfig = sections["constraints"].clone().try_into().unwrap();
     let mesh = vtt_terrain::load::load(&out.join("terrain.obj"), 0.25, 1.0).unwrap();
     let terrain = vtt_terrain::TerrainQuery::new(mesh).unwrap();
     let statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let v3 = |v: &serde_json::Value| DVec3::from_slice(&f64s(v));
+    let mut prev: Option<(Vec<DVec3>, Vec<usize>)> = None;
     for (k, p) in sequence.iter().enumerate() {
         let feet: Vec<DVec3> = p["feet"].as_array().unwrap().iter().map(v3).collect();
         let pose: Vec<DVec3> = p["pose"].as_array().unwrap().iter().map(v3).collect();
@@ -259,16 +322,22 @@ fn the_python_planner_plans_holes_and_its_poses_hold_in_the_rust_model() {
         let normals = terrain.normals_under(&pose, &nodes).unwrap();
         let r = statics
             .solve(&StaticsProblem {
-                pose,
-                ground: nodes,
+                pose: pose.clone(),
+                ground: nodes.clone(),
                 normals,
                 mu: cons.mu,
             })
             .unwrap();
         assert!(r.feasible(), "polygon {k}: {:?}", r.infeasible);
         assert!(r.max_friction_ratio() <= 0.9 + 1e-9, "polygon {k}");
+        if let Some((before, under)) = &prev {
+            let blocked = feet_only_violations(&robot, &cons, before, under, &feet, &nodes);
+            assert!(blocked.is_empty(), "the roll into polygon {k}: {blocked:?}");
+        }
+        prev = Some((pose, nodes));
     }
-    assert_clean(&out);
+    assert_clean(out);
+    sequence.len()
 }
 
 /// `vtt check` reads the Python planner's ports and params from its `--describe`, as it does

@@ -158,10 +158,32 @@ class Robot:
             bad.append("stability")
         return bad
 
-    def _angles_ok(self, p):
+    def stance_violations(self, p, ground):
+        """The constraints among the ground nodes alone that pose `p` on `ground` (four feet
+        down, mid-roll) violates: lengths and collisions of the members between feet, the
+        angles at a foot between members to feet. No motion of the free nodes can mend them,
+        so a roll that needs such a stance cannot be executed (the Rust planners' rule)."""
+        ground = set(int(g) for g in ground)
+        among = np.array([(a, b) for a, b in self.members if a in ground and b in ground])
+        bad = []
+        lengths = np.linalg.norm(p[among[:, 1]] - p[among[:, 0]], axis=1)
+        if lengths.min() < self.cons["l_min"] or lengths.max() > self.cons["l_max"]:
+            bad.append("length")
+        if not self._angles_ok(p, ground):
+            bad.append("angle")
+        if self._closest_member_pair(p, among) < self.cfg["member_diameter"]:
+            bad.append("member_collision")
+        return bad
+
+    def _angles_ok(self, p, nodes=range(6)):
+        """True when every angle between two members at a node lies within the limits
+        (only nodes, and members to nodes, of `nodes`)."""
         lo, hi = math.radians(self.cons["theta_min_deg"]), math.radians(self.cons["theta_max_deg"])
-        for node in range(6):
+        for node in nodes:
             others = [b if a == node else a for a, b in self.members if node in (a, b)]
+            others = [o for o in others if o in nodes]
+            if len(others) < 2:
+                continue
             u = p[others] - p[node]
             u /= np.linalg.norm(u, axis=1)[:, None]
             cos = np.clip(u @ u.T, -1.0, 1.0)[np.triu_indices(len(others), 1)]
@@ -180,10 +202,12 @@ class Robot:
         cols = [3 * i + k for i in range(6) if i not in nodes for k in range(3)]
         return np.linalg.svd(r[:, cols], compute_uv=False).min()
 
-    def _closest_member_pair(self, p):
+    def _closest_member_pair(self, p, members=None):
+        """Smallest distance between two of `members` (default all) that share no node."""
+        members = self.members if members is None else members
         best = np.inf
-        for i, (a, b) in enumerate(self.members):
-            for c, d in self.members[i + 1:]:
+        for i, (a, b) in enumerate(members):
+            for c, d in members[i + 1:]:
                 if len({a, b, c, d}) == 4:
                     best = min(best, segment_distance(p[a], p[b], p[c], p[d]))
         return best
