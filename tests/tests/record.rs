@@ -121,6 +121,50 @@ fn another_planner_plans_against_the_terrain_recorded_with_prt() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("no node `nosuch`"));
 }
 
+/// A recording with one message cut short (a damaged file): the replay fails as soon as the
+/// player meets it, naming the message and why, instead of leaving MPT to wait for a sequence
+/// that never completes.
+#[test]
+fn a_replay_whose_message_cannot_be_played_fails_naming_it() {
+    let bytes = std::fs::read(recorded_holes().join("messages.mcap")).unwrap();
+    let dir = scratch("record-cut-message");
+    let cut = dir.join("cut.mcap");
+    let file = std::io::BufWriter::new(std::fs::File::create(&cut).unwrap());
+    let mut w = mcap::Writer::new(file).unwrap();
+    let mut sequence = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let mut m = m.unwrap();
+        if m.channel.topic == "planner/sequence" {
+            sequence += 1;
+            if sequence == 3 {
+                m.data = m.data[..m.data.len() - 8].to_vec().into();
+            }
+        }
+        w.write(&m).unwrap();
+    }
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    for i in &summary.attachment_indexes {
+        w.attach(&mcap::read::attachment(&bytes, i).unwrap())
+            .unwrap();
+    }
+    w.finish().unwrap();
+    drop(w);
+    let again = dir.join("out");
+    let (file, out) = (cut.to_str().unwrap(), again.to_str().unwrap());
+    let o = run_vtt(&["replay", file, "--live", "mpt", "--out", out, "--quiet"]);
+    assert_eq!(o.status.code(), Some(1));
+    let s = read_json(&again.join("summary.json"));
+    let error = s["error"].as_str().unwrap();
+    assert!(
+        error.starts_with("the playback stopped early: recorded message 3 of `planner/sequence`")
+            && error.contains("bytes are not a whole message"),
+        "{error}"
+    );
+    assert_eq!(s["failed_node"], serde_json::Value::Null, "no node failed");
+    assert_eq!(s["replay"]["played"]["planner/sequence"], 2);
+    assert_clean(&again);
+}
+
 #[test]
 fn a_recorded_launch_holds_every_message_the_plan_was_made_of() {
     let out = recorded_holes();

@@ -24,6 +24,11 @@ impl<R: Send + 'static> Background<R> {
         Ok(Self { stop, thread })
     }
 
+    /// True once the work has returned (or panicked) without waiting for the flag.
+    pub fn ended(&self) -> bool {
+        self.thread.is_finished()
+    }
+
     /// Sets the flag and waits for the work's result (`None` if it panicked).
     pub fn finish(self) -> Option<R> {
         self.stop.store(true, Ordering::Release);

@@ -313,9 +313,6 @@ fn run_launch(what: &str, cg: &vtt::check::CheckedGraph, opts: &LaunchOptions) -
     if let Some(rec) = result.as_ref().ok().and_then(|r| r.record.as_ref()) {
         warn_recording(rec);
     }
-    if let Some(e) = (result.as_ref().ok()).and_then(|r| r.replay.as_ref()?.error.as_ref()) {
-        eprintln!("vtt: the playback stopped early: {e}");
-    }
     match result {
         Ok(r) if r.success => {
             println!(

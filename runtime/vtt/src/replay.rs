@@ -196,6 +196,12 @@ impl Player {
         Background::spawn("vtt-player", work).map(Self)
     }
 
+    /// True when the player stopped before it was told to: it holds its messages until
+    /// then, so it can only have failed (its error is in [`Self::finish`]'s report).
+    pub fn stopped_early(&self) -> bool {
+        self.0.ended()
+    }
+
     /// Stops holding the played messages and reports.
     pub fn finish(self) -> PlayReport {
         self.0.finish().unwrap_or_else(|| PlayReport {
@@ -228,8 +234,10 @@ fn play(
             return Ok(());
         }
         if let Some((plug, service)) = plugs.get(id) {
-            plug.send(bytes).map_err(|e| e.to_string())?;
-            *report.played.entry((*service).clone()).or_default() += 1;
+            let played = report.played.entry((*service).clone()).or_default();
+            plug.send(bytes)
+                .map_err(|e| format!("recorded message {} of `{service}`: {e}", *played + 1))?;
+            *played += 1;
         }
     }
     while !stop.load(Ordering::Acquire) {

@@ -103,8 +103,13 @@ impl<'a> Proc<'a> {
 
 enum Outcome {
     Completed,
-    Failed { node: String, reason: String },
+    Failed {
+        node: String,
+        reason: String,
+    },
     Interrupted,
+    /// The launcher's own part (the replay's player) failed; the reason follows.
+    Aborted(String),
 }
 
 fn spawn(p: &mut Proc) -> std::io::Result<()> {
@@ -277,15 +282,22 @@ pub(crate) fn supervise(
         .map(|rec| Player::start(&ns.prefix, &ns.root, rec, cg))
         .transpose()
         .map_err(io_err(&opts.out_dir))?;
-    let outcome = match start_all(&mut procs) {
+    let mut outcome = match start_all(&mut procs) {
         Some(failed) => failed,
-        None => follow(&ports, &waitset, &mut procs, opts.echo),
+        None => follow(&ports, &waitset, &mut procs, opts.echo, player.as_ref()),
     };
     if matches!(outcome, Outcome::Completed) {
         linger(&ports, &waitset, &mut procs, opts.echo);
     }
     let record = recorder.map(Recorder::finish);
     let replay = player.map(Player::finish);
+    if let Outcome::Aborted(why) = &mut outcome {
+        let error = replay.as_ref().and_then(|r| r.error.as_deref());
+        *why = format!(
+            "the playback stopped early: {}",
+            error.unwrap_or("no reason given")
+        );
+    }
     stop_all(&ports, &mut procs, &outcome, opts.echo);
     let mut report = report(cg, ns, &procs, outcome, t0);
     (report.record, report.replay) = (record, replay);
@@ -409,12 +421,21 @@ fn wait_interrupted(waitset: &WaitSet<Svc>) -> bool {
     )
 }
 
-/// Follows status events and exits until the graph completes, a node fails or the launcher
-/// is interrupted.
-fn follow(ports: &Ports, waitset: &WaitSet<Svc>, procs: &mut [Proc], echo: bool) -> Outcome {
+/// Follows status events and exits until the graph completes, a node fails, the replay's
+/// `player` fails or the launcher is interrupted.
+fn follow(
+    ports: &Ports,
+    waitset: &WaitSet<Svc>,
+    procs: &mut [Proc],
+    echo: bool,
+    player: Option<&Player>,
+) -> Outcome {
     loop {
         if wait_interrupted(waitset) {
             return Outcome::Interrupted;
+        }
+        if player.is_some_and(Player::stopped_early) {
+            return Outcome::Aborted(String::new());
         }
         ports.read_status(procs, echo);
         if let Some(failed) = procs.iter_mut().find_map(check) {
@@ -546,6 +567,7 @@ fn report(
             Some("interrupted: the graph was stopped".into()),
             None,
         ),
+        Outcome::Aborted(why) => (false, Some(why), None),
         Outcome::Failed { node, reason } => {
             let plugin = (procs.iter())
                 .find(|p| p.node.entry.id == node)
