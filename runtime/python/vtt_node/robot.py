@@ -13,6 +13,8 @@ from . import messages as m
 # FootGen scans the circle of feet at distance L from both ends of an edge from this many
 # degrees above the outward horizontal down to straight below the edge, in this many steps.
 SCAN_FROM_DEG, SCAN_TO_DEG, SCAN_STEPS = 75.0, -90.0, 66
+# The crossing is then refined in this many rounds of this many points each.
+REFINE_ROUNDS, REFINE_POINTS = 5, 32
 # Points per metre at which a member's height above the terrain is sampled.
 CLEARANCE_SAMPLES_PER_M = 50
 
@@ -121,13 +123,11 @@ class Robot:
         if len(below) == 0 or np.isnan(h[below[0]]):
             return None
         hi, lo = phis[below[0] - 1], phis[below[0]]
-        for _ in range(50):  # bisection of the crossing to 1e-15 rad
-            phi = 0.5 * (hi + lo)
-            q = mid + radius * (math.cos(phi) * w + math.sin(phi) * up)
-            if ground.height_above(q)[0] > 0:
-                hi = phi
-            else:
-                lo = phi
+        for _ in range(REFINE_ROUNDS):  # the crossing, to 2.5 deg / 32^5 (about 1e-9 rad)
+            sub = np.linspace(hi, lo, REFINE_POINTS + 1)[1:]
+            h = ground.height_above(mid + radius * (np.cos(sub)[:, None] * w + np.sin(sub)[:, None] * up))
+            k = int(np.argmax(np.isnan(h) | (h <= 0)))
+            hi, lo = (sub[k - 1] if k else hi), sub[k]
         q = mid + radius * (math.cos(lo) * w + math.sin(lo) * up)
         z = ground.surface(q[:2])[0][0]
         return None if np.isnan(z) else np.array([q[0], q[1], z])
