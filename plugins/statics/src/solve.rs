@@ -253,9 +253,9 @@ impl StaticsSolver {
         }
     }
 
-    /// The same solver trying (`true`, the default) or not the program without its cones in
-    /// closed form before Clarabel (module [`crate::closed_form`]); same answers within the
-    /// solver's tolerance (tested), the closed form is exact.
+    /// The same solver with (`true`, the default) or without the closed-form attempt before
+    /// Clarabel (module [`crate::closed_form`]): the answers agree within Clarabel's
+    /// tolerance (tested); the closed form's is exact.
     pub fn with_closed_form(mut self, closed_form: bool) -> Self {
         self.closed_form = closed_form;
         self

@@ -135,15 +135,17 @@ fn probe_viewer(ctx: &NodeContext, url: &str) {
 }
 
 /// The process body. The inputs are opened before the recording, so that the terrain node's
-/// first send does not wait for a viewer to start.
+/// first send does not wait for a viewer to start; `tree` last, because a planner's first
+/// send waits for it: by then every input is open, and a stop can no longer interrupt an
+/// open (whatever arrived is then logged, see [`listen`]).
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let mesh_in = MeshInputs::open(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let plan: PlanConfig = ctx.section("plan")?;
-    let tree_in = ctx.open_input(&topics::TREE)?;
-    let seq_in = ctx.open_input(&topics::SEQUENCE)?;
     let traj_in = ctx.open_input(&topics::TRAJECTORY)?;
+    let seq_in = ctx.open_input(&topics::SEQUENCE)?;
+    let tree_in = ctx.open_input(&topics::TREE)?;
     let p = VizParams::from_params(&ctx.spec().params)?;
     let mode = Mode::from_params(
         &p.mode,
@@ -253,15 +255,11 @@ fn listen(
     seq_in: &Input<SupportPolygon>,
     traj_in: &Input<TrajectoryFrame>,
 ) -> Result<Counts, Box<dyn std::error::Error>> {
-    let mesh = TerrainMesh::receive(mesh_in, ctx, Duration::from_secs(30))?;
-    scene.terrain(&mesh)?;
-    let terrain = TerrainQuery::new(mesh)?;
-    let on_ground = |xy: [f64; 2]| {
-        terrain
-            .surface_at(xy[0], xy[1])
-            .map_or([xy[0], xy[1], 0.0], |s| s.p)
+    let mesh = match TerrainMesh::receive(mesh_in, ctx, Duration::from_secs(30)) {
+        Ok(mesh) => Some(mesh),
+        Err(vtt_node::SdkError::StopRequested) => None,
+        Err(e) => return Err(e.into()),
     };
-    scene.plan_ends(on_ground(plan.start), on_ground(plan.goal))?;
     let mut logger = Logger {
         ctx,
         scene,
@@ -270,6 +268,25 @@ fn listen(
         seq: Vec::new(),
         expected_tree: None,
     };
+    // On a stop, even one before the terrain came (a graph that failed early), what did arrive
+    // is still logged, or refused where it is malformed, before the viewer stops.
+    let drain = |logger: &mut Logger| -> LogResult<()> {
+        logger.tree(tree_in)?;
+        logger.sequence(seq_in)?;
+        logger.trajectory(traj_in).map(drop)
+    };
+    let Some(mesh) = mesh else {
+        drain(&mut logger)?;
+        return Ok(logger.counts);
+    };
+    scene.terrain(&mesh)?;
+    let terrain = TerrainQuery::new(mesh)?;
+    let on_ground = |xy: [f64; 2]| {
+        terrain
+            .surface_at(xy[0], xy[1])
+            .map_or([xy[0], xy[1], 0.0], |s| s.p)
+    };
+    scene.plan_ends(on_ground(plan.start), on_ground(plan.goal))?;
     let inputs: [&dyn Wakeable; 3] = [tree_in, seq_in, traj_in];
     ctx.events(
         &inputs,
@@ -280,7 +297,10 @@ fn listen(
                 Event::Data(1) => logger.sequence(seq_in)?,
                 Event::Data(_) => return logger.trajectory(traj_in),
                 Event::Timeout => {}
-                Event::Stop => return Ok(Flow::Break),
+                Event::Stop => {
+                    drain(&mut logger)?;
+                    return Ok(Flow::Break);
+                }
             }
             Ok(Flow::Continue)
         },

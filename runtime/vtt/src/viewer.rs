@@ -72,16 +72,19 @@ fn bind_port(t: &mut toml::Table, port_param: &str, spec: &str, arg: &str) -> Re
 }
 
 /// Sets the viewer of every viewer node of `file` (adding node `viz` if there is none),
-/// describing each node's plugin to learn its kind (`graph_dir` resolves `exec` paths).
+/// describing each node's plugin to learn its kind (`graph_dir` resolves `exec` and
+/// `[plugins]` paths).
 pub fn apply(file: &mut GraphFile, spec: &str, graph_dir: &Path) -> Result<(), String> {
-    let paths = GraphFile {
+    // What resolves a node's program besides the node itself (`[plugins]`), apart from the
+    // nodes that `apply_with` changes.
+    let resolving = GraphFile {
         node: vec![],
         ..file.clone()
     };
     apply_with(
         file,
         spec,
-        |n| kind_of(&paths, n, graph_dir),
+        |n| kind_of(&resolving, n, graph_dir),
         the_viewer_plugin,
     )
 }
