@@ -72,9 +72,11 @@ class Search:
 
     def duplicate(self, feet):
         """True when a polygon of the tree has its centroid within `duplicate_radius`."""
-        c = feet.mean(axis=0)
-        return any(np.linalg.norm((q["feet"].mean(axis=0) - c)[:2]) < self.params["duplicate_radius"]
-                   for q in self.tree)
+        if not self.tree:
+            return False
+        centroids = np.array([q["centroid"] for q in self.tree])
+        nearest = np.linalg.norm(centroids - feet.mean(axis=0)[:2], axis=1).min()
+        return nearest < self.params["duplicate_radius"]
 
     def roll_blocked(self, p, node, foot):
         """True when rolling from `p` onto `foot` passes a four-foot stance that violates a
@@ -99,7 +101,8 @@ class Search:
 
     def add(self, feet, nodes, pose, parent):
         """Adds a polygon to the tree and publishes it on `tree`."""
-        p = {"id": len(self.tree), "parent": parent, "feet": feet, "nodes": nodes, "pose": pose}
+        p = {"id": len(self.tree), "parent": parent, "feet": feet, "nodes": nodes, "pose": pose,
+             "centroid": feet.mean(axis=0)[:2]}
         self.tree.append(p)
         self.tree_out.send(wire(p))
         return p
@@ -191,7 +194,7 @@ def plan(node):
             break
         for feet, nodes, pose in search.successors(p):
             q = search.add(feet, nodes, pose, p["id"])
-            heapq.heappush(frontier, (np.linalg.norm(feet.mean(axis=0)[:2] - goal), q["id"]))
+            heapq.heappush(frontier, (np.linalg.norm(q["centroid"] - goal), q["id"]))
     if last is None:
         raise RuntimeError(f"exhausted: every polygon reachable from the start was tried ({len(search.tree)})")
     seconds = time.monotonic() - t0

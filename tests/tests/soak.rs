@@ -11,8 +11,12 @@ use vtt_tests::*;
 const GRAPH: &str = "graphs/holes.toml";
 
 fn start(out: &Path, extra: &[&str]) -> Child {
-    launch_command(Path::new(GRAPH), out, extra)
-        .stdout(Stdio::null())
+    spawn(launch_command(Path::new(GRAPH), out, extra))
+}
+
+/// Runs launch `cmd` with its stderr captured.
+fn spawn(mut cmd: std::process::Command) -> Child {
+    cmd.stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap()
@@ -62,11 +66,10 @@ fn sigkill_of_each_node_kind_twenty_times() {
         kill_twenty_times("planner-greedy-python", "planner", |out, seed| {
             let graph = Path::new("graphs/holes-python.toml");
             let seed = format!("terrain.seed={seed}");
-            with_python(launch_command(graph, out, &["--set", &seed]), &bin)
-                .stdout(Stdio::null())
-                .stderr(Stdio::piped())
-                .spawn()
-                .unwrap()
+            spawn(with_python(
+                launch_command(graph, out, &["--set", &seed]),
+                &bin,
+            ))
         });
     }
 }

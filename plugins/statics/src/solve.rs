@@ -505,9 +505,10 @@ impl StaticsSolver {
         if self.closed_form {
             let triplets = (&all.i[..], &all.j[..], &all.v[..]);
             let x = closed_form::equality_qp(n_eq, triplets, &all.b[..n_eq], &p_diag, &q)
-                .filter(|x| all.residual(x, n_eq) <= limit && all.inside(x, &cones));
-            if let Some(x) = x {
-                return Ok(self.evaluate(p, &x, reaction_col, all.residual(&x, n_eq), CLOSED_FORM));
+                .map(|x| (all.residual(&x, n_eq), x))
+                .filter(|(residual, x)| *residual <= limit && all.inside(x, &cones));
+            if let Some((residual, x)) = x {
+                return Ok(self.evaluate(p, &x, reaction_col, residual, CLOSED_FORM));
             }
         }
         let nv = p_diag.len();
