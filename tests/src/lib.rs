@@ -232,6 +232,25 @@ pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
+/// True when a `python3` runs here; else says which test does not run (a failure with
+/// `VTT_REQUIRE_IOX_PYTHON`, as .ci/run sets). The Python examples are scripts run by
+/// `#!/usr/bin/env python3`; a machine with only the Rust toolchain may have none.
+pub fn python3_runs(what: &str) -> bool {
+    let runs = std::process::Command::new("python3")
+        .args(["-c", "pass"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !runs {
+        let why = format!("no python3 on PATH: {what} NOT run");
+        assert!(
+            std::env::var_os("VTT_REQUIRE_IOX_PYTHON").is_none(),
+            "{why}"
+        );
+        eprintln!("{why}");
+    }
+    runs
+}
+
 /// The directory of a Python that imports every one of `modules` (`VTT_IOX_PYTHON`, else
 /// `python3` on PATH), or `None` after saying why the Python-node tests do not run (a failure
 /// with `VTT_REQUIRE_IOX_PYTHON`, as .ci/run sets).

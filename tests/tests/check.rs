@@ -242,7 +242,12 @@ fn a_plugin_swap_is_one_set() {
         .filter(|p| p.extension().is_some_and(|x| x == "toml"))
         .collect();
     assert!(graphs.len() >= 15);
-    for g in &graphs {
+    // The Python graphs' plugins describe themselves through python3.
+    let python = python3_runs("the swaps in the Python graphs");
+    let graphs = graphs
+        .iter()
+        .filter(|g| python || !g.to_string_lossy().contains("python"));
+    for g in graphs {
         for swap in [
             "node.planner.plugin=planner-astar",
             "node.statics.plugin=statics-pyramid",

@@ -38,6 +38,9 @@ print(json.dumps(out))
 
 #[test]
 fn python_ctypes_lay_every_message_out_as_rust_does() {
+    if !python3_runs("the ctypes layout test") {
+        return;
+    }
     let o = Command::new("python3")
         .args(["-c", CTYPES_LAYOUTS])
         .arg(messages_py())
@@ -345,6 +348,9 @@ fn python_plan_holds(bin: &str, graph: &std::path::Path, out: &std::path::Path) 
 /// declare is refused by name.
 #[test]
 fn vtt_check_reads_the_python_planner_through_describe() {
+    if !python3_runs("vtt check of the Python planner") {
+        return;
+    }
     let graph = workspace().join("graphs/holes-python.toml");
     let g = graph.display().to_string();
     let o = run_vtt(&["check", &g]);
