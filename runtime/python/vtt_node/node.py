@@ -52,7 +52,7 @@ class Input:
         self._node = node
         self.subscriber = node.topic(service, msg_type, qos).subscriber_builder().create()
         self.listener = node.event(service).listener_builder().create()
-        node.event(service + "/joined").notifier_builder().create().notify()
+        node.announce(service)
 
     def receive(self):
         """The oldest queued message, or None."""
@@ -88,7 +88,7 @@ class MeshInput:
             service = node.spec["inputs"][port]
             topic = node.topic(service, iox.Slice[item], LATEST, m.TerrainMeshHeader)
             self._readers.append((port, item, topic.subscriber_builder().create()))
-            node.event(service + "/joined").notifier_builder().create().notify()
+            node.announce(service)
         self._wake = node.event(node.spec["inputs"]["vertices"]).listener_builder().create()
 
     def _newest(self, port, item, subscriber):
@@ -287,6 +287,11 @@ class Node:
             .enable_safe_overflow(True)
             .open_or_create_with_attributes(self._verifier)
         )
+
+    def announce(self, service):
+        """Tells the writers of topic `service` that a reader subscribed (`S/joined`), so that
+        they update their connections and hand it their history."""
+        self.event(service + "/joined").notifier_builder().create().notify()
 
     @property
     def params(self):
