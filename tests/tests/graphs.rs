@@ -182,3 +182,38 @@ fn a_killed_statics_server_is_restarted_and_the_plan_still_verifies() {
     let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
 }
+
+/// `vtt verify` judges any valid equilibrium: every shipped graph that plans, with either statics
+/// plugin, verifies clean.
+#[test]
+fn every_graph_verifies_with_either_statics_plugin() {
+    let graphs = [
+        "holes",
+        "spikes",
+        "hills",
+        "fbm-smooth",
+        "fbm-medium",
+        "fbm-rough",
+        "stairs-15",
+        "rubble",
+        "wall-gap",
+    ];
+    for plugin in ["statics-socp", "statics-pyramid"] {
+        for g in graphs {
+            let out = scratch(&format!("graph_{plugin}_{g}")).join("out");
+            let set = format!("node.statics.plugin={plugin}");
+            let o = launch_with(&format!("graphs/{g}.toml"), &out, &[&set]);
+            assert!(
+                o.status.success(),
+                "{g}, {plugin}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
+            let report: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+            assert!(
+                v.status.success() && report["total"] == 0,
+                "{g}, {plugin}: {report}"
+            );
+        }
+    }
+}

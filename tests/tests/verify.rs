@@ -347,7 +347,7 @@ fn the_trajectory_must_be_the_sequences() {
         p["sequence"].as_array_mut().unwrap().remove(2);
     });
     assert!(v["polygons_share_no_edge"].as_u64().unwrap() >= 1, "{v}");
-    // A member force edited by 5 N: the judge's own statics disagree.
+    // A member force edited by 5 N: the free nodes are no longer in balance.
     let v = judged(
         "force",
         |p| {
@@ -359,8 +359,75 @@ fn the_trajectory_must_be_the_sequences() {
         None,
         &[],
     );
-    assert_eq!(v["violations"]["member_force_mismatch"], 1, "{v}");
+    assert_eq!(v["violations"]["member_force_equilibrium"], 1, "{v}");
     assert!((v["worst_member_force_difference_n"].as_f64().unwrap() - 5.0).abs() < 0.01);
+}
+
+/// Every member force of every frame scaled by 0.9: out of equilibrium everywhere.
+#[test]
+fn scaled_member_forces_are_out_of_equilibrium() {
+    let frames = read_json(&good_plan().join("plan.json"))["trajectory"]["frames"]
+        .as_array()
+        .unwrap()
+        .len();
+    let v = corrupted("scaled", |p| {
+        for f in p["trajectory"]["frames"].as_array_mut().unwrap() {
+            for force in f["member_forces"].as_array_mut().unwrap() {
+                *force = Value::from(force.as_f64().unwrap() * 0.9);
+            }
+        }
+    });
+    assert_eq!(v["member_force_equilibrium"], frames, "{v}");
+}
+
+/// The pyramid statics' forces on the good plan's own frames: another optimum than the judge's
+/// (another friction model), but an equilibrium inside the cones, so the plan verifies.
+#[test]
+fn another_valid_equilibrium_passes() {
+    let src = good_plan();
+    let dir = scratch("verify_pyramid_forces");
+    for f in ["plan.json", "lengths.csv", "terrain.obj"] {
+        std::fs::copy(src.join(f), dir.join(f)).unwrap();
+    }
+    let mut plan = read_json(&dir.join("plan.json"));
+    let mesh = vtt_terrain::load::load(&dir.join("terrain.obj"), 1.0, 1.0).unwrap();
+    let ground = vtt_ground::TerrainQuery::new(mesh).unwrap();
+    let robot = vtt_robot::Robot::new(&vtt_robot::RobotConfig::default()).unwrap();
+    let pyramid = vtt_statics::StaticsSolver::new(
+        robot,
+        vtt_robot::ConstraintsConfig::default(),
+        vtt_statics::FrictionModel::Pyramid { facets: 8 },
+    );
+    let mut replaced = 0;
+    for f in plan["trajectory"]["frames"].as_array_mut().unwrap() {
+        let nodes: Vec<[f64; 3]> = serde_json::from_value(f["nodes"].clone()).unwrap();
+        let pose: Vec<glam::DVec3> = nodes.into_iter().map(glam::DVec3::from_array).collect();
+        let feet: Vec<usize> = serde_json::from_value(f["ground_nodes"].clone()).unwrap();
+        let normals = ground.normals_under(&pose, &feet).unwrap();
+        let problem = vtt_statics::StaticsProblem {
+            pose,
+            ground: feet,
+            normals,
+            mu: vtt_robot::ConstraintsConfig::default().mu,
+        };
+        // A frame the pyramid (inscribed, conservative) cannot hold keeps the plan's forces.
+        if let Some(forces) = pyramid.solve(&problem).unwrap().member_forces {
+            f["member_forces"] = Value::from(forces);
+            replaced += 1;
+        }
+    }
+    std::fs::write(dir.join("plan.json"), plan.to_string()).unwrap();
+    let (ok, v) = verify(&dir);
+    assert!(ok, "{v}");
+    assert!(
+        replaced * 10 > v["frames"].as_u64().unwrap() * 9,
+        "{replaced}: {v}"
+    );
+    // The forces differ from the judge's least-norm optimum, and that is no violation.
+    assert!(
+        v["worst_member_force_difference_n"].as_f64().unwrap() > 0.1,
+        "{v}"
+    );
 }
 
 #[test]

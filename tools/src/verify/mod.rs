@@ -8,7 +8,9 @@
 //! inside. Every frame against every constraint of Table I and the stability margin with
 //! the judge's own code ([`geometry`], [`statics`]: eq. (4) as written, the full program, its
 //! least-norm solution where no friction cone binds and Clarabel with the exact cone where one
-//! does), the member forces it derives compared with the plan's `member_forces`; ground nodes
+//! does: can the frame stand at all), and the plan's `member_forces` as a witness (in
+//! equilibrium with reactions inside the exact friction cones, within the force limits: any
+//! valid answer passes, whichever statics plugin gave it); ground nodes
 //! stay fixed while in contact, no node moves more than `max_frame_step` between frames, and
 //! the lengths written (plan.json, lengths.csv: one row per frame) are those of the node
 //! positions. With a graph, `terrain.obj` must be the graph's terrain rebuilt.
@@ -31,10 +33,10 @@ use geometry::{Model, Surface};
 
 pub use judge::Judge;
 
-/// Largest accepted difference between a member force in the plan and the judge's, as a
-/// fraction of (1 N + the robot's weight): both are minimum-norm solutions of the same
-/// program, equal to the solvers' tolerance.
-pub const FORCE_TOLERANCE: f64 = 1e-4;
+/// Largest force imbalance accepted at a free node with the plan's member forces, newtons, as a
+/// fraction of (1 N + the robot's weight): a hundred times the statics plugins' own residual
+/// limit, for solvers other than ours.
+pub const EQUILIBRIUM_TOLERANCE: f64 = 1e-4;
 
 /// Counts of violations by kind.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -47,7 +49,8 @@ pub struct VerifyReport {
     pub examples: Vec<(String, usize, f64)>,
     /// Plan-level findings, one line each (a loosened limit, a broken chain).
     pub findings: Vec<String>,
-    /// Largest |plan member force - judge's| over all frames, newtons.
+    /// Largest |plan member force - judge's least-norm optimum| over all frames, newtons:
+    /// information (another plugin's valid answer differs), not a violation.
     pub worst_force_difference: f64,
 }
 
@@ -245,9 +248,11 @@ impl Frames<'_> {
         out
     }
 
-    /// Statics of the frame by eq. (4): the least-norm equilibrium, or where a friction cone
-    /// binds, the cone program; member force limits, friction, and the plan's member forces
-    /// compared with the judge's.
+    /// Statics of the frame by eq. (4), two questions. Can the frame stand at all: the judge's
+    /// own solve (the least-norm equilibrium, or where a friction cone binds, the cone
+    /// program). Are the plan's member forces a valid answer: in equilibrium with reactions
+    /// inside the exact cones and within the force limits ([`Frames::witness`]). The plan's
+    /// forces compared with the judge's optimum are information only.
     fn forces(
         &self,
         cones: &mut StaticsSolver,
@@ -255,22 +260,37 @@ impl Frames<'_> {
         f: &PlanFrame,
         out: &mut FrameFindings,
     ) {
-        let mut add = |kind: &str, value: f64| out.violations.push((kind.to_string(), value));
-        let (forces, ratios) = match statics::solve(
+        let judged = statics::solve(
             self.model,
             self.surface,
             self.cons.mu,
             cones,
             nodes,
             &f.ground_nodes,
-        ) {
-            Ok(solved) => solved,
-            Err(kind) => {
-                add(kind, -1.0);
-                return;
-            }
+        );
+        let judged_friction = judged == Err("friction");
+        match judged {
+            Ok((forces, _)) => out.worst_force = force_difference(&f.member_forces, &forces),
+            Err(kind) => out.violations.push((kind.to_string(), -1.0)),
+        }
+        self.witness(nodes, f, !judged_friction, out);
+    }
+
+    /// The plan's member forces as a witness: one per member, within `f_tens` / `f_comp`, the
+    /// free nodes in balance within [`EQUILIBRIUM_TOLERANCE`], the reactions they need inside
+    /// the exact friction cones (checked when `friction` is true: the judge's own solve has
+    /// not already found the frame's friction infeasible).
+    fn witness(&self, nodes: &[DVec3], f: &PlanFrame, friction: bool, out: &mut FrameFindings) {
+        let mut add = |kind: &str, value: f64| out.violations.push((kind.to_string(), value));
+        let tolerance = EQUILIBRIUM_TOLERANCE * (1.0 + self.model.weight());
+        let Some(w) = statics::witness(self.model, nodes, &f.ground_nodes, &f.member_forces) else {
+            add("member_force_equilibrium", f64::NEG_INFINITY);
+            return;
         };
-        for &force in &forces {
+        if w.residual > tolerance {
+            add("member_force_equilibrium", tolerance - w.residual);
+        }
+        for &force in &f.member_forces {
             if force > self.cons.f_tens {
                 add("member_tension", self.cons.f_tens - force);
             }
@@ -278,15 +298,14 @@ impl Frames<'_> {
                 add("member_compression", self.cons.f_comp + force);
             }
         }
+        let Some(normals) = statics::normals(self.surface, nodes, &f.ground_nodes) else {
+            return; // ground_node_off_terrain, found by the judge's own solve
+        };
+        let ratios = statics::friction_ratios(&w.reactions, &normals, self.cons.mu);
         let worst_ratio = ratios.iter().copied().fold(0.0, f64::max);
-        if worst_ratio > 1.0 + FRICTION_RATIO_TOLERANCE || worst_ratio.is_nan() {
+        if friction && (worst_ratio > 1.0 + FRICTION_RATIO_TOLERANCE || worst_ratio.is_nan()) {
             add("friction", 1.0 - worst_ratio);
         }
-        let worst = force_difference(&f.member_forces, &forces);
-        if worst > FORCE_TOLERANCE * (1.0 + self.model.weight()) {
-            add("member_force_mismatch", worst);
-        }
-        out.worst_force = worst;
     }
 }
 

@@ -12,6 +12,10 @@
 //! solution without the cones, X = A^T (A A^T)^-1 b (Cholesky, nalgebra), is therefore its
 //! optimum whenever that X lies inside every cone; only when a cone binds is the cone program
 //! itself needed ([`solve`]).
+//!
+//! A plan's member forces are judged as a witness ([`witness`]), not against that optimum: the
+//! statics of a truss on three or more feet are indeterminate, and any force set in
+//! equilibrium, inside the cones and the limits, is a valid answer of any statics plugin.
 
 use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
@@ -35,19 +39,7 @@ impl Equilibrium {
     /// Friction ratio ||f_t|| / (mu N) of each reaction with the unit normals `normals`;
     /// infinite for a reaction that pulls on the ground.
     pub fn friction_ratios(&self, normals: &[DVec3], mu: f64) -> Vec<f64> {
-        self.reactions
-            .iter()
-            .zip(normals)
-            .map(|(r, n)| {
-                let normal = r.dot(*n);
-                let tangential = (*r - *n * normal).length();
-                if normal > 0.0 {
-                    tangential / (mu * normal)
-                } else {
-                    f64::INFINITY
-                }
-            })
-            .collect()
+        friction_ratios(&self.reactions, normals, mu)
     }
 }
 
@@ -153,6 +145,76 @@ pub fn least_norm(model: &Model, p: &[DVec3], ground: &[usize]) -> Option<Equili
     })
 }
 
+/// The ground reactions that a set of member axial forces needs, and how far the free nodes are
+/// from balance with them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Witness {
+    /// Reaction at each ground node, in the order given, newtons: each is fixed by its node's
+    /// balance (a ground node takes any force from the ground), so it is unique.
+    pub reactions: Vec<DVec3>,
+    /// Largest |force balance| over the nodes off the ground, newtons.
+    pub residual: f64,
+}
+
+/// Member axial forces `forces` (newtons, tension positive) taken as a witness of eq. (4) for
+/// pose `p` on `ground`: each member's end forces follow from its axial force and its weight
+/// (F_{n,2} = s_n u_n - c w_n, F_{n,1} = -s_n u_n - (1 - c) w_n, axial force
+/// s_n + (1 - 2c)(u_n . w_n) / 2), each ground node's reaction from its balance, and the
+/// residual from the balances of the other nodes. `None` when `forces` has not one finite
+/// value per member.
+pub fn witness(model: &Model, p: &[DVec3], ground: &[usize], forces: &[f64]) -> Option<Witness> {
+    if forces.len() != model.members.len() || forces.iter().any(|f| !f.is_finite()) {
+        return None;
+    }
+    let w = DVec3::new(0.0, 0.0, -model.member_mass * model.gravity);
+    let c = model.com_fraction;
+    // Sum over each node of the forces it applies to its members.
+    let mut applied = vec![DVec3::ZERO; p.len()];
+    for (&[i, j], &axial) in model.members.iter().zip(forces) {
+        let u = (p[j] - p[i]).normalize();
+        let s = axial - (1.0 - 2.0 * c) * w.dot(u) / 2.0;
+        applied[i] += -s * u - (1.0 - c) * w;
+        applied[j] += s * u - c * w;
+    }
+    let w_node = DVec3::new(0.0, 0.0, -model.node_mass * model.gravity);
+    // Node balance W_i - applied_i + F_R,i = 0.
+    let reactions = ground.iter().map(|&g| applied[g] - w_node).collect();
+    let residual = (0..p.len())
+        .filter(|n| !ground.contains(n))
+        .map(|n| (w_node - applied[n]).abs().max_element())
+        .fold(0.0, f64::max);
+    Some(Witness {
+        reactions,
+        residual,
+    })
+}
+
+/// Friction ratio ||f_t|| / (mu N) of each reaction with the unit normals `normals`; infinite
+/// for a reaction that pulls on the ground.
+pub fn friction_ratios(reactions: &[DVec3], normals: &[DVec3], mu: f64) -> Vec<f64> {
+    reactions
+        .iter()
+        .zip(normals)
+        .map(|(r, n)| {
+            let normal = r.dot(*n);
+            let tangential = (*r - *n * normal).length();
+            if normal > 0.0 {
+                tangential / (mu * normal)
+            } else {
+                f64::INFINITY
+            }
+        })
+        .collect()
+}
+
+/// The terrain's unit normal under each ground node of `p`; `None` when one is off the terrain.
+pub fn normals(surface: &Surface, p: &[DVec3], ground: &[usize]) -> Option<Vec<DVec3>> {
+    ground
+        .iter()
+        .map(|&g| surface.top(p[g].x, p[g].y).map(|(_, n)| n))
+        .collect()
+}
+
 /// Member forces (newtons, tension positive) and friction ratios (per ground node) of frame
 /// `p` standing on `ground` with friction `mu` on `surface`: the least-norm equilibrium when it
 /// fits every cone, else the cone program `cones` (Clarabel, the full eq. 4). `Err` names
@@ -167,11 +229,7 @@ pub fn solve(
     p: &[DVec3],
     ground: &[usize],
 ) -> Result<(Vec<f64>, Vec<f64>), &'static str> {
-    let normals: Vec<DVec3> = ground
-        .iter()
-        .map(|&g| surface.top(p[g].x, p[g].y).map(|(_, n)| n))
-        .collect::<Option<_>>()
-        .ok_or("ground_node_off_terrain")?;
+    let normals = normals(surface, p, ground).ok_or("ground_node_off_terrain")?;
     let exact = least_norm(model, p, ground)
         .filter(|e| e.residual <= 1e-9 * (1.0 + model.weight()))
         .map(|e| {
