@@ -167,6 +167,8 @@ def wire(p, place=None):
     if place is not None:
         msg.in_sequence = 1
         msg.sequence_index, msg.sequence_len, msg.tree_size, msg.planner_s = place
+        # One sequence, no replanning: a step MPT refuses ends the launch (replans = 0).
+        msg.sequence_version, msg.replans = 1, 0
     return msg
 
 
@@ -205,7 +207,8 @@ def plan(node):
     for i, p in enumerate(sequence):
         seq_out.send(wire(p, (i, len(sequence), len(search.tree), seconds)))
     node.log(f"planner-greedy-python: sequence of {len(sequence)} polygons, tree of "
-             f"{len(search.tree)}, {iterations} iterations, {search.calls} statics calls, {seconds:.3f} s")
+             f"{len(search.tree)}, {iterations} iterations, {search.calls} statics calls, {seconds:.3f} s; "
+             "it does not replan: a step MPT refuses ends the launch")
     doc = {
         "planner": node.spec["plugin"], "planner_s": seconds, "tree_size": len(search.tree),
         "iterations": iterations, "statics_calls": search.calls, "statics_round_trips": search.calls,

@@ -106,9 +106,11 @@ layouts! {
     PlanRequest { schema_version, reserved, start, goal, seed }
     Pose { nodes }
     SupportPolygon { schema_version, id, parent_id, in_sequence, sequence_index, sequence_len,
-        feet, node_ids, tree_size, planner_s, pose }
+        feet, node_ids, tree_size, planner_s, pose, sequence_version, replans }
+    StepRefusal { schema_version, seq, sequence_version, step, from_id, to_id, from_feet,
+        to_feet, frame, kind_count, kinds, margins, revisions, reserved, t }
     TrajectoryFrame { schema_version, step, phase, ground_mask, t, pose, lengths,
-        member_forces, last, reserved, max_friction_ratio }
+        member_forces, last, sequence_version, max_friction_ratio }
     StaticsRequest { schema_version, ground_mask, request_id, mu, pose, normals }
     StaticsResponse { schema_version, status, request_id, reason, worst_member, member_forces,
         reactions, friction_ratio, max_friction_ratio, residual, solve_time_s, text_len,
@@ -128,6 +130,7 @@ pub fn all_layouts() -> Vec<Layout> {
         PlanRequest::layout(),
         Pose::layout(),
         SupportPolygon::layout(),
+        StepRefusal::layout(),
         TrajectoryFrame::layout(),
         StaticsRequest::layout(),
         StaticsResponse::layout(),

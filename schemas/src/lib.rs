@@ -30,8 +30,10 @@ pub use statics::*;
 pub use terrain::*;
 
 /// Version of this wire contract. Checked at connect time through a service attribute.
-/// History: 1 first contract; 2 added `TrajectoryFrame::max_friction_ratio`.
-pub const SCHEMA_VERSION: u32 = 2;
+/// History: 1 first contract; 2 added `TrajectoryFrame::max_friction_ratio`; 3 added
+/// `StepRefusal`, `SupportPolygon::sequence_version` and `replans`, and
+/// `TrajectoryFrame::sequence_version` (was reserved).
+pub const SCHEMA_VERSION: u32 = 3;
 
 /// Name of the iceoryx2 service attribute that holds [`SCHEMA_VERSION`] (as decimal text).
 pub const SCHEMA_ATTRIBUTE: &str = "vtt.schema";
@@ -65,6 +67,7 @@ mod tests {
             wire_type_name::<TerrainTriangle>(),
             wire_type_name::<PlanRequest>(),
             wire_type_name::<SupportPolygon>(),
+            wire_type_name::<StepRefusal>(),
             wire_type_name::<Pose>(),
             wire_type_name::<TrajectoryFrame>(),
             wire_type_name::<NodeEvent>(),

@@ -58,7 +58,81 @@ pub struct SupportPolygon {
     pub planner_s: f64,
     /// Nominal pose standing on this polygon (paper FindPose).
     pub pose: Pose,
+    /// Version of the sequence this polygon belongs to (sequence polygons): 1 for the first
+    /// sequence, one more for each sequence sent after a [`StepRefusal`]; 0 for tree polygons.
+    pub sequence_version: u32,
+    /// 1 when the planner answers a [`StepRefusal`] of this sequence with a new version; 0
+    /// when it does not (a refused step then ends the launch).
+    pub replans: u32,
 }
+
+/// Most constraint kinds a [`StepRefusal`] names.
+pub const REFUSAL_KINDS: usize = 8;
+
+/// MPT's word to the planner that one rolling step of a sequence cannot be made: the revision
+/// of eq. (10) could not bring a frame of the step inside the constraints. Sent on the
+/// `refusal` topic; a planner that replans answers with a new sequence version whose first
+/// `step + 1` polygons are those of the refused version (the steps MPT accepted).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
+#[type_name("vtt::StepRefusal")]
+pub struct StepRefusal {
+    /// [`crate::SCHEMA_VERSION`] of the sender.
+    pub schema_version: u32,
+    /// Number of this refusal, from 1, in the order MPT sent them.
+    pub seq: u32,
+    /// Version of the refused sequence ([`SupportPolygon::sequence_version`]).
+    pub sequence_version: u32,
+    /// The refused step: index in S of the polygon rolled from (the step to S_step+1).
+    pub step: u32,
+    /// Tree id of the polygon rolled from (S_step).
+    pub from_id: u32,
+    /// Tree id of the polygon rolled onto (S_step+1).
+    pub to_id: u32,
+    /// Feet of S_step [x, y, z], metres, as the planner sent them.
+    pub from_feet: [[f64; 3]; 3],
+    /// Feet of S_step+1 [x, y, z], metres, as the planner sent them.
+    pub to_feet: [[f64; 3]; 3],
+    /// The frame of the step (index from the step's first frame) still violating after the
+    /// revisions.
+    pub frame: u32,
+    /// Number of entries used in `kinds` and `margins`.
+    pub kind_count: u32,
+    /// Codes of the constraint kinds still violated, worst first (`vtt schemas` lists them:
+    /// 0 length_min, 1 length_max, 2 angle_min, 3 angle_max, 4 manipulability,
+    /// 5 member_collision, 6 node_clearance, 7 ground_contact, 8 member_clearance,
+    /// 9 stability, 10 member_tension, 11 member_compression, 12 friction,
+    /// 13 statics_infeasible, 14 no shared edge).
+    pub kinds: [u32; REFUSAL_KINDS],
+    /// Worst margin of each kind in `kinds` (negative: violated), in its kind's unit (metres,
+    /// radians, newtons or a ratio).
+    pub margins: [f64; REFUSAL_KINDS],
+    /// Revisions MPT spent on the step.
+    pub revisions: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
+    /// Seconds since MPT started transforming.
+    pub t: f64,
+}
+
+/// The names of [`StepRefusal::kinds`] codes, by code.
+pub const REFUSAL_KIND_NAMES: [&str; 15] = [
+    "length_min",
+    "length_max",
+    "angle_min",
+    "angle_max",
+    "manipulability",
+    "member_collision",
+    "node_clearance",
+    "ground_contact",
+    "member_clearance",
+    "stability",
+    "member_tension",
+    "member_compression",
+    "friction",
+    "statics_infeasible",
+    "no_shared_edge",
+];
 
 /// Phase of the one-step rolling motion primitive (paper Sec. III-A).
 #[repr(u32)]
@@ -151,8 +225,9 @@ pub struct TrajectoryFrame {
     pub member_forces: [f64; MAX_MEMBERS],
     /// 1 on the last frame of the trajectory, else 0.
     pub last: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Version of the sequence whose step this frame belongs to
+    /// ([`SupportPolygon::sequence_version`]).
+    pub sequence_version: u32,
     /// Largest friction ratio ||f|| / (mu N) over the contacts (1 is the edge of the cone);
     /// NaN when statics was not solved for this frame.
     pub max_friction_ratio: f64,

@@ -19,6 +19,7 @@ fn wire_types() -> Vec<(&'static str, usize, usize)> {
         row!(PlanRequest),
         row!(Pose),
         row!(SupportPolygon),
+        row!(StepRefusal),
         row!(TrajectoryFrame),
         row!(StaticsRequest),
         row!(StaticsResponse),

@@ -176,3 +176,78 @@ fn every_planner_refuses_a_goal_off_the_terrain() {
         );
     }
 }
+
+/// The sequence after MPT refused `step` of `first`, and the one after that with the same
+/// refusal made again from scratch (determinism).
+fn replanned(p: &dyn Planner, s: &Setup, step: usize) -> (Plan, Plan, Plan) {
+    let run = || {
+        let mut statics = s.statics.clone();
+        let mut ex = s.expander(&mut statics);
+        let (start, goal) = s.start_goal();
+        let problem = Problem {
+            start,
+            goal,
+            seed: s.plan.seed,
+        };
+        let mut on_add = |_: &vtt_planner::Polygon| {};
+        let mut hooks = Hooks {
+            on_add: &mut on_add,
+            stop: &|| false,
+        };
+        let params = params(p, &[]);
+        let mut search = p.search(&mut ex, &problem, &params, &mut hooks).unwrap();
+        let first = search.next(&mut ex, &mut hooks).unwrap();
+        let (from, to) = (first.sequence[step], first.sequence[step + 1]);
+        let accepted = first.sequence[..=step].to_vec();
+        ex.refuse(search.tree(), from, to, accepted).unwrap();
+        let second = search.next(&mut ex, &mut hooks).unwrap();
+        (first, second)
+    };
+    let (first, second) = run();
+    let (_, again) = run();
+    (first, second, again)
+}
+
+/// Every planner of `PLANNERS` replans around a refused transition: the new sequence keeps
+/// the accepted part, walks the tree (each pair a parent and its child), reaches the goal,
+/// never takes the refused transition nor rolls from the same polygon onto the refused place
+/// again; the loop is deterministic for a fixed seed.
+#[test]
+fn every_planner_replans_around_a_refused_step() {
+    let s = setup("holes", 1, true, PlanConfig::default());
+    for p in PLANNERS {
+        for step in [0, 4] {
+            let (first, second, again) = replanned(*p, &s, step);
+            let name = p.name();
+            assert_eq!(second.sequence, again.sequence, "{name}: deterministic");
+            let seq = &second.sequence;
+            assert_eq!(
+                seq[..=step],
+                first.sequence[..=step],
+                "{name}: accepted part kept"
+            );
+            let tree = &second.tree;
+            let (from, to) = (first.sequence[step], first.sequence[step + 1]);
+            let refused = tree[to as usize].centroid().truncate();
+            for w in seq.windows(2) {
+                let (a, b) = (&tree[w[0] as usize], &tree[w[1] as usize]);
+                assert!(
+                    a.parent == Some(b.id) || b.parent == Some(a.id),
+                    "{name}: {w:?}"
+                );
+                assert_ne!((w[0], w[1]), (from, to), "{name}: refused step sent again");
+                let again = b.centroid().truncate().distance(refused) < 0.25;
+                assert!(!(w[0] == from && again), "{name}: the refused place again");
+            }
+            let last = &tree[*seq.last().unwrap() as usize];
+            assert!(
+                last.contains_xy(s.start_goal().1),
+                "{name}: reaches the goal"
+            );
+            assert!(
+                second.tree.len() >= first.tree.len(),
+                "{name}: the tree is kept"
+            );
+        }
+    }
+}

@@ -85,7 +85,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
     let wire_seq: Vec<_> = seq
         .iter()
         .enumerate()
-        .map(|(i, q)| vtt_planner::plugin::to_wire(q, Some((i, seq.len(), p.tree.len(), 0.0))))
+        .map(|(i, q)| vtt_planner::plugin::to_wire(q, Some((i, seq.len(), p.tree.len(), 0.0, 1))))
         .collect();
     scene.sequence(&wire_seq).unwrap();
 
@@ -111,7 +111,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
         .frames
         .iter()
         .enumerate()
-        .map(|(k, f)| vtt_mpt::plugin::wire_frame(f, k + 1 == traj.frames.len()))
+        .map(|(k, f)| vtt_mpt::plugin::wire_frame(f, k + 1 == traj.frames.len(), 1))
         .collect();
     for f in &frames {
         scene.frame(f).unwrap();

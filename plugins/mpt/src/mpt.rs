@@ -13,12 +13,13 @@ use glam::DVec3;
 use nalgebra::DVector;
 use vtt_ground::TerrainQuery;
 use vtt_robot::constraints::{
-    force_margins, geometric_margins, ForceState, Margin, StaticsOracle, StaticsQuery,
+    force_margins, geometric_margins, ForceState, Kind, Margin, StaticsOracle, StaticsQuery,
 };
 use vtt_robot::kinematics::{from_x, to_x};
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_schemas::Phase;
 
+use crate::plan_file::{PlanRefusal, PlanViolation};
 use crate::primitive::{Frame, Primitive};
 use crate::transform::{remap, transform};
 use vtt_robot::polygon::Polygon;
@@ -105,6 +106,8 @@ pub enum MptError {
         constraints: String,
         /// Revisions done.
         revisions: usize,
+        /// Each violated kind with its worst margin, worst first.
+        worst: Vec<(Kind, f64)>,
     },
     /// Statics could not be asked.
     #[error("{0}")]
@@ -115,6 +118,47 @@ pub enum MptError {
     /// A stop was requested.
     #[error("stopped")]
     Stopped,
+}
+
+impl MptError {
+    /// The refusal this error is, when it refuses one step of `seq` (version `version`) that
+    /// another sequence could avoid: revisions run out, or two polygons that share no edge;
+    /// `t_s`: seconds since MPT started.
+    pub fn refusal(&self, seq: &[Polygon], version: u32, t_s: f64) -> Option<PlanRefusal> {
+        let (step, frame, kinds, revisions) = match self {
+            MptError::Revision {
+                step,
+                frame,
+                revisions,
+                worst,
+                ..
+            } => {
+                let kinds = worst.iter().map(|&(k, m)| violation(k.name(), m)).collect();
+                (*step, *frame, kinds, *revisions)
+            }
+            MptError::Match { step, .. } => (*step, 0, vec![violation("no_shared_edge", -1.0)], 0),
+            _ => return None,
+        };
+        let feet = |p: &Polygon| p.feet.iter().map(|f| f.to_array()).collect();
+        let (from, to) = (seq.get(step)?, seq.get(step + 1)?);
+        Some(PlanRefusal {
+            sequence_version: version,
+            step,
+            polygons: [from.id, to.id],
+            feet: [feet(from), feet(to)],
+            frame,
+            kinds,
+            revisions,
+            t_s,
+        })
+    }
+}
+
+fn violation(kind: &str, margin: f64) -> PlanViolation {
+    PlanViolation {
+        kind: kind.into(),
+        margin,
+    }
 }
 
 /// Checks poses against every constraint.
@@ -228,7 +272,7 @@ impl Checker<'_> {
         &mut self,
         f: &Frame,
         params: &MptParams,
-    ) -> Result<Result<Vec<DVec3>, String>, MptError> {
+    ) -> Result<Result<Vec<DVec3>, Vec<Margin>>, MptError> {
         let n = self.robot.n();
         let free = |i: usize| !f.ground.contains(&(i % n));
         let mut x = to_x(&f.nodes);
@@ -254,14 +298,14 @@ impl Checker<'_> {
                     return Ok(Ok(from_x(&xj)));
                 }
                 if it == params.max_revision_iterations {
-                    return Ok(Err(describe(&v)));
+                    return Ok(Err(v));
                 }
                 let mut g = summed_gradient(&v, 3 * n);
                 if added_by_statics {
                     g += self.force_gradient(&xj, &f.ground, &v, params, &free)?;
                 }
                 let Some(next) = step(&xj, g, params.revision_step, &free) else {
-                    return Ok(Err(describe(&v)));
+                    return Ok(Err(v));
                 };
                 it += 1;
                 if added_by_statics || j == last {
@@ -525,6 +569,19 @@ fn describe(v: &[Margin]) -> String {
     vtt_robot::constraints::describe(v)
 }
 
+/// Each kind violated in `v` with its worst margin, worst first.
+fn worst_kinds(v: &[Margin]) -> Vec<(Kind, f64)> {
+    let mut worst: Vec<(Kind, f64)> = Vec::new();
+    for m in v.iter().filter(|m| m.violated()) {
+        match worst.iter_mut().find(|(k, _)| *k == m.kind) {
+            Some(w) => w.1 = w.1.min(m.value),
+            None => worst.push((m.kind, m.value)),
+        }
+    }
+    worst.sort_by(|a, b| a.1.total_cmp(&b.1));
+    worst
+}
+
 fn amount(v: &[Margin]) -> f64 {
     v.iter().map(|m| m.value * m.value).sum::<f64>().sqrt()
 }
@@ -538,91 +595,154 @@ pub fn run(
     on_step: &mut dyn FnMut(&[TrajFrame]),
     stop: &dyn Fn() -> bool,
 ) -> Result<MptResult, MptError> {
-    if seq.len() < 2 {
-        return Err(MptError::TooShort(seq.len()));
-    }
-    let robot = checker.robot;
-    let mut out: Vec<TrajFrame> = Vec::new();
-    let mut revisions = 0;
-    for (step, pair) in seq.windows(2).enumerate() {
-        if stop() {
-            return Err(MptError::Stopped);
+    let mut traj = Trajectory::default();
+    traj.extend(checker, prim, seq, params, on_step, stop)?;
+    Ok(traj.result(checker, prim))
+}
+
+/// A trajectory made step by step along a sequence whose steps not yet made may change (a
+/// refused step answered by a new sequence with the same first polygons).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trajectory {
+    /// Frames of the steps made, `dt` apart.
+    pub frames: Vec<TrajFrame>,
+    /// Steps made.
+    pub steps: usize,
+    /// Revisions performed over those steps.
+    pub revisions: usize,
+}
+
+impl Trajectory {
+    /// Makes the steps of `seq` from the first not yet made; `on_step` sees each finished
+    /// step's frames. A failed step leaves the steps before it as they were.
+    pub fn extend(
+        &mut self,
+        checker: &mut Checker,
+        prim: &Primitive,
+        seq: &[Polygon],
+        params: &MptParams,
+        on_step: &mut dyn FnMut(&[TrajFrame]),
+        stop: &dyn Fn() -> bool,
+    ) -> Result<(), MptError> {
+        if seq.len() < 2 {
+            return Err(MptError::TooShort(seq.len()));
         }
-        let mut frames = transform(robot, prim, &pair[0], &pair[1]).ok_or(MptError::Match {
+        while self.steps + 1 < seq.len() {
+            if stop() {
+                return Err(MptError::Stopped);
+            }
+            let start = self.frames.len();
+            self.step(checker, prim, &seq[self.steps..self.steps + 2], params)?;
+            on_step(&self.frames[start..]);
+        }
+        Ok(())
+    }
+
+    /// The finished trajectory.
+    pub fn result(self, checker: &Checker, prim: &Primitive) -> MptResult {
+        MptResult {
+            frames: self.frames,
+            dt: prim.dt,
+            revisions: self.revisions,
+            statics_calls: checker.statics_calls,
+        }
+    }
+
+    /// Step `self.steps` from `pair[0]` to `pair[1]`: transformed, checked and revised until
+    /// every frame holds, its frames appended.
+    fn step(
+        &mut self,
+        checker: &mut Checker,
+        prim: &Primitive,
+        pair: &[Polygon],
+        params: &MptParams,
+    ) -> Result<(), MptError> {
+        let step = self.steps;
+        let frames = transform(checker.robot, prim, &pair[0], &pair[1]).ok_or(MptError::Match {
             step,
             from: pair[0].id,
             to: pair[1].id,
         })?;
-        let mut step_revisions = 0;
-        let states = loop {
-            let mut worst = (0.0, 0usize, Vec::new());
-            let mut states = Vec::with_capacity(frames.len());
-            let poses: Vec<(&[DVec3], &[usize])> = frames
-                .iter()
-                .map(|f| (&f.nodes[..], &f.ground[..]))
-                .collect();
-            for (k, (v, s)) in checker.check_all(&poses)?.into_iter().enumerate() {
-                let a = amount(&v);
-                if a > worst.0 {
-                    worst = (a, k, v);
-                }
-                states.push(s);
-            }
-            if worst.2.is_empty() {
-                match subdivide(&frames, checker.cons.max_frame_step) {
-                    Some(finer) => {
-                        frames = finer;
-                        continue;
-                    }
-                    None => break states,
-                }
-            }
-            let (_, r, v) = worst;
-            let last = frames.len() - 1;
-            let fail = |constraints: String, revisions| MptError::Revision {
-                step,
-                frame: r,
-                constraints,
-                revisions,
-            };
-            if step_revisions >= params.max_revisions || r == 0 || r == last {
-                return Err(fail(describe(&v), step_revisions));
-            }
-            let revised = checker
-                .revise(&frames[r], params)?
-                .map_err(|c| fail(c, step_revisions))?;
-            let mut before = remap(&frames[..=r], &frames[0].nodes, &revised);
-            let after = remap(&frames[r..], &revised, &frames[last].nodes);
-            before.pop();
-            before.extend(after);
-            frames = before;
-            step_revisions += 1;
-            revisions += 1;
-        };
+        let (frames, states, revisions) = revised(checker, frames, step, params)?;
         let skip = if step == 0 { 0 } else { 1 };
-        let start = out.len();
         for (f, s) in frames.iter().zip(states).skip(skip) {
             let forces = s
                 .as_ref()
                 .and_then(|s| s.member_forces.clone())
                 .unwrap_or_default();
-            out.push(TrajFrame {
-                t: out.len() as f64 * prim.dt,
+            self.frames.push(TrajFrame {
+                t: self.frames.len() as f64 * prim.dt,
                 step,
                 phase: f.phase,
                 ground: f.ground.clone(),
-                lengths: robot.lengths(&f.nodes),
+                lengths: checker.robot.lengths(&f.nodes),
                 member_forces: forces,
                 max_friction_ratio: s.map_or(f64::NAN, |s| s.max_friction_ratio),
                 nodes: f.nodes.clone(),
             });
         }
-        on_step(&out[start..]);
+        self.steps += 1;
+        self.revisions += revisions;
+        Ok(())
     }
-    Ok(MptResult {
-        frames: out,
-        dt: prim.dt,
-        revisions,
-        statics_calls: checker.statics_calls,
-    })
+}
+
+/// A step's frames, their statics and the revisions they took.
+type Revised = (Vec<Frame>, Vec<Option<ForceState>>, usize);
+
+/// The frames of step `step` checked, and revised (eq. 10) while one violates a constraint,
+/// subdivided where a node moves more than `max_frame_step`: the frames, their statics and
+/// the revisions it took.
+fn revised(
+    checker: &mut Checker,
+    mut frames: Vec<Frame>,
+    step: usize,
+    params: &MptParams,
+) -> Result<Revised, MptError> {
+    let mut revisions = 0;
+    loop {
+        let mut worst = (0.0, 0usize, Vec::new());
+        let mut states = Vec::with_capacity(frames.len());
+        let poses: Vec<(&[DVec3], &[usize])> = frames
+            .iter()
+            .map(|f| (&f.nodes[..], &f.ground[..]))
+            .collect();
+        for (k, (v, s)) in checker.check_all(&poses)?.into_iter().enumerate() {
+            let a = amount(&v);
+            if a > worst.0 {
+                worst = (a, k, v);
+            }
+            states.push(s);
+        }
+        if worst.2.is_empty() {
+            match subdivide(&frames, checker.cons.max_frame_step) {
+                Some(finer) => {
+                    frames = finer;
+                    continue;
+                }
+                None => return Ok((frames, states, revisions)),
+            }
+        }
+        let (_, r, v) = worst;
+        let last = frames.len() - 1;
+        let fail = |v: &[Margin], revisions| MptError::Revision {
+            step,
+            frame: r,
+            constraints: describe(v),
+            revisions,
+            worst: worst_kinds(v),
+        };
+        if revisions >= params.max_revisions || r == 0 || r == last {
+            return Err(fail(&v, revisions));
+        }
+        let revised = checker
+            .revise(&frames[r], params)?
+            .map_err(|c| fail(&c, revisions))?;
+        let mut before = remap(&frames[..=r], &frames[0].nodes, &revised);
+        let after = remap(&frames[r..], &revised, &frames[last].nodes);
+        before.pop();
+        before.extend(after);
+        frames = before;
+        revisions += 1;
+    }
 }

@@ -6,7 +6,8 @@
 //! theta_min_deg, theta_max_deg, kappa_min, f_comp, f_tens, mu, stability_margin,
 //! contact_tolerance, max_frame_step}, `start`, `goal` ([x, y]), `sequence` [{feet,
 //! ground_nodes, pose}], `trajectory` {dt, frames [{t, step, phase, ground_nodes, nodes,
-//! lengths, member_forces}]}, `stats`, and `source` {vtt_version, git_revision, terrain
+//! lengths, member_forces}]}, `stats` (with `replans`), `refusals` [{sequence_version, step,
+//! polygons, feet, frame, kinds [{kind, margin}], revisions, t_s}], and `source` {vtt_version, git_revision, terrain
 //! {generator, seed | file, sha256}}: what made the plan (absent from plans written before it
 //! existed). Metres, newtons, seconds; world frame, z up.
 //! `lengths.csv`: `t,L1..L12`, one row per frame: the actuator commands.
@@ -130,6 +131,40 @@ pub struct PlanStats {
     /// Messages to the statics server those questions took (a batch is one; 0 in process).
     #[serde(default)]
     pub statics_round_trips: u64,
+    /// New sequences the planner sent after MPT refused a step (`refusals` lists them).
+    #[serde(default)]
+    pub replans: usize,
+}
+
+/// One entry of `refusals`: a step MPT could not make, in the sequence version it refused.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PlanRefusal {
+    /// The refused sequence's version (the first is 1).
+    pub sequence_version: u32,
+    /// The step: index in that sequence of the polygon rolled from.
+    pub step: usize,
+    /// Tree ids of the polygons rolled from and onto.
+    pub polygons: [u32; 2],
+    /// Their feet [x, y, z], metres.
+    pub feet: [Vec<[f64; 3]>; 2],
+    /// The frame of the step (from its first) still violating after the revisions.
+    pub frame: usize,
+    /// The constraint kinds still violated, worst first.
+    pub kinds: Vec<PlanViolation>,
+    /// Revisions spent on the step.
+    pub revisions: usize,
+    /// Seconds since MPT started transforming.
+    pub t_s: f64,
+}
+
+/// A constraint kind and its worst margin (negative: violated; metres, radians, newtons or a
+/// ratio, as the kind's).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+pub struct PlanViolation {
+    /// `length_min`, `stability`, ... (`no_shared_edge` when the polygons share no edge).
+    pub kind: String,
+    /// Worst margin.
+    pub margin: f64,
 }
 
 /// What made a plan: the code and the terrain, enough to make it again with the out dir's
@@ -225,6 +260,10 @@ pub struct PlanFile {
     pub trajectory: PlanTrajectory,
     /// Times and counts.
     pub stats: PlanStats,
+    /// The steps MPT refused, in order (each answered by a new sequence; `sequence` is the
+    /// last).
+    #[serde(default)]
+    pub refusals: Vec<PlanRefusal>,
     /// What made the plan (absent from in-process plans and from plans written before it
     /// was recorded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -276,7 +315,9 @@ impl PlanFile {
                 revisions: result.revisions,
                 statics_calls: result.statics_calls,
                 statics_round_trips: 0,
+                replans: 0,
             },
+            refusals: Vec::new(),
             source: None,
         }
     }

@@ -1,6 +1,8 @@
 //! The `mpt-primitive` process: generate the primitive, receive the terrain and the sequence
 //! S, run Algorithm 2 with the statics plugin, publish the trajectory step by step and write
-//! `plan.json` and `lengths.csv`.
+//! `plan.json` and `lengths.csv`. A step it cannot make goes back to the planner as a
+//! [`StepRefusal`] on `refusal`; the steps made stay, and MPT goes on from the last accepted
+//! polygon along the planner's next sequence version (up to `max_replans` times).
 
 use std::time::{Duration, Instant};
 
@@ -13,10 +15,13 @@ use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkE
 use vtt_robot::polygon::Polygon;
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{Pose, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_schemas::{
+    Pose, StepRefusal, SupportPolygon, TrajectoryFrame, REFUSAL_KINDS, REFUSAL_KIND_NAMES,
+    SCHEMA_VERSION,
+};
 
-use crate::mpt::{run as mpt, Checker, MptParams, TrajFrame};
-use crate::plan_file::{PlanFile, PlanSource};
+use crate::mpt::{Checker, MptError, MptParams, TrajFrame, Trajectory};
+use crate::plan_file::{PlanFile, PlanRefusal, PlanSource};
 use crate::{Primitive, PrimitiveParams};
 use vtt_schemas::config::TerrainConfig;
 
@@ -42,6 +47,8 @@ vtt_node::params! {
         pub revision_step: f64 = MptParams::default().revision_step, range(1e-6, 1.0);
         /// deadline of one statics request, s
         pub statics_timeout_s: f64 = 5.0, range(0.01, 600.0);
+        /// refused steps answered by a new sequence before MPT gives up
+        pub max_replans: usize = 20, range(0, 100_000);
     }
 }
 
@@ -81,7 +88,7 @@ pub fn descriptor() -> PluginDescriptor {
             .chain(vtt_node::mesh::ports())
             .chain(statics::ports())
             .collect(),
-        outputs: vec![topics::TRAJECTORY.decl()],
+        outputs: vec![topics::TRAJECTORY.decl(), topics::REFUSAL.decl()],
         params: NodeParams::decls(),
     }
 }
@@ -111,49 +118,171 @@ pub fn from_wire(m: &SupportPolygon, n: usize) -> Result<Polygon, SdkError> {
     })
 }
 
-/// Waits for the whole sequence S; returns it with the planner's tree size and seconds.
-fn receive_sequence(
-    ctx: &NodeContext,
-    input: &Input<SupportPolygon>,
-    n: usize,
-) -> Result<(Vec<Polygon>, usize, f64), SdkError> {
-    let mut got: Vec<Option<Polygon>> = Vec::new();
-    let mut meta = (0, 0.0);
-    ctx.events(&[input], None, |event| {
-        if event == Event::Stop {
-            return Err(SdkError::StopRequested);
-        }
-        while let Some(m) = input.try_recv()? {
-            if m.in_sequence != 1 || m.sequence_len == 0 || m.sequence_index >= m.sequence_len {
-                return Err(bad(format!(
-                    "polygon {} is not a valid sequence entry",
-                    m.id
-                )));
-            }
-            let len = m.sequence_len as usize;
-            if got.is_empty() {
-                got = vec![None; len];
-            } else if got.len() != len {
-                return Err(bad(format!(
-                    "sequence length changed from {} to {len}",
-                    got.len()
-                )));
-            }
-            meta = (m.tree_size as usize, m.planner_s);
-            got[m.sequence_index as usize] = Some(from_wire(&m, n)?);
-        }
-        let complete = !got.is_empty() && got.iter().all(Option::is_some);
-        Ok(if complete {
-            Flow::Break
-        } else {
-            Flow::Continue
-        })
-    })?;
-    Ok((got.into_iter().flatten().collect(), meta.0, meta.1))
+/// A whole sequence S as the planner sent it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Received {
+    /// Its polygons, start first.
+    pub polygons: Vec<Polygon>,
+    /// Its version (0 from a planner that numbers none).
+    pub version: u32,
+    /// The planner's tree size and seconds.
+    pub tree_size: usize,
+    /// Planner seconds.
+    pub planner_s: f64,
+    /// The planner answers a refusal with a new version.
+    pub replans: bool,
 }
 
-/// The wire form of a trajectory frame; `last` marks the final frame of the trajectory.
-pub fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
+/// Sequence polygons by version as they arrive: a new version may come while an older one is
+/// transformed, and a replay sends them all at once.
+#[derive(Debug, Default)]
+pub struct Inbox {
+    versions: std::collections::BTreeMap<u32, (Vec<Option<Polygon>>, SupportPolygon)>,
+}
+
+impl Inbox {
+    /// Files one sequence message for a robot of `n` nodes, refusing malformed ones.
+    pub fn file(&mut self, m: &SupportPolygon, n: usize) -> Result<(), SdkError> {
+        if m.in_sequence != 1 || m.sequence_len == 0 || m.sequence_index >= m.sequence_len {
+            return Err(bad(format!(
+                "polygon {} is not a valid sequence entry",
+                m.id
+            )));
+        }
+        let len = m.sequence_len as usize;
+        let (got, last) =
+            (self.versions.entry(m.sequence_version)).or_insert_with(|| (vec![None; len], *m));
+        if got.len() != len {
+            return Err(bad(format!(
+                "sequence {}: length changed from {} to {len}",
+                m.sequence_version,
+                got.len()
+            )));
+        }
+        got[m.sequence_index as usize] = Some(from_wire(m, n)?);
+        *last = *m;
+        Ok(())
+    }
+
+    /// The lowest complete version from `min` on, taken out (older versions dropped).
+    pub fn complete(&mut self, min: u32) -> Option<Received> {
+        self.versions.retain(|&v, _| v >= min);
+        let version = *self
+            .versions
+            .iter()
+            .find(|(_, (got, _))| got.iter().all(Option::is_some))?
+            .0;
+        let (got, last) = self.versions.remove(&version)?;
+        Some(Received {
+            polygons: got.into_iter().flatten().collect(),
+            version,
+            tree_size: last.tree_size as usize,
+            planner_s: last.planner_s,
+            replans: last.replans == 1,
+        })
+    }
+
+    /// Waits for a whole sequence of version `min` or later.
+    pub fn receive(
+        &mut self,
+        ctx: &NodeContext,
+        input: &Input<SupportPolygon>,
+        n: usize,
+        min: u32,
+    ) -> Result<Received, SdkError> {
+        let mut done = self.complete(min);
+        if let Some(r) = done.take() {
+            return Ok(r);
+        }
+        ctx.events(&[input], None, |event| {
+            if event == Event::Stop {
+                return Err(SdkError::StopRequested);
+            }
+            while let Some(m) = input.try_recv()? {
+                self.file(&m, n)?;
+            }
+            done = self.complete(min);
+            Ok(if done.is_some() {
+                Flow::Break
+            } else {
+                Flow::Continue
+            })
+        })?;
+        done.ok_or(SdkError::StopRequested)
+    }
+}
+
+/// Why `next` cannot follow `prev` after MPT refused step `step` of it: its first `step + 1`
+/// polygons must be the ones MPT made.
+fn check_prefix(prev: &Received, next: &Received, step: usize) -> Result<(), SdkError> {
+    let same = |a: &Polygon, b: &Polygon| a.id == b.id && a.feet == b.feet && a.nodes == b.nodes;
+    let kept = next.polygons.len() > step + 1
+        && (prev.polygons[..=step].iter())
+            .zip(&next.polygons)
+            .all(|(a, b)| same(a, b));
+    if kept {
+        return Ok(());
+    }
+    Err(bad(format!(
+        "sequence {} does not start with the {} polygons of sequence {} that MPT accepted",
+        next.version,
+        step + 1,
+        prev.version
+    )))
+}
+
+/// The wire form of refusal number `seq`.
+pub fn wire_refusal(r: &PlanRefusal, seq: u32) -> StepRefusal {
+    let feet = |f: &[[f64; 3]]| std::array::from_fn(|k| f.get(k).copied().unwrap_or_default());
+    let mut out = StepRefusal {
+        schema_version: SCHEMA_VERSION,
+        seq,
+        sequence_version: r.sequence_version,
+        step: r.step as u32,
+        from_id: r.polygons[0],
+        to_id: r.polygons[1],
+        from_feet: feet(&r.feet[0]),
+        to_feet: feet(&r.feet[1]),
+        frame: r.frame as u32,
+        kind_count: r.kinds.len().min(REFUSAL_KINDS) as u32,
+        revisions: r.revisions as u32,
+        t: r.t_s,
+        ..Default::default()
+    };
+    for (k, v) in r.kinds.iter().take(REFUSAL_KINDS).enumerate() {
+        let code = REFUSAL_KIND_NAMES.iter().position(|n| *n == v.kind);
+        out.kinds[k] = code.unwrap_or(REFUSAL_KIND_NAMES.len()) as u32;
+        out.margins[k] = v.margin;
+    }
+    out
+}
+
+/// One refusal as "step k: a -> b, kind by margin, ...".
+pub fn describe_refusal(r: &PlanRefusal) -> String {
+    let kinds: Vec<String> = (r.kinds.iter())
+        .map(|v| format!("{} by {:.3}", v.kind, -v.margin))
+        .collect();
+    let [a, b] = r.polygons;
+    format!("step {}: {a} -> {b}, {}", r.step, kinds.join(", "))
+}
+
+/// Why MPT gives up: the step it could not make, after the refusals before it.
+fn give_up(e: &MptError, refusals: &[PlanRefusal], why: &str) -> Box<dyn std::error::Error> {
+    if refusals.is_empty() {
+        return format!("mpt-primitive: {e}{why}").into();
+    }
+    let list: Vec<String> = refusals.iter().map(describe_refusal).collect();
+    format!(
+        "mpt-primitive: MPT refused {} steps ({}){why}",
+        refusals.len(),
+        list.join("; ")
+    )
+    .into()
+}
+
+/// The wire form of a trajectory frame of sequence `version`; `last` marks the final frame of
+/// the trajectory.
+pub fn wire_frame(f: &TrajFrame, last: bool, version: u32) -> TrajectoryFrame {
     let mut pose = Pose::default();
     for (i, p) in f.nodes.iter().take(pose.nodes.len()).enumerate() {
         pose.nodes[i] = p.to_array();
@@ -166,6 +295,7 @@ pub fn wire_frame(f: &TrajFrame, last: bool) -> TrajectoryFrame {
         t: f.t,
         pose,
         last: last as u32,
+        sequence_version: version,
         max_friction_ratio: f.max_friction_ratio,
         ..Default::default()
     };
@@ -185,6 +315,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let mesh_in = MeshInputs::open(ctx)?;
     let seq_in = ctx.open_input(&topics::SEQUENCE)?;
     let traj_out = ctx.open_output(&topics::TRAJECTORY)?;
+    let refusal_out = ctx.open_output(&topics::REFUSAL)?;
     let node = NodeParams::from_params(&ctx.spec().params)?;
     let timeout = Duration::from_secs_f64(node.statics_timeout_s);
     let mut client = StaticsClient::open(ctx, timeout)?;
@@ -197,7 +328,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         ctx,
         Duration::from_secs(30),
     )?)?;
-    let (seq, tree_size, prt_s) = receive_sequence(ctx, &seq_in, robot.n())?;
+    let mut inbox = Inbox::default();
+    let mut seq = inbox.receive(ctx, &seq_in, robot.n(), 0)?;
     let ctx_ref: &NodeContext = ctx;
     let mut oracle = RemoteStatics::new(cons.mu, |reqs: &[_], meanwhile: &mut dyn FnMut()| {
         client
@@ -213,21 +345,59 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     };
     let clock = Instant::now();
     let mut send_err = None;
-    let steps = seq.len().saturating_sub(1);
+    // The sequence in force: its version and steps, for the frames sent.
+    let in_force = std::cell::Cell::new((seq.version, seq.polygons.len().saturating_sub(1)));
     let mut on_step = |frames: &[TrajFrame]| {
+        let (version, steps) = in_force.get();
         for f in frames {
             let last = f.step + 1 == steps && std::ptr::eq(f, frames.last().expect("non-empty"));
-            if let Err(e) = traj_out.send(&wire_frame(f, last)) {
+            if let Err(e) = traj_out.send(&wire_frame(f, last, version)) {
                 send_err.get_or_insert(e);
             }
         }
     };
     let stop = || ctx_ref.stop_requested();
-    let result = match mpt(&mut checker, &prim, &seq, &params, &mut on_step, &stop) {
-        Ok(r) => r,
-        Err(crate::mpt::MptError::Stopped) => return Err(SdkError::StopRequested.into()),
-        Err(e) => return Err(format!("mpt-primitive: {e}").into()),
-    };
+    let mut traj = Trajectory::default();
+    let mut refusals: Vec<PlanRefusal> = Vec::new();
+    loop {
+        let e = match traj.extend(
+            &mut checker,
+            &prim,
+            &seq.polygons,
+            &params,
+            &mut on_step,
+            &stop,
+        ) {
+            Ok(()) => break,
+            Err(MptError::Stopped) => return Err(SdkError::StopRequested.into()),
+            Err(e) => e,
+        };
+        let t_s = clock.elapsed().as_secs_f64();
+        let Some(refusal) = e.refusal(&seq.polygons, seq.version, t_s) else {
+            return Err(give_up(&e, &refusals, ""));
+        };
+        if !seq.replans {
+            return Err(give_up(&e, &refusals, " (the planner does not replan)"));
+        }
+        if refusals.len() >= node.max_replans {
+            refusals.push(refusal);
+            let why = format!("; max_replans ({}) reached", node.max_replans);
+            return Err(give_up(&e, &refusals, &why));
+        }
+        ctx_ref.info(&format!(
+            "mpt-primitive: refused {}; waiting for sequence {}",
+            describe_refusal(&refusal),
+            seq.version + 1
+        ));
+        refusal_out.send(&wire_refusal(&refusal, refusals.len() as u32 + 1))?;
+        let step = refusal.step;
+        refusals.push(refusal);
+        let next = inbox.receive(ctx_ref, &seq_in, robot.n(), seq.version + 1)?;
+        check_prefix(&seq, &next, step)?;
+        seq = next;
+        in_force.set((seq.version, seq.polygons.len() - 1));
+    }
+    let result = traj.result(&checker, &prim);
     let mpt_s = clock.elapsed().as_secs_f64();
     if let Some(e) = send_err {
         return Err(e.into());
@@ -236,19 +406,23 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         &robot,
         &cons,
         (plan_cfg.start, plan_cfg.goal),
-        &seq,
+        &seq.polygons,
         &result,
-        (prt_s, mpt_s, tree_size),
+        (seq.planner_s, mpt_s, seq.tree_size),
     );
     plan.stats.statics_round_trips = client.round_trips();
+    plan.stats.replans = refusals.len();
+    plan.refusals = refusals;
     let terrain_cfg: TerrainConfig = ctx_ref.section("terrain")?;
     let graph_dir = std::path::Path::new(&ctx_ref.spec().graph_dir);
     plan.source = Some(PlanSource::of(&terrain_cfg, graph_dir)?);
     plan.write(&ctx_ref.out_dir())?;
     ctx_ref.info(&format!(
-        "mpt-primitive: {steps} steps, {} frames, {} revisions, {} statics calls in {} round trips, {mpt_s:.3} s",
+        "mpt-primitive: {} steps, {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {mpt_s:.3} s",
+        plan.stats.steps,
         result.frames.len(),
         result.revisions,
+        plan.stats.replans,
         result.statics_calls,
         plan.stats.statics_round_trips
     ));

@@ -21,7 +21,7 @@ use glam::{DVec2, DVec3};
 use vtt_node::{ParamDecl, Params};
 
 use crate::expand::{Candidate, Expander};
-use crate::registry::{Hooks, Planner, Problem, SearchParams};
+use crate::registry::{Hooks, Planner, Problem, Search, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
 vtt_node::params! {
@@ -55,10 +55,21 @@ impl Planner for Astar {
         params: &Params,
         hooks: &mut Hooks,
     ) -> Result<Plan, PlanError> {
+        self.search(ex, problem, params, hooks)?.next(ex, hooks)
+    }
+
+    fn search<'a>(
+        &'a self,
+        ex: &mut Expander,
+        problem: &Problem,
+        params: &Params,
+        hooks: &mut Hooks,
+    ) -> Result<Box<dyn Search + 'a>, PlanError> {
         let bad = |e: vtt_node::SdkError| PlanError::Params(e.to_string());
         let p = AstarParams::from_params(params).map_err(bad)?;
         let search = SearchParams::from_params(params).map_err(bad)?;
-        plan(ex, problem.start, problem.goal, &p, &search, hooks)
+        let s = AstarSearch::new(ex, problem.start, problem.goal, p, search, hooks)?;
+        Ok(Box::new(s))
     }
 }
 
@@ -85,7 +96,7 @@ impl PartialOrd for Entry {
     }
 }
 
-/// Runs the best-first search from `start` to `goal`.
+/// Runs the best-first search from `start` to `goal` to its first sequence.
 pub fn plan(
     ex: &mut Expander,
     start: DVec2,
@@ -94,65 +105,124 @@ pub fn plan(
     search: &SearchParams,
     hooks: &mut Hooks,
 ) -> Result<Plan, PlanError> {
-    let step = ex.validity.robot.config.l_nom / 3f64.sqrt();
-    let h = |p: &Polygon| p.centroid().truncate().distance(goal) / step * params.heuristic_weight;
-    let root = ex.start(start, goal)?;
-    (hooks.on_add)(&root);
-    let mut open = BinaryHeap::new();
-    let mut order = 0u64;
-    open.push(Entry {
-        f: h(&root),
-        order,
-        id: 0,
-        g: 0,
-    });
-    let mut tree = vec![root];
-    let mut g_of = vec![0u32];
-    let mut iterations = 0u64;
-    loop {
-        let Some(e) = open.pop() else {
-            if !ex.widen() {
-                break;
-            }
-            // Widened: every polygon is expanded again with every reach and fitted poses.
-            for (id, p) in tree.iter().enumerate() {
-                order += 1;
-                let g = g_of[id];
-                open.push(Entry {
-                    f: g as f64 + h(p),
-                    order,
-                    id: id as u32,
-                    g,
-                });
-            }
-            continue;
+    AstarSearch::new(ex, start, goal, params.clone(), search.clone(), hooks)?.next(ex, hooks)
+}
+
+/// The search between sequences: its open list and tree.
+struct AstarSearch {
+    open: BinaryHeap<Entry>,
+    order: u64,
+    tree: Vec<Polygon>,
+    g_of: Vec<u32>,
+    iterations: u64,
+    goal: DVec2,
+    /// The nominal step between centroids, metres.
+    step: f64,
+    params: AstarParams,
+    search: SearchParams,
+}
+
+impl AstarSearch {
+    fn new(
+        ex: &mut Expander,
+        start: DVec2,
+        goal: DVec2,
+        params: AstarParams,
+        search: SearchParams,
+        hooks: &mut Hooks,
+    ) -> Result<Self, PlanError> {
+        let root = ex.start(start, goal)?;
+        (hooks.on_add)(&root);
+        let mut s = Self {
+            open: BinaryHeap::new(),
+            order: 0,
+            tree: Vec::new(),
+            g_of: vec![0],
+            iterations: 0,
+            goal,
+            step: ex.validity.robot.config.l_nom / 3f64.sqrt(),
+            params,
+            search,
         };
-        let cur = tree[e.id as usize].clone();
-        if cur.contains_xy(goal) {
-            return Ok(ex.reached(tree, cur.id, iterations));
-        }
-        if search.spent(iterations, ex) {
-            return Err(ex.unreached(false, &tree, goal, iterations));
-        }
-        if (hooks.stop)() {
-            return Err(PlanError::Stopped);
-        }
-        iterations += 1;
-        let cands = ex.candidates(&cur);
-        for p in successors(ex, &cur, cands, goal, search.distortion_margin, tree.len())? {
-            (hooks.on_add)(&p);
-            order += 1;
-            open.push(Entry {
-                f: (e.g + 1) as f64 + h(&p),
-                order,
-                id: p.id,
-                g: e.g + 1,
+        s.open.push(Entry {
+            f: s.h(&root),
+            order: 0,
+            id: 0,
+            g: 0,
+        });
+        s.tree.push(root);
+        Ok(s)
+    }
+
+    /// The heuristic: remaining ground distance in nominal steps, weighted.
+    fn h(&self, p: &Polygon) -> f64 {
+        p.centroid().truncate().distance(self.goal) / self.step * self.params.heuristic_weight
+    }
+
+    /// Widened: every live polygon is expanded again with every reach and fitted poses.
+    fn reopen(&mut self, ex: &Expander) {
+        for (id, p) in self.tree.iter().enumerate() {
+            if ex.refusals.is_dead(id as u32) {
+                continue;
+            }
+            self.order += 1;
+            let g = self.g_of[id];
+            self.open.push(Entry {
+                f: g as f64 + self.h(p),
+                order: self.order,
+                id: id as u32,
+                g,
             });
-            g_of.push(e.g + 1);
-            tree.push(p);
         }
     }
-    Err(ex.unreached(true, &tree, goal, iterations))
+}
+
+impl Search for AstarSearch {
+    fn tree(&self) -> &[Polygon] {
+        &self.tree
+    }
+
+    fn next(&mut self, ex: &mut Expander, hooks: &mut Hooks) -> Result<Plan, PlanError> {
+        let goal = self.goal;
+        loop {
+            let Some(e) = self.open.pop() else {
+                if !ex.widen() {
+                    break;
+                }
+                self.reopen(ex);
+                continue;
+            };
+            if ex.refusals.is_dead(e.id) {
+                continue;
+            }
+            let cur = self.tree[e.id as usize].clone();
+            if ex.is_goal(&self.tree, &cur, goal) {
+                return Ok(ex.reached(self.tree.clone(), cur.id, self.iterations));
+            }
+            if self.search.spent(self.iterations, ex) {
+                return Err(ex.unreached(false, &self.tree, goal, self.iterations));
+            }
+            if (hooks.stop)() {
+                return Err(PlanError::Stopped);
+            }
+            self.iterations += 1;
+            let cands = ex.candidates(&cur);
+            let d = self.search.distortion_margin;
+            for p in successors(ex, &cur, cands, goal, d, self.tree.len())? {
+                (hooks.on_add)(&p);
+                self.order += 1;
+                self.open.push(Entry {
+                    f: (e.g + 1) as f64 + self.h(&p),
+                    order: self.order,
+                    id: p.id,
+                    g: e.g + 1,
+                });
+                self.g_of.push(e.g + 1);
+                self.tree.push(p);
+            }
+        }
+        Err(ex.unreached(true, &self.tree, goal, self.iterations))
+    }
 }
 
 /// The new polygons rolling from `cur` over the edges of `cands`, in their order; for each,

@@ -13,6 +13,7 @@ use vtt_robot::constraints::{geometric_margins, ForceState, Margin, StaticsOracl
 
 use crate::fit::{fit_margins, touches};
 use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
+use crate::refusals::Refusals;
 use crate::{Plan, PlanError, Polygon, Validity};
 
 /// Distortion directions of a candidate's variants besides no distortion: this many, evenly
@@ -120,6 +121,8 @@ pub struct Expander<'a> {
     /// The search has been widened to every reach and to fitted poses (after the paper's
     /// L_nom-only search was exhausted).
     pub widened: bool,
+    /// The steps MPT refused, and the accepted part of the sequence in force.
+    pub refusals: Refusals,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
     /// The cell of each polygon recorded, in order.
     recorded: Vec<(i64, i64)>,
@@ -141,20 +144,66 @@ impl<'a> Expander<'a> {
             duplicate_radius: duplicate_radius.max(1e-6),
             adapt,
             widened: false,
+            refusals: Refusals::default(),
             cells: HashMap::new(),
             recorded: Vec::new(),
             started: Instant::now(),
         }
     }
 
-    /// The plan that ends at polygon `last` of `tree` (which holds the goal).
+    /// The plan that ends at polygon `last` of `tree` (which holds the goal): the root path
+    /// to it, or after a refusal the accepted part and the route on ([`Refusals::route`]).
     pub fn reached(&self, tree: Vec<Polygon>, last: u32, iterations: u64) -> Plan {
+        let sequence = if self.refusals.is_empty() {
+            extract_sequence(&tree, last)
+        } else {
+            self.refusals.route(&tree, last).unwrap_or_default()
+        };
         Plan {
-            sequence: extract_sequence(&tree, last),
+            sequence,
             tree,
             iterations,
             statics_calls: self.statics_calls,
         }
+    }
+
+    /// True when polygon `p` of `tree` ends a search for `goal`: it contains the goal and,
+    /// after a refusal, a route to it from where the robot stands takes no refused step.
+    pub fn is_goal(&self, tree: &[Polygon], p: &Polygon, goal: DVec2) -> bool {
+        p.contains_xy(goal)
+            && (self.refusals.is_empty() || self.refusals.route(tree, p.id).is_some())
+    }
+
+    /// Records MPT's refusal of the step `from -> to` of `tree` ([`Refusals::refuse`]), with
+    /// `accepted` the part of the sequence accepted; the dead polygons are forgotten for
+    /// duplicate detection. Only between searches (nothing guessed ahead outstanding).
+    pub fn refuse(
+        &mut self,
+        tree: &[Polygon],
+        from: u32,
+        to: u32,
+        accepted: Vec<u32>,
+    ) -> Result<(), PlanError> {
+        let dead = (self.refusals.refuse(tree, from, to, accepted)).map_err(PlanError::Refusal)?;
+        for id in dead {
+            let c = tree[id as usize].centroid();
+            let key = self.cell(c);
+            let cell = self
+                .cells
+                .get_mut(&key)
+                .expect("a tree polygon is recorded");
+            if let Some(k) = cell.iter().position(|q| *q == c) {
+                cell.remove(k);
+                // Any record of this cell will do: every one is older than any later mark.
+                let r = self
+                    .recorded
+                    .iter()
+                    .rposition(|k| *k == key)
+                    .expect("recorded");
+                self.recorded.remove(r);
+            }
+        }
+        Ok(())
     }
 
     /// The end of a search that did not reach `goal`: exhausted (every successor tried) or
@@ -500,7 +549,9 @@ impl<'a> Expander<'a> {
             [parent.feet[a], parent.feet[b], foot],
             [parent.nodes[a], parent.nodes[b], node],
         );
-        if self.is_duplicate((feet[0] + feet[1] + feet[2]) / 3.0) {
+        let centroid = (feet[0] + feet[1] + feet[2]) / 3.0;
+        let refused = (self.refusals).blocks(parent.id, centroid, self.duplicate_radius);
+        if refused || self.is_duplicate(centroid) {
             return Err(Rejection::Duplicate);
         }
         if self.stance_blocked(parent, node, foot) {

@@ -9,6 +9,7 @@
 //! - [`prt`]: the Polygon-based Random Tree search (paper Algorithm 1); [`lookahead`] its
 //!   statics asked ahead of need.
 //! - [`astar`]: a deterministic best-first search over the same successors, as a baseline.
+//! - [`refusals`]: the steps MPT refused, and the routes a replanning search may send.
 //! - [`registry`]: the [`Planner`] trait and [`PLANNERS`], the one table of planners.
 //! - [`plugin`]: the process body every planner binary runs.
 
@@ -19,6 +20,7 @@ pub mod lookahead;
 pub mod plugin;
 pub mod polygon;
 pub mod prt;
+pub mod refusals;
 pub mod registry;
 pub mod stand;
 pub mod validity;
@@ -77,6 +79,9 @@ pub enum PlanError {
     /// The planner's params are unusable (the message names the param).
     #[error("{0}")]
     Params(String),
+    /// A refusal names no step of the planner's tree.
+    #[error("{0}")]
+    Refusal(String),
     /// The node was asked to stop.
     #[error("stopped")]
     Stopped,

@@ -1,6 +1,9 @@
 //! The planner process shared by `planner-prt` and `planner-astar`: receive the terrain, plan
 //! with the statics plugin as the statics oracle, publish every polygon as it is added on
-//! `tree` and the final sequence S on `sequence`, and write `sequence.json`.
+//! `tree` and the sequence S on `sequence`, and write `sequence.json`. Then it stays in the
+//! loop: each [`StepRefusal`] MPT sends on `refusal` is recorded in the search
+//! ([`Expander::refuse`]), which goes on from the tree it has to the next sequence version,
+//! until the launcher stops the node.
 
 use std::time::Duration;
 
@@ -12,11 +15,13 @@ use vtt_node::topics;
 use vtt_node::{Lifetime, NodeContext, PluginDescriptor};
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{Pose, SupportPolygon, NO_ID, SCHEMA_VERSION};
+use vtt_schemas::{
+    Pose, StepRefusal, SupportPolygon, NO_ID, REFUSAL_KINDS, REFUSAL_KIND_NAMES, SCHEMA_VERSION,
+};
 
 use crate::expand::{Adapt, Expander};
 use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
-use crate::{Plan, Polygon, Validity};
+use crate::{Plan, PlanError, Polygon, Validity};
 
 vtt_node::params! {
     /// The params of the planner process itself, the same for every planner.
@@ -64,6 +69,7 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
         inputs: vtt_node::mesh::ports()
             .into_iter()
             .chain(statics::ports())
+            .chain([topics::REFUSAL.decl()])
             .collect(),
         outputs: vec![topics::TREE.decl(), topics::SEQUENCE.decl()],
         params,
@@ -72,9 +78,13 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
 
 pub use vtt_node::Params;
 
-/// The wire form of a polygon; `sequence` = (index in S, length of S, tree size, planner
-/// seconds) for the polygons of S.
-pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> SupportPolygon {
+/// Where a polygon of S stands in it: index, length of S, tree size, planner seconds and
+/// the sequence version.
+pub type InSequence = (usize, usize, usize, f64, u32);
+
+/// The wire form of a polygon; `sequence` for the polygons of S. A planner that sends it
+/// replans on refusal (`replans` 1).
+pub fn to_wire(p: &Polygon, sequence: Option<InSequence>) -> SupportPolygon {
     let mut pose = Pose::default();
     for (i, q) in p.pose.iter().take(pose.nodes.len()).enumerate() {
         pose.nodes[i] = q.to_array();
@@ -91,6 +101,8 @@ pub fn to_wire(p: &Polygon, sequence: Option<(usize, usize, usize, f64)>) -> Sup
         tree_size: sequence.map_or(0, |s| s.2 as u32),
         planner_s: sequence.map_or(0.0, |s| s.3),
         pose,
+        sequence_version: sequence.map_or(0, |s| s.4),
+        replans: 1,
     }
 }
 
@@ -101,6 +113,7 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let mesh_in = MeshInputs::open(ctx)?;
     let tree_out = ctx.open_output(&topics::TREE)?;
     let seq_out = ctx.open_output(&topics::SEQUENCE)?;
+    let refusal_in = ctx.open_input(&topics::REFUSAL)?;
     let node = NodeParams::from_params(&ctx.spec().params)?;
     let timeout = Duration::from_secs_f64(node.statics_timeout_s);
     let mut client = StaticsClient::open(ctx, timeout)?;
@@ -113,10 +126,12 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         Duration::from_secs(30),
     )?)?;
     let ctx_ref: &NodeContext = ctx;
+    // Messages to the statics server so far (the client is the oracle's while it lives).
+    let trips = std::cell::Cell::new(0);
     let mut oracle = RemoteStatics::new(cons.mu, |reqs: &[_], meanwhile: &mut dyn FnMut()| {
-        client
-            .ask_many_while(ctx_ref, reqs, meanwhile)
-            .map_err(|e| format!("statics: {e}"))
+        let answers = client.ask_many_while(ctx_ref, reqs, meanwhile);
+        trips.set(client.round_trips());
+        answers.map_err(|e| format!("statics: {e}"))
     });
     let validity = Validity {
         robot: &robot,
@@ -131,10 +146,11 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         goal: DVec2::from_array(plan_cfg.goal),
         seed: plan_cfg.seed,
     };
-    let mut send_error = None;
+    let send_error = std::cell::Cell::new(None);
     let mut on_add = |p: &Polygon| {
         if let Err(e) = tree_out.send(&to_wire(p, None)) {
-            send_error.get_or_insert(e);
+            let first = send_error.take().unwrap_or(e);
+            send_error.set(Some(first));
         }
     };
     let stop = || ctx_ref.stop_requested();
@@ -142,31 +158,122 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         on_add: &mut on_add,
         stop: &stop,
     };
+    let name = &ctx_ref.spec().plugin;
     let t = std::time::Instant::now();
-    let result = planner.solve(&mut ex, &problem, &ctx_ref.spec().params, &mut hooks);
-    let seconds = t.elapsed().as_secs_f64();
-    if let Some(e) = send_error {
-        return Err(e.into());
+    let params = &ctx_ref.spec().params;
+    let mut search = planner
+        .search(&mut ex, &problem, params, &mut hooks)
+        .map_err(|e| failure(name, &[], e))?;
+    let mut refused: Vec<StepRefusal> = Vec::new();
+    // Seconds of search, the waits for MPT left out.
+    let mut seconds = 0.0;
+    let mut t = t;
+    loop {
+        let result = search.next(&mut ex, &mut hooks);
+        seconds += t.elapsed().as_secs_f64();
+        if let Some(e) = send_error.take() {
+            return Err(e.into());
+        }
+        let plan = result.map_err(|e| failure(name, &refused, e))?;
+        let version = refused.len() as u32 + 1;
+        let seq = plan.sequence_polygons();
+        for (i, p) in seq.iter().enumerate() {
+            let at = (i, seq.len(), plan.tree.len(), seconds, version);
+            seq_out.send(&to_wire(p, Some(at)))?;
+        }
+        ctx_ref.info(&format!(
+            "{name}: sequence {version} of {} polygons, tree of {}, {} iterations, {} statics calls, {seconds:.3} s",
+            seq.len(),
+            plan.tree.len(),
+            plan.iterations,
+            plan.statics_calls
+        ));
+        write_sequence(ctx_ref, &plan, seconds, trips.get(), &refused)?;
+        ctx_ref.report_done();
+        let r = next_refusal(ctx_ref, &refusal_in, version)?;
+        t = std::time::Instant::now();
+        let (from, to, accepted) =
+            refused_step(&plan, &r).map_err(|e| failure(name, &refused, e))?;
+        ex.refuse(search.tree(), from, to, accepted)
+            .map_err(|e| failure(name, &refused, e))?;
+        refused.push(r);
     }
-    let plan = match result {
-        Ok(p) => p,
-        Err(crate::PlanError::Stopped) => return Err(vtt_node::SdkError::StopRequested.into()),
-        Err(e) => return Err(format!("{}: {e}", ctx_ref.spec().plugin).into()),
-    };
-    let seq = plan.sequence_polygons();
-    for (i, p) in seq.iter().enumerate() {
-        seq_out.send(&to_wire(p, Some((i, seq.len(), plan.tree.len(), seconds))))?;
+}
+
+/// Why the planner ends: the search's error, after the refusals that led to it.
+fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::error::Error> {
+    match e {
+        PlanError::Stopped => vtt_node::SdkError::StopRequested.into(),
+        e if refused.is_empty() => format!("{name}: {e}").into(),
+        e => {
+            let list: Vec<String> = refused.iter().map(describe_refusal).collect();
+            format!(
+                "MPT refused {} steps ({}); the planner found no other sequence: {e}",
+                refused.len(),
+                list.join("; ")
+            )
+            .into()
+        }
     }
-    ctx_ref.info(&format!(
-        "{}: sequence of {} polygons, tree of {}, {} iterations, {} statics calls, {seconds:.3} s",
-        ctx_ref.spec().plugin,
-        seq.len(),
-        plan.tree.len(),
-        plan.iterations,
-        plan.statics_calls
-    ));
-    write_sequence(ctx_ref, &plan, seconds, client.round_trips())?;
-    Ok(())
+}
+
+/// One refusal as "step k: a -> b, kind by margin, ...".
+pub fn describe_refusal(r: &StepRefusal) -> String {
+    let kinds: Vec<String> = (0..(r.kind_count as usize).min(REFUSAL_KINDS))
+        .map(|k| {
+            let name = REFUSAL_KIND_NAMES
+                .get(r.kinds[k] as usize)
+                .unwrap_or(&"unknown");
+            format!("{name} by {:.3}", -r.margins[k])
+        })
+        .collect();
+    format!(
+        "step {}: {} -> {}, {}",
+        r.step,
+        r.from_id,
+        r.to_id,
+        kinds.join(", ")
+    )
+}
+
+/// Waits for MPT's refusal of sequence `version` (older ones are stale); `Err` on stop.
+fn next_refusal(
+    ctx: &NodeContext,
+    input: &vtt_node::Input<StepRefusal>,
+    version: u32,
+) -> Result<StepRefusal, vtt_node::SdkError> {
+    let mut found = None;
+    ctx.events(&[input], None, |event| {
+        if event == vtt_node::Event::Stop {
+            return Err(vtt_node::SdkError::StopRequested);
+        }
+        while let Some(r) = input.try_recv()? {
+            if r.sequence_version == version {
+                found = Some(r);
+            }
+        }
+        Ok(if found.is_some() {
+            vtt_node::Flow::Break
+        } else {
+            vtt_node::Flow::Continue
+        })
+    })?;
+    found.ok_or(vtt_node::SdkError::StopRequested)
+}
+
+/// The transition `r` refuses in `plan`'s sequence and the part accepted before it.
+fn refused_step(plan: &Plan, r: &StepRefusal) -> Result<(u32, u32, Vec<u32>), PlanError> {
+    let k = r.step as usize;
+    let s = &plan.sequence;
+    match (s.get(k), s.get(k + 1)) {
+        (Some(&from), Some(&to)) if from == r.from_id && to == r.to_id => {
+            Ok((from, to, s[..=k].to_vec()))
+        }
+        _ => Err(PlanError::Refusal(format!(
+            "MPT refused step {k} ({} -> {}), which is not a step of sequence {}",
+            r.from_id, r.to_id, r.sequence_version
+        ))),
+    }
 }
 
 /// `sequence.json`; `round_trips`: messages to the statics server.
@@ -175,6 +282,7 @@ fn write_sequence(
     plan: &Plan,
     seconds: f64,
     round_trips: u64,
+    refused: &[StepRefusal],
 ) -> std::io::Result<()> {
     let sequence: Vec<serde_json::Value> = plan
         .sequence_polygons()
@@ -195,6 +303,8 @@ fn write_sequence(
         "iterations": plan.iterations,
         "statics_calls": plan.statics_calls,
         "statics_round_trips": round_trips,
+        "sequence_version": refused.len() + 1,
+        "refusals": refused.iter().map(describe_refusal).collect::<Vec<_>>(),
         "sequence": sequence,
     });
     let json = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;

@@ -33,7 +33,7 @@ use vtt_node::{ParamDecl, Params};
 
 use crate::expand::{Candidate, Expander, Marks};
 use crate::lookahead::Ahead;
-use crate::registry::{Hooks, Planner, Problem, SearchParams};
+use crate::registry::{self, Hooks, Planner, Problem, Search as _, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
 vtt_node::params! {
@@ -71,11 +71,20 @@ impl Planner for Prt {
         params: &Params,
         hooks: &mut Hooks,
     ) -> Result<Plan, PlanError> {
+        self.search(ex, problem, params, hooks)?.next(ex, hooks)
+    }
+
+    fn search<'a>(
+        &'a self,
+        ex: &mut Expander,
+        problem: &Problem,
+        params: &Params,
+        hooks: &mut Hooks,
+    ) -> Result<Box<dyn registry::Search + 'a>, PlanError> {
         let bad = |e: vtt_node::SdkError| PlanError::Params(e.to_string());
         let p = PrtParams::from_params(params).map_err(bad)?;
         let search = SearchParams::from_params(params).map_err(bad)?;
-        let Problem { start, goal, seed } = *problem;
-        plan(ex, start, goal, seed, &p, &search, hooks)
+        Ok(Box::new(PrtSearch::new(ex, problem, p, search, hooks)?))
     }
 }
 
@@ -83,9 +92,10 @@ fn unit(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// Runs PRT from `start` to `goal`. `hooks.on_add` sees every polygon as it is added (the
-/// start first); `hooks.stop` is polled every iteration. Statics is asked ahead of need
-/// ([`crate::lookahead`]): the tree, sequence and iterations are those of asking one by one.
+/// Runs PRT from `start` to `goal` to its first sequence. `hooks.on_add` sees every polygon
+/// as it is added (the start first); `hooks.stop` is polled every iteration. Statics is asked
+/// ahead of need ([`crate::lookahead`]): the tree, sequence and iterations are those of asking
+/// one by one.
 pub fn plan(
     ex: &mut Expander,
     start: DVec2,
@@ -95,55 +105,100 @@ pub fn plan(
     search: &SearchParams,
     hooks: &mut Hooks,
 ) -> Result<Plan, PlanError> {
-    let root = ex.start(start, goal)?;
-    (hooks.on_add)(&root);
-    let mut s = Search {
-        rng: ChaCha8Rng::seed_from_u64(seed),
-        cands: Candidates::from(ex.candidates(&root)),
-        used: Candidates::default(),
-        tree: vec![root],
-        iterations: 0,
-    };
-    if s.tree[0].contains_xy(goal) {
-        return Ok(ex.reached(s.tree, 0, 0));
+    let problem = Problem { start, goal, seed };
+    PrtSearch::new(ex, &problem, params.clone(), search.clone(), hooks)?.next(ex, hooks)
+}
+
+/// PRT between sequences: the search state and what no iteration changes.
+struct PrtSearch {
+    s: Search,
+    goal: DVec2,
+    /// The terrain's bounds, where Obj_Point is drawn.
+    bounds: ([f64; 3], [f64; 3]),
+    params: PrtParams,
+    search: SearchParams,
+    /// No sequence has been asked for yet.
+    first: bool,
+}
+
+impl PrtSearch {
+    fn new(
+        ex: &mut Expander,
+        problem: &Problem,
+        params: PrtParams,
+        search: SearchParams,
+        hooks: &mut Hooks,
+    ) -> Result<Self, PlanError> {
+        let root = ex.start(problem.start, problem.goal)?;
+        (hooks.on_add)(&root);
+        let s = Search {
+            rng: ChaCha8Rng::seed_from_u64(problem.seed),
+            cands: Candidates::from(ex.candidates(&root)),
+            used: Candidates::default(),
+            tree: vec![root],
+            iterations: 0,
+        };
+        Ok(Self {
+            s,
+            goal: problem.goal,
+            bounds: ex.validity.terrain.mesh().bounds(),
+            params,
+            search,
+            first: true,
+        })
     }
-    let run = Run {
-        goal,
-        bounds: ex.validity.terrain.mesh().bounds(),
-        params,
-        search,
-    };
-    let mut ahead = Ahead::default();
-    // Guesses per batch: halved after a wrong one, doubled after a batch that held, up to
-    // `statics_lookahead`, so that ground where many poses fail wastes few questions.
-    let most = params.statics_lookahead.max(1) as usize;
-    let mut window = most;
-    loop {
-        let end = run.iterate(&mut s, ex, &mut ahead, hooks);
-        if matches!(end, Some(Err(PlanError::Stopped))) {
-            return Err(PlanError::Stopped);
+}
+
+impl registry::Search for PrtSearch {
+    fn tree(&self) -> &[Polygon] {
+        &self.s.tree
+    }
+
+    fn next(&mut self, ex: &mut Expander, hooks: &mut Hooks) -> Result<Plan, PlanError> {
+        let s = &mut self.s;
+        if std::mem::take(&mut self.first) && ex.is_goal(&s.tree, &s.tree[0], self.goal) {
+            return Ok(ex.reached(s.tree.clone(), 0, 0));
         }
-        if ahead.outstanding() == 0 {
-            match end {
-                Some(end) => return end,
-                None => continue,
+        s.cands.retain_alive(ex);
+        s.used.retain_alive(ex);
+        let run = Run {
+            goal: self.goal,
+            bounds: self.bounds,
+            params: &self.params,
+            search: &self.search,
+        };
+        let mut ahead = Ahead::default();
+        // Guesses per batch: halved after a wrong one, doubled after a batch that held, up to
+        // `statics_lookahead`, so that ground where many poses fail wastes few questions.
+        let most = self.params.statics_lookahead.max(1) as usize;
+        let mut window = most;
+        loop {
+            let end = run.iterate(s, ex, &mut ahead, hooks);
+            if matches!(end, Some(Err(PlanError::Stopped))) {
+                return Err(PlanError::Stopped);
             }
-        }
-        if end.is_none() && ahead.outstanding() < window {
-            continue;
-        }
-        match ahead.settle(ex, hooks.on_add)? {
-            Some(back) => {
-                s.go_back(back, ex);
-                window = (window / 2).max(1);
+            if ahead.outstanding() == 0 {
+                match end {
+                    Some(end) => return end,
+                    None => continue,
+                }
             }
-            None => {
-                window = (window * 2).min(most);
-                if let Some(end) = end {
-                    return end.map(|plan| Plan {
-                        statics_calls: ex.statics_calls,
-                        ..plan
-                    });
+            if end.is_none() && ahead.outstanding() < window {
+                continue;
+            }
+            match ahead.settle(ex, hooks.on_add)? {
+                Some(back) => {
+                    s.go_back(back, ex);
+                    window = (window / 2).max(1);
+                }
+                None => {
+                    window = (window * 2).min(most);
+                    if let Some(end) = end {
+                        return end.map(|plan| Plan {
+                            statics_calls: ex.statics_calls,
+                            ..plan
+                        });
+                    }
                 }
             }
         }
@@ -208,7 +263,10 @@ impl Search {
             self.cands = std::mem::take(&mut self.used);
         }
         if self.cands.is_empty() && ex.widen() {
-            let all: Vec<Candidate> = self.tree.iter().flat_map(|p| ex.candidates(p)).collect();
+            let all: Vec<Candidate> = (self.tree.iter())
+                .filter(|p| !ex.refusals.is_dead(p.id))
+                .flat_map(|p| ex.candidates(p))
+                .collect();
             self.cands = Candidates::from(all);
         }
     }
@@ -288,10 +346,10 @@ impl Run<'_> {
         ex.record(&p);
         ahead.add(&p, hooks.on_add);
         s.cands.extend(ex.candidates(&p));
-        let reached = p.contains_xy(self.goal);
         s.tree.push(p);
-        let last = s.tree.len() as u32 - 1;
-        reached.then(|| Ok(ex.reached(s.tree.clone(), last, s.iterations)))
+        let last = s.tree.len() - 1;
+        let reached = ex.is_goal(&s.tree, &s.tree[last], self.goal);
+        reached.then(|| Ok(ex.reached(s.tree.clone(), last as u32, s.iterations)))
     }
 
     /// Obj_Point: uniform over the terrain, or the goal with probability `mixing_factor`.
@@ -330,6 +388,17 @@ impl From<Vec<Candidate>> for Candidates {
 impl Candidates {
     fn is_empty(&self) -> bool {
         self.items.is_empty()
+    }
+
+    /// Drops the candidates of polygons a refusal made dead.
+    fn retain_alive(&mut self, ex: &Expander) {
+        let alive: Vec<bool> = (self.items.iter())
+            .map(|c| !ex.refusals.is_dead(c.parent))
+            .collect();
+        let mut k = alive.iter();
+        self.items.retain(|_| *k.next().expect("one per item"));
+        let mut k = alive.iter();
+        self.feet.retain(|_| *k.next().expect("one per foot"));
     }
 
     fn remove(&mut self, i: usize) -> Rc<Candidate> {

@@ -68,8 +68,9 @@ pub trait Planner: Sync {
         Vec::new()
     }
     /// Searches from `problem.start` for a polygon that contains `problem.goal`, reading its
-    /// params and the [`SearchParams`] from `params` (declaration defaults filled in). The result's `sequence` runs
-    /// from the start polygon (id 0) to the goal's, each the child of the one before.
+    /// params and the [`SearchParams`] from `params` (declaration defaults filled in). The
+    /// result's `sequence` runs from the start polygon (id 0) to the goal's, each the child of
+    /// the one before.
     fn solve(
         &self,
         ex: &mut Expander,
@@ -77,6 +78,64 @@ pub trait Planner: Sync {
         params: &Params,
         hooks: &mut Hooks,
     ) -> Result<Plan, PlanError>;
+
+    /// A search that [`Search::next`] runs to its first sequence, and after each refusal
+    /// ([`Expander::refuse`]) on from the tree it has to the next. By default one [`solve`]
+    /// that does not replan: `next` after a refusal says so ([`PlanError::Refusal`]).
+    ///
+    /// [`solve`]: Planner::solve
+    fn search<'a>(
+        &'a self,
+        _ex: &mut Expander,
+        problem: &Problem,
+        params: &Params,
+        _hooks: &mut Hooks,
+    ) -> Result<Box<dyn Search + 'a>, PlanError> {
+        Ok(Box::new(OneShot {
+            planner: self,
+            problem: *problem,
+            params: params.clone(),
+            tree: None,
+        }))
+    }
+}
+
+/// A planner's one [`Planner::solve`] as a [`Search`] that does not replan.
+struct OneShot<'a, P: ?Sized> {
+    planner: &'a P,
+    problem: Problem,
+    params: Params,
+    /// The tree of the sequence given, once given.
+    tree: Option<Vec<Polygon>>,
+}
+
+impl<P: Planner + ?Sized> Search for OneShot<'_, P> {
+    fn next(&mut self, ex: &mut Expander, hooks: &mut Hooks) -> Result<Plan, PlanError> {
+        if self.tree.is_some() {
+            let name = self.planner.name();
+            return Err(PlanError::Refusal(format!("{name} does not replan")));
+        }
+        let plan = (self.planner).solve(ex, &self.problem, &self.params, hooks)?;
+        self.tree = Some(plan.tree.clone());
+        Ok(plan)
+    }
+
+    fn tree(&self) -> &[Polygon] {
+        self.tree.as_deref().unwrap_or_default()
+    }
+}
+
+/// A planner's search, kept between sequences: its tree, and whatever it searches by (PRT
+/// its candidates and random stream, A* its open list).
+pub trait Search {
+    /// Searches on until a polygon ends it ([`Expander::is_goal`]); the plan's sequence is
+    /// then the accepted part and the route on ([`Expander::reached`]). Before the first call
+    /// after a refusal, the expander has recorded it: the search drops whatever extends a dead
+    /// polygon ([`crate::refusals::Refusals::is_dead`]).
+    fn next(&mut self, ex: &mut Expander, hooks: &mut Hooks) -> Result<Plan, PlanError>;
+
+    /// The tree so far, by id.
+    fn tree(&self) -> &[Polygon];
 }
 
 /// Every planner this crate builds, in the order `vtt plugins` lists them.

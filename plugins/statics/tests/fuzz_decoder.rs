@@ -81,8 +81,10 @@ proptest! {
 /// the others was "solved" out of equilibrium. Such a pose is now refused with the reason.
 #[test]
 fn regression_a_node_far_away_is_refused() {
-    let req = StaticsRequest::from_bytes(include_bytes!("regressions/far_node.bin"))
+    let mut req = StaticsRequest::from_bytes(include_bytes!("regressions/far_node.bin"))
         .expect("a whole request");
+    // Recorded under schema version 2; the statics request's layout has not changed since.
+    req.schema_version = SCHEMA_VERSION;
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let solver = StaticsSolver::new(robot, ConstraintsConfig::default(), FrictionModel::Cone);
     let r = wire::answer(&solver, &req);

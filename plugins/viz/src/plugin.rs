@@ -352,8 +352,10 @@ impl Logger<'_> {
                     self.refuse(format!("polygon {} on sequence is not in S", p.id))
                 }
                 None => {
+                    // A new sequence version (after a refused step) replaces the one in force.
                     let len = p.sequence_len as usize;
-                    if self.seq.len() != len {
+                    let version = self.seq.iter().flatten().next().map(|q| q.sequence_version);
+                    if self.seq.len() != len || version.is_some_and(|v| v != p.sequence_version) {
                         self.seq = vec![None; len];
                     }
                     self.seq[p.sequence_index as usize] = Some(p);

@@ -455,6 +455,14 @@ impl NodeContext {
         }
     }
 
+    /// For task nodes that answer their readers after their work (a planner that replans
+    /// when MPT refuses a step): reports the work done, as a task that holds its outputs
+    /// does, and returns, so that the node goes on reading its inputs until a stop is
+    /// requested. The launcher counts the node done; a failure later still fails the launch.
+    pub fn report_done(&self) {
+        self.done();
+    }
+
     /// Sleeps until a stop is requested.
     pub fn wait_for_stop(&self) -> Result<(), SdkError> {
         loop {

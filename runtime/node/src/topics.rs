@@ -8,7 +8,7 @@ use std::fmt::Debug;
 use std::marker::PhantomData;
 
 use iceoryx2::prelude::ZeroCopySend;
-use vtt_schemas::{wire_type_name, SupportPolygon, TrajectoryFrame};
+use vtt_schemas::{wire_type_name, StepRefusal, SupportPolygon, TrajectoryFrame};
 
 use crate::{Input, NodeContext, Output, PortDecl, Qos, SdkError};
 
@@ -46,6 +46,12 @@ pub const TREE: Topic<SupportPolygon> =
 /// The planner's sequence S, start first.
 pub const SEQUENCE: Topic<SupportPolygon> =
     Topic::new("sequence", Qos::STREAM, "the sequence S, start first");
+/// MPT's refusals of steps it cannot make, to the planner (which answers with a new sequence).
+pub const REFUSAL: Topic<StepRefusal> = Topic::new(
+    "refusal",
+    Qos::STREAM,
+    "steps MPT cannot make, each answered by a new sequence",
+);
 /// MPT's trajectory frames, step by step (the last one marked).
 pub const TRAJECTORY: Topic<TrajectoryFrame> =
     Topic::new("trajectory", Qos::STREAM, "trajectory frames, step by step");

@@ -6,7 +6,7 @@ meanings are documented there); do not edit.
 
 import ctypes
 
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 SCHEMA_ATTRIBUTE = "vtt.schema"
 MAX_NODES = 6
 MAX_MEMBERS = 12
@@ -91,7 +91,7 @@ class Pose(ctypes.Structure):
 
 
 class SupportPolygon(ctypes.Structure):
-    """`vtt::SupportPolygon`: 264 bytes, aligned to 8."""
+    """`vtt::SupportPolygon`: 272 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -105,11 +105,39 @@ class SupportPolygon(ctypes.Structure):
         ("tree_size", ctypes.c_uint32),
         ("planner_s", ctypes.c_double),
         ("pose", Pose),
+        ("sequence_version", ctypes.c_uint32),
+        ("replans", ctypes.c_uint32),
     ]
 
     @staticmethod
     def type_name() -> str:
         return "vtt::SupportPolygon"
+
+
+class StepRefusal(ctypes.Structure):
+    """`vtt::StepRefusal`: 288 bytes, aligned to 8."""
+
+    _fields_ = [
+        ("schema_version", ctypes.c_uint32),
+        ("seq", ctypes.c_uint32),
+        ("sequence_version", ctypes.c_uint32),
+        ("step", ctypes.c_uint32),
+        ("from_id", ctypes.c_uint32),
+        ("to_id", ctypes.c_uint32),
+        ("from_feet", ((ctypes.c_double * 3) * 3)),
+        ("to_feet", ((ctypes.c_double * 3) * 3)),
+        ("frame", ctypes.c_uint32),
+        ("kind_count", ctypes.c_uint32),
+        ("kinds", (ctypes.c_uint32 * 8)),
+        ("margins", (ctypes.c_double * 8)),
+        ("revisions", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("t", ctypes.c_double),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "vtt::StepRefusal"
 
 
 class TrajectoryFrame(ctypes.Structure):
@@ -125,7 +153,7 @@ class TrajectoryFrame(ctypes.Structure):
         ("lengths", (ctypes.c_double * 12)),
         ("member_forces", (ctypes.c_double * 12)),
         ("last", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("sequence_version", ctypes.c_uint32),
         ("max_friction_ratio", ctypes.c_double),
     ]
 

@@ -9,13 +9,14 @@ use glam::DVec2;
 use serde::Serialize;
 use vtt::check::{check, CheckedGraph};
 use vtt::launch::{launch, LaunchOptions};
-use vtt_mpt::mpt::{run as mpt, Checker};
-use vtt_mpt::plan_file::PlanFile;
+use vtt_mpt::mpt::{Checker, MptParams, MptResult, Trajectory};
+use vtt_mpt::plan_file::{PlanFile, PlanRefusal};
+use vtt_mpt::plugin::describe_refusal;
 use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
 use vtt_planner::plugin::NodeParams;
-use vtt_planner::registry::{self, Hooks, Problem};
-use vtt_planner::Validity;
+use vtt_planner::registry::{self, Hooks, Problem, Search};
+use vtt_planner::{Polygon, Validity};
 use vtt_robot::Robot;
 use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
@@ -58,6 +59,12 @@ pub struct CaseResult {
     pub steps: usize,
     /// MPT revisions.
     pub revisions: usize,
+    /// Steps MPT refused (each sent back to the planner); also counted for a failed case.
+    pub refused: usize,
+    /// New sequences the planner sent after a refusal.
+    pub replans: usize,
+    /// Rolling steps per metre of start-goal distance (NaN without a plan).
+    pub steps_per_m: f64,
     /// Statics questions the planner asked (its work in units that do not depend on the
     /// machine: what terrain characterization saves).
     pub prt_statics_calls: u64,
@@ -227,38 +234,26 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
         DVec2::from_array(f.plan.goal),
     );
     let node = NodeParams::from_params(&planner.params).map_err(|e| e.to_string())?;
-    let seq_clock = Instant::now();
-    let (seq, tree_size) = {
-        let mut ex = Expander::new(
-            Validity {
-                robot: &robot,
-                cons,
-                terrain: &terrain,
-                friction_limit: node.friction_limit,
-            },
-            &mut statics,
-            node.duplicate_radius,
-            node.adapt(&f.robot, cons),
-        );
-        let name = planner.descriptor.name.as_str();
-        let algorithm = registry::find(name)
-            .ok_or_else(|| format!("planner {name} has no in-process implementation"))?;
-        let problem = Problem {
-            start,
-            goal,
-            seed: f.plan.seed,
-        };
-        let hooks = &mut Hooks {
-            on_add: &mut |_| {},
-            stop: &|| false,
-        };
-        let plan = algorithm
-            .solve(&mut ex, &problem, &planner.params, hooks)
-            .map_err(|e| e.to_string())?;
-        let seq: Vec<_> = plan.sequence_polygons().into_iter().cloned().collect();
-        (seq, plan.tree.len())
+    let mut mpt_statics = statics.clone();
+    let mut ex = Expander::new(
+        Validity {
+            robot: &robot,
+            cons,
+            terrain: &terrain,
+            friction_limit: node.friction_limit,
+        },
+        &mut statics,
+        node.duplicate_radius,
+        node.adapt(&f.robot, cons),
+    );
+    let name = planner.descriptor.name.as_str();
+    let algorithm = registry::find(name)
+        .ok_or_else(|| format!("planner {name} has no in-process implementation"))?;
+    let problem = Problem {
+        start,
+        goal,
+        seed: f.plan.seed,
     };
-    let prt_s = seq_clock.elapsed().as_secs_f64();
     let mpt_node = node_params(cg, "mpt")?;
     let mpt_params =
         vtt_mpt::plugin::NodeParams::from_params(&mpt_node.params).map_err(|e| e.to_string())?;
@@ -268,25 +263,96 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
         robot: &robot,
         cons,
         terrain: &terrain,
-        statics: &mut statics,
+        statics: &mut mpt_statics,
         statics_calls: 0,
     };
-    let mpt_clock = Instant::now();
-    let result =
-        mpt(&mut checker, &prim, &seq, &mp, &mut |_| {}, &|| false).map_err(|e| e.to_string())?;
-    let mpt_s = mpt_clock.elapsed().as_secs_f64();
-    let plan = PlanFile::assemble(
+    let mut no_op = |_: &Polygon| {};
+    let hooks = &mut Hooks {
+        on_add: &mut no_op,
+        stop: &|| false,
+    };
+    let mut search = algorithm
+        .search(&mut ex, &problem, &planner.params, hooks)
+        .map_err(|e| e.to_string())?;
+    let mut looped = Loop {
+        mp: &mp,
+        max_replans: mpt_params.max_replans,
+        prt_s: 0.0,
+        mpt_s: 0.0,
+    };
+    let (seq, tree_size, result, refusals) =
+        looped.run(&mut ex, search.as_mut(), hooks, (&mut checker, &prim))?;
+    let mut plan = PlanFile::assemble(
         &robot,
         cons,
         (f.plan.start, f.plan.goal),
         &seq,
         &result,
-        (prt_s, mpt_s, tree_size),
+        (looped.prt_s, looped.mpt_s, tree_size),
     );
+    plan.stats.replans = refusals.len();
+    plan.refusals = refusals;
     std::fs::create_dir_all(out)
         .and_then(|_| plan.write(out))
         .map_err(|e| format!("{}: {e}", out.display()))?;
     Ok((t.elapsed().as_secs_f64(), plan))
+}
+
+/// The planner and MPT in one process, in the loop the graph runs: a step MPT refuses goes
+/// back to the planner, which searches on to the next sequence; MPT keeps the steps it made.
+struct Loop<'a> {
+    mp: &'a MptParams,
+    max_replans: usize,
+    /// Planner seconds.
+    prt_s: f64,
+    /// MPT seconds.
+    mpt_s: f64,
+}
+
+/// The final sequence, the tree size, the trajectory and the refusals.
+type Looped = (Vec<Polygon>, usize, MptResult, Vec<PlanRefusal>);
+
+impl Loop<'_> {
+    fn run(
+        &mut self,
+        ex: &mut Expander,
+        search: &mut dyn Search,
+        hooks: &mut Hooks,
+        (checker, prim): (&mut Checker, &Primitive),
+    ) -> Result<Looped, String> {
+        let mut traj = Trajectory::default();
+        let mut refusals: Vec<PlanRefusal> = Vec::new();
+        loop {
+            let t = Instant::now();
+            let plan = search.next(ex, hooks).map_err(|e| match refusals.len() {
+                0 => e.to_string(),
+                n => {
+                    let list: Vec<String> = refusals.iter().map(describe_refusal).collect();
+                    let list = list.join("; ");
+                    format!(
+                        "MPT refused {n} steps ({list}); the planner found no other sequence: {e}"
+                    )
+                }
+            })?;
+            self.prt_s += t.elapsed().as_secs_f64();
+            let seq: Vec<Polygon> = plan.sequence_polygons().into_iter().cloned().collect();
+            let version = refusals.len() as u32 + 1;
+            let t = Instant::now();
+            let made = traj.extend(checker, prim, &seq, self.mp, &mut |_| {}, &|| false);
+            self.mpt_s += t.elapsed().as_secs_f64();
+            let Err(e) = made else {
+                return Ok((seq, plan.tree.len(), traj.result(checker, prim), refusals));
+            };
+            let r = e.refusal(&seq, version, self.mpt_s).ok_or(e.to_string())?;
+            if refusals.len() >= self.max_replans {
+                return Err(format!("{e}; max_replans ({}) reached", self.max_replans));
+            }
+            let accepted = plan.sequence[..=r.step].to_vec();
+            let [from, to] = r.polygons;
+            (ex.refuse(search.tree(), from, to, accepted)).map_err(|e| e.to_string())?;
+            refusals.push(r);
+        }
+    }
 }
 
 /// The bench was stopped (Ctrl-C) in the middle of a launch.
@@ -331,6 +397,9 @@ fn case(
         tree_size: 0,
         steps: 0,
         revisions: 0,
+        refused: 0,
+        replans: 0,
+        steps_per_m: f64::NAN,
         prt_statics_calls: 0,
         prt_iterations: 0,
         statics_round_trips: 0,
@@ -385,6 +454,7 @@ fn case(
     }
     r.wall_s = report.wall_s;
     if !report.success {
+        r.refused = refused_in(report.error.as_deref().unwrap_or_default());
         r.error = report.error;
         return Ok(r);
     }
@@ -395,6 +465,9 @@ fn case(
             r.tree_size = plan.stats.tree_size;
             r.steps = plan.stats.steps;
             r.revisions = plan.stats.revisions;
+            (r.refused, r.replans) = (plan.refusals.len(), plan.stats.replans);
+            let distance = DVec2::from(plan.start).distance(DVec2::from(plan.goal));
+            r.steps_per_m = plan.stats.steps as f64 / distance;
             r.statics_round_trips = plan.stats.statics_round_trips;
             r.success = true;
             plan
@@ -431,6 +504,15 @@ fn case(
         Err(e) => format!("failed: {e}"),
     };
     Ok(r)
+}
+
+/// N of "MPT refused N steps" in a failed launch's error, else 0.
+fn refused_in(error: &str) -> usize {
+    let Some((_, rest)) = error.split_once("MPT refused ") else {
+        return 0;
+    };
+    let n = rest.split_whitespace().next().unwrap_or_default();
+    n.parse().unwrap_or(0)
 }
 
 /// The planner's `statics_calls`, `iterations` and `statics_round_trips` (0 when a planner

@@ -80,6 +80,9 @@ fn experiment(cases: &[CaseResult], env: &str, host: &str, machine: &str) -> Str
             "graph states INTEGER",
             "steps INTEGER",
             "revisions INTEGER",
+            "replans INTEGER",
+            "refused INTEGER",
+            "steps per metre REAL",
             "prt statics calls INTEGER",
             "seed INTEGER",
         ];
@@ -97,7 +100,7 @@ fn experiment(cases: &[CaseResult], env: &str, host: &str, machine: &str) -> Str
                 }
             };
             out += &format!(
-                "{}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; \n",
+                "{}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; {}; \n",
                 num(c.prt_s + c.mpt_s),
                 c.success as u8,
                 c.violations,
@@ -108,6 +111,9 @@ fn experiment(cases: &[CaseResult], env: &str, host: &str, machine: &str) -> Str
                 c.tree_size,
                 c.steps,
                 c.revisions,
+                c.replans,
+                c.refused,
+                num(c.steps_per_m),
                 c.prt_statics_calls,
                 c.seed
             );

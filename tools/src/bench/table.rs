@@ -61,6 +61,19 @@ pub fn table(cases: &[CaseResult], envs: &[String]) -> String {
             m(|c| c.revisions)
         )
     });
+    s += "Refused steps, replans (means); steps per metre of start-goal distance (median)\n";
+    s += &tc_rows(cases, envs, |sel| {
+        let m = |f: fn(&CaseResult) -> usize| mean(sel.iter().map(|c| f(c) as f64));
+        let per_m = (sel.iter())
+            .map(|c| c.steps_per_m)
+            .filter(|x| x.is_finite());
+        format!(
+            " | {:>5.2} {:>6.2} {:>12.3}",
+            m(|c| c.refused),
+            m(|c| c.replans),
+            median_p90(per_m).0
+        )
+    });
     s += &intervals(cases, envs);
     s += &tc_effect(cases, envs);
     s += &outcomes(cases, envs);

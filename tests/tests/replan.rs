@@ -1,0 +1,70 @@
+//! The planning loop through real processes: a step MPT refuses goes back to the planner, which
+//! plans around it; when nothing is left, the launch fails with the true reason.
+
+use std::time::{Duration, Instant};
+
+use vtt_tests::*;
+
+fn launch_with(graph: &str, out: &std::path::Path, set: &[&str]) -> std::process::Output {
+    let extra: Vec<&str> = set.iter().flat_map(|s| ["--set", s]).collect();
+    launch(std::path::Path::new(graph), out, &extra)
+}
+
+/// Stairs whose first sequence MPT refuses (seed 2: four of its steps cannot be revised):
+/// the planner replans and the final plan passes `vtt verify`.
+#[test]
+fn a_refused_step_is_planned_around() {
+    let out = scratch("replan_stairs").join("out");
+    let o = launch_with(
+        "graphs/stairs.toml",
+        &out,
+        &["terrain.seed=2", "plan.seed=2"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = read_json(&out.join("plan.json"));
+    let replans = plan["stats"]["replans"].as_u64().unwrap();
+    let refusals = plan["refusals"].as_array().unwrap();
+    assert!(replans >= 1, "no refusal: {}", plan["stats"]);
+    assert_eq!(refusals.len() as u64, replans);
+    for r in refusals {
+        assert!(!r["kinds"].as_array().unwrap().is_empty(), "{r}");
+        let margin = r["kinds"][0]["margin"].as_f64().unwrap();
+        assert!(margin < 0.0, "a refused step violates: {r}");
+    }
+    // The final sequence keeps the accepted part of the refused one.
+    let seq = read_json(&out.join("sequence.json"));
+    assert_eq!(seq["sequence_version"].as_u64(), Some(replans + 1));
+    let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+    assert!(
+        plan_schema_errors(&plan).is_empty(),
+        "{:?}",
+        plan_schema_errors(&plan)
+    );
+    assert_clean(&out);
+}
+
+/// No revision allowed on rough ground: every step with a violating frame is refused, until
+/// MPT's `max_replans` or the planner's tree runs out; bounded, named, nothing left behind.
+#[test]
+fn a_graph_where_every_step_is_refused_fails_with_the_reason() {
+    let out = scratch("replan_all_refused").join("out");
+    let t = Instant::now();
+    let o = launch_with(
+        "graphs/stairs.toml",
+        &out,
+        &[
+            "node.mpt.params.max_revisions=0",
+            "node.mpt.params.max_replans=5",
+        ],
+    );
+    assert!(t.elapsed() < Duration::from_secs(120));
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    // Whichever ends first: MPT's bound, or the planner's tree from where the robot stands.
+    let bounded = err.contains("max_replans (5) reached")
+        || err.contains("the planner found no other sequence");
+    assert!(err.contains("MPT refused") && bounded, "{err}");
+    assert!(!out.join("plan.json").exists());
+    assert_clean(&out);
+}
