@@ -18,7 +18,7 @@ fn a_refused_step_is_planned_around() {
     let o = launch_with(
         "graphs/stairs.toml",
         &out,
-        &["terrain.seed=2", "plan.seed=2"],
+        &["terrain.seed=2", "plan.seed=2", "record.enabled=true"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let plan = read_json(&out.join("plan.json"));
@@ -66,5 +66,39 @@ fn a_graph_where_every_step_is_refused_fails_with_the_reason() {
         || err.contains("the planner found no other sequence");
     assert!(err.contains("MPT refused") && bounded, "{err}");
     assert!(!out.join("plan.json").exists());
+    assert_clean(&out);
+}
+
+/// The planner killed while the loop runs (after its second sequence, with MPT still making
+/// steps or waiting for the next): the launch fails naming the planner, nothing left behind.
+#[test]
+fn a_planner_killed_in_the_loop_is_named() {
+    let out = scratch("replan_kill").join("out");
+    let child = launch_command(
+        std::path::Path::new("graphs/stairs.toml"),
+        &out,
+        &["--set", "terrain.seed=2", "--set", "plan.seed=2"],
+    )
+    .stdout(std::process::Stdio::piped())
+    .stderr(std::process::Stdio::piped())
+    .spawn()
+    .unwrap();
+    let launcher = child.id();
+    let t = Instant::now();
+    let version = || {
+        let text = std::fs::read_to_string(out.join("sequence.json")).unwrap_or_default();
+        let doc: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        doc["sequence_version"].as_u64().unwrap_or(0)
+    };
+    while version() < 2 {
+        assert!(t.elapsed() < Duration::from_secs(60), "no second sequence");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let pid = node_pid(launcher, "planner").expect("the planner runs");
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("node `planner` (planner-prt) failed"), "{err}");
     assert_clean(&out);
 }

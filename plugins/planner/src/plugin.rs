@@ -165,6 +165,7 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         .search(&mut ex, &problem, params, &mut hooks)
         .map_err(|e| failure(name, &[], e))?;
     let mut refused: Vec<StepRefusal> = Vec::new();
+    let mut early = Vec::new();
     // Seconds of search, the waits for MPT left out.
     let mut seconds = 0.0;
     let mut t = t;
@@ -189,8 +190,14 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
             plan.statics_calls
         ));
         write_sequence(ctx_ref, &plan, seconds, trips.get(), &refused)?;
-        ctx_ref.report_done();
-        let r = next_refusal(ctx_ref, &refusal_in, version)?;
+        // Done unless a refusal of this version is already here (a replay plays them early).
+        while let Some(r) = refusal_in.try_recv()? {
+            early.push(r);
+        }
+        if !early.iter().any(|r| r.sequence_version == version) {
+            ctx_ref.report_done();
+        }
+        let r = next_refusal(ctx_ref, &refusal_in, version, &mut early)?;
         t = std::time::Instant::now();
         let (from, to, accepted) =
             refused_step(&plan, &r).map_err(|e| failure(name, &refused, e))?;
@@ -236,11 +243,13 @@ pub fn describe_refusal(r: &StepRefusal) -> String {
     )
 }
 
-/// Waits for MPT's refusal of sequence `version` (older ones are stale); `Err` on stop.
+/// Waits for MPT's refusal of sequence `version`, keeping in `early` the ones of later
+/// versions that came first (a replay plays them all at once); `Err` on stop.
 fn next_refusal(
     ctx: &NodeContext,
     input: &vtt_node::Input<StepRefusal>,
     version: u32,
+    early: &mut Vec<StepRefusal>,
 ) -> Result<StepRefusal, vtt_node::SdkError> {
     let mut found = None;
     ctx.events(&[input], None, |event| {
@@ -248,10 +257,10 @@ fn next_refusal(
             return Err(vtt_node::SdkError::StopRequested);
         }
         while let Some(r) = input.try_recv()? {
-            if r.sequence_version == version {
-                found = Some(r);
-            }
+            early.push(r);
         }
+        early.retain(|r| r.sequence_version >= version);
+        found = (early.iter().position(|r| r.sequence_version == version)).map(|k| early.remove(k));
         Ok(if found.is_some() {
             vtt_node::Flow::Break
         } else {
