@@ -8,7 +8,7 @@ use vtt_node::mesh::MeshInputs;
 use vtt_node::topics;
 use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkError, Wakeable};
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_schemas::{StepRefusal, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
 
 use crate::scene::Scene;
 use crate::sink::{Mode, Server};
@@ -57,6 +57,7 @@ pub fn descriptor() -> PluginDescriptor {
                 topics::TREE.decl(),
                 topics::SEQUENCE.decl(),
                 topics::TRAJECTORY.decl(),
+                topics::REFUSAL.decl(),
             ])
             .collect(),
         outputs: vec![],
@@ -73,6 +74,8 @@ pub struct Counts {
     pub sequence: usize,
     /// Trajectory frames.
     pub frames: usize,
+    /// Steps MPT refused.
+    pub refusals: usize,
     /// Messages refused (wrong schema version, non-finite numbers, bad indices).
     pub rejected: usize,
 }
@@ -146,6 +149,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let traj_in = ctx.open_input(&topics::TRAJECTORY)?;
     let seq_in = ctx.open_input(&topics::SEQUENCE)?;
     let tree_in = ctx.open_input(&topics::TREE)?;
+    let refusal_in = ctx.open_input(&topics::REFUSAL)?;
     let p = VizParams::from_params(&ctx.spec().params)?;
     let mode = Mode::from_params(
         &p.mode,
@@ -184,7 +188,13 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let web = web_viewer(ctx, &mode);
     let scene = Scene::new(rec, robot.clone(), cons);
     ctx.ready();
-    let result = listen(ctx, &scene, &plan, &mesh_in, &tree_in, &seq_in, &traj_in);
+    let inputs = Inputs {
+        tree: &tree_in,
+        seq: &seq_in,
+        traj: &traj_in,
+        refusal: &refusal_in,
+    };
+    let result = listen(ctx, &scene, &plan, &mesh_in, &inputs);
     let flush = Duration::from_secs_f64(p.flush_timeout_s);
     if let Err(e) = scene.recording().flush_with_timeout(flush) {
         ctx.warn(&format!(
@@ -196,8 +206,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     }
     let counts = result?;
     ctx.info(&format!(
-        "viz: logged {} tree polygons, {} sequence polygons, {} trajectory frames ({} messages refused)",
-        counts.tree, counts.sequence, counts.frames, counts.rejected
+        "viz: logged {} tree polygons, {} sequence polygons, {} trajectory frames, {} refused steps ({} messages refused)",
+        counts.tree, counts.sequence, counts.frames, counts.refusals, counts.rejected
     ));
     let linger_s = p.linger_s;
     if let (Some(server), true) = (mode.server(), linger_s != 0.0) {
@@ -251,10 +261,14 @@ fn listen(
     scene: &Scene,
     plan: &PlanConfig,
     mesh_in: &MeshInputs,
-    tree_in: &Input<SupportPolygon>,
-    seq_in: &Input<SupportPolygon>,
-    traj_in: &Input<TrajectoryFrame>,
+    inputs: &Inputs,
 ) -> Result<Counts, Box<dyn std::error::Error>> {
+    let Inputs {
+        tree: tree_in,
+        seq: seq_in,
+        traj: traj_in,
+        refusal: refusal_in,
+    } = *inputs;
     let mesh = match TerrainMesh::receive(mesh_in, ctx, Duration::from_secs(30)) {
         Ok(mesh) => Some(mesh),
         Err(vtt_node::SdkError::StopRequested) => None,
@@ -273,6 +287,7 @@ fn listen(
     let drain = |logger: &mut Logger| -> LogResult<()> {
         logger.tree(tree_in)?;
         logger.sequence(seq_in)?;
+        logger.refusals(refusal_in)?;
         logger.trajectory(traj_in).map(drop)
     };
     let Some(mesh) = mesh else {
@@ -287,7 +302,7 @@ fn listen(
             .map_or([xy[0], xy[1], 0.0], |s| s.p)
     };
     scene.plan_ends(on_ground(plan.start), on_ground(plan.goal))?;
-    let inputs: [&dyn Wakeable; 3] = [tree_in, seq_in, traj_in];
+    let inputs: [&dyn Wakeable; 4] = [tree_in, seq_in, refusal_in, traj_in];
     ctx.events(
         &inputs,
         None,
@@ -295,6 +310,7 @@ fn listen(
             match event {
                 Event::Data(0) => logger.tree(tree_in)?,
                 Event::Data(1) => logger.sequence(seq_in)?,
+                Event::Data(2) => logger.refusals(refusal_in)?,
                 Event::Data(_) => return logger.trajectory(traj_in),
                 Event::Timeout => {}
                 Event::Stop => {
@@ -306,6 +322,15 @@ fn listen(
         },
     )?;
     Ok(logger.counts)
+}
+
+/// The topics `listen` reads.
+#[derive(Clone, Copy)]
+struct Inputs<'a> {
+    tree: &'a Input<SupportPolygon>,
+    seq: &'a Input<SupportPolygon>,
+    traj: &'a Input<TrajectoryFrame>,
+    refusal: &'a Input<StepRefusal>,
 }
 
 /// What `listen` logs to the scene and counts, message by message.
@@ -367,6 +392,18 @@ impl Logger<'_> {
                     }
                 }
             }
+        }
+        Ok(())
+    }
+
+    fn refusals(&mut self, input: &Input<StepRefusal>) -> LogResult<()> {
+        while let Some(r) = input.try_recv()? {
+            if r.schema_version != SCHEMA_VERSION || !finite(&r.to_feet) {
+                self.refuse(format!("refusal {} is malformed", r.seq));
+                continue;
+            }
+            self.scene.refusal(&r)?;
+            self.counts.refusals += 1;
         }
         Ok(())
     }

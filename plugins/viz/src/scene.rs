@@ -7,7 +7,9 @@ use rerun::{Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars};
 use vtt_ground::TerrainMesh;
 use vtt_robot::constraints::{convex_hull, stability_distance};
 use vtt_robot::{ConstraintsConfig, Robot};
-use vtt_schemas::{SupportPolygon, TrajectoryFrame, TriangleClass};
+use vtt_schemas::{
+    StepRefusal, SupportPolygon, TrajectoryFrame, TriangleClass, REFUSAL_KINDS, REFUSAL_KIND_NAMES,
+};
 
 /// Timeline of the search: the polygon id, i.e. the order of addition to the tree.
 pub const PRT_TIMELINE: &str = "prt_iteration";
@@ -19,6 +21,7 @@ const EXCLUDED: [u8; 4] = [200, 40, 40, 255];
 const KEPT: [u8; 4] = [230, 170, 40, 255];
 const TREE: [u8; 4] = [60, 110, 230, 255];
 const SEQUENCE: [u8; 4] = [40, 190, 70, 255];
+const REFUSED: [u8; 4] = [230, 40, 40, 255];
 const NODE: [u8; 4] = [240, 240, 240, 255];
 const GROUND_NODE: [u8; 4] = [30, 30, 30, 255];
 
@@ -134,6 +137,27 @@ impl Scene {
             &LineStrips3D::new([Self::strip(&p.feet)])
                 .with_colors([TREE])
                 .with_radii([0.02]),
+        )
+    }
+
+    /// `prt/refused/<seq>`: the polygon MPT could not roll onto, red, labelled with the step
+    /// and the constraint kinds still violated (the next sequence replaces `prt/sequence`).
+    pub fn refusal(&self, r: &StepRefusal) -> rerun::RecordingStreamResult<()> {
+        let kinds: Vec<&str> = (r.kinds[..(r.kind_count as usize).min(REFUSAL_KINDS)].iter())
+            .map(|&k| {
+                REFUSAL_KIND_NAMES
+                    .get(k as usize)
+                    .copied()
+                    .unwrap_or("unknown")
+            })
+            .collect();
+        let label = format!("refused step {}: {}", r.step, kinds.join(", "));
+        self.rec.log(
+            format!("prt/refused/{}", r.seq),
+            &LineStrips3D::new([Self::strip(&r.to_feet)])
+                .with_colors([REFUSED])
+                .with_radii([0.05])
+                .with_labels([label]),
         )
     }
 
