@@ -5,7 +5,7 @@ use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
 /// Bytes of UTF-8 text carried by one [`NodeEvent`].
-pub const EVENT_TEXT_CAPACITY: usize = 240;
+pub const EVENT_TEXT_CAPACITY: usize = 1016;
 /// Bytes of the node id carried by one [`NodeEvent`].
 pub const EVENT_NODE_ID_CAPACITY: usize = 32;
 

@@ -31,8 +31,9 @@ pub use terrain::*;
 
 /// Version of this wire contract. Checked at connect time through a service attribute.
 /// History: 1 first contract; 2 added `TrajectoryFrame::max_friction_ratio`; 3 added
-/// `StepRefusal`, `SupportPolygon::sequence_version` and `replans`, and
-/// `TrajectoryFrame::sequence_version` (was reserved).
+/// `StepRefusal`, `SupportPolygon::sequence_version` and `replans`,
+/// `TrajectoryFrame::sequence_version` (was reserved), and `NodeEvent` text of 1016 bytes (was
+/// 240: a failure naming its refused steps was cut).
 pub const SCHEMA_VERSION: u32 = 3;
 
 /// Name of the iceoryx2 service attribute that holds [`SCHEMA_VERSION`] (as decimal text).

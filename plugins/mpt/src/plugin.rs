@@ -212,6 +212,9 @@ impl Inbox {
     }
 }
 
+/// Refusals named in a failure message (the rest counted).
+const LISTED: usize = 8;
+
 /// Why `next` cannot follow `prev` after MPT refused step `step` of it: its first `step + 1`
 /// polygons must be the ones MPT made.
 fn check_prefix(prev: &Received, next: &Received, step: usize) -> Result<(), SdkError> {
@@ -271,13 +274,16 @@ fn give_up(e: &MptError, refusals: &[PlanRefusal], why: &str) -> Box<dyn std::er
     if refusals.is_empty() {
         return format!("mpt-primitive: {e}{why}").into();
     }
-    let list: Vec<String> = refusals.iter().map(describe_refusal).collect();
-    format!(
-        "mpt-primitive: MPT refused {} steps ({}){why}",
-        refusals.len(),
-        list.join("; ")
-    )
-    .into()
+    format!("mpt-primitive: {}{why}", refusal_list(refusals)).into()
+}
+
+/// "MPT refused N steps (step k: a -> b, kind by margin; ...)", the first [`LISTED`] named.
+pub fn refusal_list(refusals: &[PlanRefusal]) -> String {
+    let mut list: Vec<String> = refusals.iter().take(LISTED).map(describe_refusal).collect();
+    if refusals.len() > LISTED {
+        list.push(format!("{} more", refusals.len() - LISTED));
+    }
+    format!("MPT refused {} steps ({})", refusals.len(), list.join("; "))
 }
 
 /// The wire form of a trajectory frame of sequence `version`; `last` marks the final frame of

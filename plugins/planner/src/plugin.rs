@@ -207,13 +207,19 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     }
 }
 
+/// Refusals named in a failure message (the rest counted).
+const LISTED: usize = 8;
+
 /// Why the planner ends: the search's error, after the refusals that led to it.
 fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::error::Error> {
     match e {
         PlanError::Stopped => vtt_node::SdkError::StopRequested.into(),
         e if refused.is_empty() => format!("{name}: {e}").into(),
         e => {
-            let list: Vec<String> = refused.iter().map(describe_refusal).collect();
+            let mut list: Vec<String> = refused.iter().take(LISTED).map(describe_refusal).collect();
+            if refused.len() > LISTED {
+                list.push(format!("{} more", refused.len() - LISTED));
+            }
             format!(
                 "MPT refused {} steps ({}); the planner found no other sequence: {e}",
                 refused.len(),

@@ -13,7 +13,7 @@ MAX_MEMBERS = 12
 NO_ID = 4294967295
 STATICS_TEXT_CAPACITY = 120
 STATICS_BATCH_CAPACITY = 128
-EVENT_TEXT_CAPACITY = 240
+EVENT_TEXT_CAPACITY = 1016
 EVENT_NODE_ID_CAPACITY = 32
 
 
@@ -235,7 +235,7 @@ class StaticsBatchResponse(ctypes.Structure):
 
 
 class NodeEvent(ctypes.Structure):
-    """`vtt::NodeEvent`: 312 bytes, aligned to 8."""
+    """`vtt::NodeEvent`: 1088 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -247,7 +247,7 @@ class NodeEvent(ctypes.Structure):
         ("msgs_out", ctypes.c_uint64),
         ("text_len", ctypes.c_uint32),
         ("reserved", ctypes.c_uint32),
-        ("text", (ctypes.c_uint8 * 240)),
+        ("text", (ctypes.c_uint8 * 1016)),
     ]
 
     @staticmethod

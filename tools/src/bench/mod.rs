@@ -11,7 +11,7 @@ use vtt::check::{check, CheckedGraph};
 use vtt::launch::{launch, LaunchOptions};
 use vtt_mpt::mpt::{Checker, MptParams, MptResult, Trajectory};
 use vtt_mpt::plan_file::{PlanFile, PlanRefusal};
-use vtt_mpt::plugin::describe_refusal;
+use vtt_mpt::plugin::refusal_list;
 use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
 use vtt_planner::plugin::NodeParams;
@@ -326,13 +326,10 @@ impl Loop<'_> {
             let t = Instant::now();
             let plan = search.next(ex, hooks).map_err(|e| match refusals.len() {
                 0 => e.to_string(),
-                n => {
-                    let list: Vec<String> = refusals.iter().map(describe_refusal).collect();
-                    let list = list.join("; ");
-                    format!(
-                        "MPT refused {n} steps ({list}); the planner found no other sequence: {e}"
-                    )
-                }
+                _ => format!(
+                    "{}; the planner found no other sequence: {e}",
+                    refusal_list(&refusals)
+                ),
             })?;
             self.prt_s += t.elapsed().as_secs_f64();
             let seq: Vec<Polygon> = plan.sequence_polygons().into_iter().cloned().collect();
