@@ -11,7 +11,7 @@ use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::topics;
-use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkError};
+use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, Output, PluginDescriptor, SdkError};
 use vtt_robot::polygon::Polygon;
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
@@ -20,7 +20,7 @@ use vtt_schemas::{
     SCHEMA_VERSION,
 };
 
-use crate::mpt::{Checker, MptError, MptParams, TrajFrame, Trajectory};
+use crate::mpt::{Checker, MptError, MptParams, MptResult, TrajFrame, Trajectory};
 use crate::plan_file::{PlanFile, PlanRefusal, PlanSource};
 use crate::{Primitive, PrimitiveParams};
 use vtt_schemas::config::TerrainConfig;
@@ -269,6 +269,71 @@ pub fn describe_refusal(r: &PlanRefusal) -> String {
     format!("step {}: {a} -> {b}, {}", r.step, kinds.join(", "))
 }
 
+/// The way back to the planner: where refusals go and new sequence versions come from.
+struct Feedback<'a> {
+    ctx: &'a NodeContext,
+    inbox: Inbox,
+    seq_in: &'a Input<SupportPolygon>,
+    refusal_out: &'a Output<StepRefusal>,
+    /// Robot nodes.
+    n: usize,
+    max_replans: usize,
+}
+
+impl<'a> Feedback<'a> {
+    /// For a robot of `n` nodes, giving up after `max_replans` refusals.
+    fn new(
+        ctx: &'a NodeContext,
+        inbox: Inbox,
+        (seq_in, refusal_out): (&'a Input<SupportPolygon>, &'a Output<StepRefusal>),
+        (n, max_replans): (usize, usize),
+    ) -> Self {
+        Self {
+            ctx,
+            inbox,
+            seq_in,
+            refusal_out,
+            n,
+            max_replans,
+        }
+    }
+
+    /// Answers MPT's failure `e` on `seq` (`t_s` seconds in): a refusal sent to the planner
+    /// and recorded in `refusals`, then the next sequence version, which must keep the
+    /// accepted polygons; `Err` when `e` refuses no step, the planner does not replan, or
+    /// `max_replans` is spent.
+    fn refuse(
+        &mut self,
+        e: &MptError,
+        seq: &Received,
+        t_s: f64,
+        refusals: &mut Vec<PlanRefusal>,
+    ) -> Result<Received, Box<dyn std::error::Error>> {
+        let Some(refusal) = e.refusal(&seq.polygons, seq.version, t_s) else {
+            return Err(give_up(e, refusals, ""));
+        };
+        if !seq.replans {
+            return Err(give_up(e, refusals, " (the planner does not replan)"));
+        }
+        if refusals.len() >= self.max_replans {
+            refusals.push(refusal);
+            let why = format!("; max_replans ({}) reached", self.max_replans);
+            return Err(give_up(e, refusals, &why));
+        }
+        self.ctx.info(&format!(
+            "mpt-primitive: refused {}; waiting for sequence {}",
+            describe_refusal(&refusal),
+            seq.version + 1
+        ));
+        (self.refusal_out).send(&wire_refusal(&refusal, refusals.len() as u32 + 1))?;
+        let step = refusal.step;
+        refusals.push(refusal);
+        let next = (self.inbox).receive(self.ctx, self.seq_in, self.n, seq.version + 1)?;
+        check_prefix(seq, &next, step)?;
+        Ok(next)
+    }
+}
+
 /// Why MPT gives up: the step it could not make, after the refusals before it.
 fn give_up(e: &MptError, refusals: &[PlanRefusal], why: &str) -> Box<dyn std::error::Error> {
     if refusals.is_empty() {
@@ -363,6 +428,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     let stop = || ctx_ref.stop_requested();
+    let bounds = (robot.n(), node.max_replans);
+    let mut feedback = Feedback::new(ctx_ref, inbox, (&seq_in, &refusal_out), bounds);
     let mut traj = Trajectory::default();
     let mut refusals: Vec<PlanRefusal> = Vec::new();
     loop {
@@ -379,28 +446,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
             Err(e) => e,
         };
         let t_s = clock.elapsed().as_secs_f64();
-        let Some(refusal) = e.refusal(&seq.polygons, seq.version, t_s) else {
-            return Err(give_up(&e, &refusals, ""));
-        };
-        if !seq.replans {
-            return Err(give_up(&e, &refusals, " (the planner does not replan)"));
-        }
-        if refusals.len() >= node.max_replans {
-            refusals.push(refusal);
-            let why = format!("; max_replans ({}) reached", node.max_replans);
-            return Err(give_up(&e, &refusals, &why));
-        }
-        ctx_ref.info(&format!(
-            "mpt-primitive: refused {}; waiting for sequence {}",
-            describe_refusal(&refusal),
-            seq.version + 1
-        ));
-        refusal_out.send(&wire_refusal(&refusal, refusals.len() as u32 + 1))?;
-        let step = refusal.step;
-        refusals.push(refusal);
-        let next = inbox.receive(ctx_ref, &seq_in, robot.n(), seq.version + 1)?;
-        check_prefix(&seq, &next, step)?;
-        seq = next;
+        seq = feedback.refuse(&e, &seq, t_s, &mut refusals)?;
         in_force.set((seq.version, seq.polygons.len() - 1));
     }
     let result = traj.result(&checker, &prim);
@@ -419,18 +465,23 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     plan.stats.statics_round_trips = client.round_trips();
     plan.stats.replans = refusals.len();
     plan.refusals = refusals;
-    let terrain_cfg: TerrainConfig = ctx_ref.section("terrain")?;
-    let graph_dir = std::path::Path::new(&ctx_ref.spec().graph_dir);
+    write_plan(ctx_ref, plan, &result)
+}
+
+/// Writes `plan` (its source filled in) and logs what it took.
+fn write_plan(
+    ctx: &NodeContext,
+    mut plan: PlanFile,
+    result: &MptResult,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let terrain_cfg: TerrainConfig = ctx.section("terrain")?;
+    let graph_dir = std::path::Path::new(&ctx.spec().graph_dir);
     plan.source = Some(PlanSource::of(&terrain_cfg, graph_dir)?);
-    plan.write(&ctx_ref.out_dir())?;
-    ctx_ref.info(&format!(
-        "mpt-primitive: {} steps, {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {mpt_s:.3} s",
-        plan.stats.steps,
-        result.frames.len(),
-        result.revisions,
-        plan.stats.replans,
-        result.statics_calls,
-        plan.stats.statics_round_trips
+    plan.write(&ctx.out_dir())?;
+    let s = &plan.stats;
+    ctx.info(&format!(
+        "mpt-primitive: {} steps, {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {:.3} s",
+        s.steps, s.frames, s.revisions, s.replans, result.statics_calls, s.statics_round_trips, s.mpt_s
     ));
     Ok(())
 }

@@ -177,26 +177,8 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         }
         let plan = result.map_err(|e| failure(name, &refused, e))?;
         let version = refused.len() as u32 + 1;
-        let seq = plan.sequence_polygons();
-        for (i, p) in seq.iter().enumerate() {
-            let at = (i, seq.len(), plan.tree.len(), seconds, version);
-            seq_out.send(&to_wire(p, Some(at)))?;
-        }
-        ctx_ref.info(&format!(
-            "{name}: sequence {version} of {} polygons, tree of {}, {} iterations, {} statics calls, {seconds:.3} s",
-            seq.len(),
-            plan.tree.len(),
-            plan.iterations,
-            plan.statics_calls
-        ));
+        publish(ctx_ref, &seq_out, &plan, (version, seconds), &refused)?;
         write_sequence(ctx_ref, &plan, seconds, trips.get(), &refused)?;
-        // Done unless a refusal of this version is already here (a replay plays them early).
-        while let Some(r) = refusal_in.try_recv()? {
-            early.push(r);
-        }
-        if !early.iter().any(|r| r.sequence_version == version) {
-            ctx_ref.report_done();
-        }
         let r = next_refusal(ctx_ref, &refusal_in, version, &mut early)?;
         t = std::time::Instant::now();
         let (from, to, accepted) =
@@ -249,14 +231,49 @@ pub fn describe_refusal(r: &StepRefusal) -> String {
     )
 }
 
-/// Waits for MPT's refusal of sequence `version`, keeping in `early` the ones of later
-/// versions that came first (a replay plays them all at once); `Err` on stop.
+/// Sends `plan`'s sequence as version `version` (`seconds` of search) and logs it.
+fn publish(
+    ctx: &NodeContext,
+    out: &vtt_node::Output<SupportPolygon>,
+    plan: &Plan,
+    (version, seconds): (u32, f64),
+    refused: &[StepRefusal],
+) -> Result<(), vtt_node::SdkError> {
+    let seq = plan.sequence_polygons();
+    for (i, p) in seq.iter().enumerate() {
+        out.send(&to_wire(
+            p,
+            Some((i, seq.len(), plan.tree.len(), seconds, version)),
+        ))?;
+    }
+    ctx.info(&format!(
+        "{}: sequence {version} of {} polygons ({} refusals before it), tree of {}, {} iterations, {} statics calls, {seconds:.3} s",
+        ctx.spec().plugin,
+        seq.len(),
+        refused.len(),
+        plan.tree.len(),
+        plan.iterations,
+        plan.statics_calls
+    ));
+    Ok(())
+}
+
+/// Reports the node done, then waits for MPT's refusal of sequence `version`, keeping in
+/// `early` the ones of later versions that came first (a replay plays them all at once: with
+/// one of this version already here the node is not done); `Err` on stop.
 fn next_refusal(
     ctx: &NodeContext,
     input: &vtt_node::Input<StepRefusal>,
     version: u32,
     early: &mut Vec<StepRefusal>,
 ) -> Result<StepRefusal, vtt_node::SdkError> {
+    // Done unless a refusal of this version is already here (a replay plays them early).
+    while let Some(r) = input.try_recv()? {
+        early.push(r);
+    }
+    if !early.iter().any(|r| r.sequence_version == version) {
+        ctx.report_done();
+    }
     let mut found = None;
     ctx.events(&[input], None, |event| {
         if event == vtt_node::Event::Stop {
