@@ -33,6 +33,16 @@ fn params(p: &dyn Planner, overrides: &[(&str, serde_json::Value)]) -> vtt_node:
     map
 }
 
+/// The problem of `s`: its start, goal and seed.
+fn problem(s: &Setup) -> Problem {
+    let (start, goal) = s.start_goal();
+    Problem {
+        start,
+        goal,
+        seed: s.plan.seed,
+    }
+}
+
 /// Solves `s`'s plan with `p`; returns the result and the polygons `on_add` saw.
 fn solve(
     p: &dyn Planner,
@@ -42,12 +52,7 @@ fn solve(
 ) -> (Result<Plan, PlanError>, Vec<u32>) {
     let mut statics = s.statics.clone();
     let mut ex = s.expander(&mut statics);
-    let (start, goal) = s.start_goal();
-    let problem = Problem {
-        start,
-        goal,
-        seed: s.plan.seed,
-    };
+    let problem = problem(s);
     let mut added = Vec::new();
     let mut on_add = |q: &vtt_planner::Polygon| added.push(q.id);
     let mut hooks = Hooks {
@@ -183,12 +188,7 @@ fn replanned(p: &dyn Planner, s: &Setup, step: usize) -> (Plan, Plan, Plan) {
     let run = || {
         let mut statics = s.statics.clone();
         let mut ex = s.expander(&mut statics);
-        let (start, goal) = s.start_goal();
-        let problem = Problem {
-            start,
-            goal,
-            seed: s.plan.seed,
-        };
+        let problem = problem(s);
         let mut on_add = |_: &vtt_planner::Polygon| {};
         let mut hooks = Hooks {
             on_add: &mut on_add,
