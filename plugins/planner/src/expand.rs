@@ -186,22 +186,7 @@ impl<'a> Expander<'a> {
     ) -> Result<(), PlanError> {
         let dead = (self.refusals.refuse(tree, from, to, accepted)).map_err(PlanError::Refusal)?;
         for id in dead {
-            let c = tree[id as usize].centroid();
-            let key = self.cell(c);
-            let cell = self
-                .cells
-                .get_mut(&key)
-                .expect("a tree polygon is recorded");
-            if let Some(k) = cell.iter().position(|q| *q == c) {
-                cell.remove(k);
-                // Any record of this cell will do: every one is older than any later mark.
-                let r = self
-                    .recorded
-                    .iter()
-                    .rposition(|k| *k == key)
-                    .expect("recorded");
-                self.recorded.remove(r);
-            }
+            self.forget(tree[id as usize].centroid());
         }
         Ok(())
     }
@@ -250,6 +235,22 @@ impl<'a> Expander<'a> {
             self.cells.get_mut(&key).and_then(Vec::pop);
         }
         self.widened = marks.widened;
+    }
+
+    /// Forgets the polygon with centroid `c` for duplicate detection (a search's later marks
+    /// stay valid: it and its record are older than any of them).
+    fn forget(&mut self, c: DVec3) {
+        let key = self.cell(c);
+        let Some(cell) = self.cells.get_mut(&key) else {
+            return;
+        };
+        let Some(k) = cell.iter().position(|q| *q == c) else {
+            return;
+        };
+        cell.remove(k);
+        if let Some(r) = self.recorded.iter().rposition(|k| *k == key) {
+            self.recorded.remove(r);
+        }
     }
 
     /// Records an added polygon for duplicate detection.
