@@ -159,7 +159,7 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         stop: &stop,
     };
     let name = &ctx_ref.spec().plugin;
-    let t = std::time::Instant::now();
+    let mut t = std::time::Instant::now();
     let params = &ctx_ref.spec().params;
     let mut search = planner
         .search(&mut ex, &problem, params, &mut hooks)
@@ -168,7 +168,6 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let mut early = Vec::new();
     // Seconds of search, the waits for MPT left out.
     let mut seconds = 0.0;
-    let mut t = t;
     loop {
         let result = search.next(&mut ex, &mut hooks);
         seconds += t.elapsed().as_secs_f64();
