@@ -31,6 +31,13 @@ fn a_refused_step_is_planned_around() {
         let margin = r["kinds"][0]["margin"].as_f64().unwrap();
         assert!(margin < 0.0, "a refused step violates: {r}");
     }
+    // Each side counts the loop in summary.json.
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(
+        summary["nodes"]["mpt"]["counts"]["refusals"], replans,
+        "{summary}"
+    );
+    assert_eq!(summary["nodes"]["planner"]["counts"]["replans"], replans);
     // The final sequence keeps the accepted part of the refused one.
     let seq = read_json(&out.join("sequence.json"));
     assert_eq!(seq["sequence_version"].as_u64(), Some(replans + 1));

@@ -328,6 +328,7 @@ impl<'a> Feedback<'a> {
         (self.refusal_out).send(&wire_refusal(&refusal, refusals.len() as u32 + 1))?;
         let step = refusal.step;
         refusals.push(refusal);
+        self.ctx.set_count("refusals", refusals.len() as u64);
         let next = (self.inbox).receive(self.ctx, self.seq_in, self.n, seq.version + 1)?;
         check_prefix(seq, &next, step)?;
         Ok(next)

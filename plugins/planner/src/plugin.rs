@@ -176,6 +176,7 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         }
         let plan = result.map_err(|e| failure(name, &refused, e))?;
         let version = refused.len() as u32 + 1;
+        ctx_ref.set_count("replans", refused.len() as u64);
         publish(ctx_ref, &seq_out, &plan, (version, seconds), &refused)?;
         write_sequence(ctx_ref, &plan, seconds, trips.get(), &refused)?;
         let r = next_refusal(ctx_ref, &refusal_in, version, &mut early)?;

@@ -54,6 +54,8 @@ pub struct NodeContext {
     status_notifier: Notifier<Svc>,
     control: Listener<Svc>,
     counters: Rc<Counters>,
+    /// What the node counts of its own work ([`Self::set_count`]), sent with `done`.
+    counts: std::cell::RefCell<std::collections::BTreeMap<String, u64>>,
     /// Latched once a stop was seen (the signal flag is consumed when read).
     stopped: std::cell::Cell<bool>,
     /// When [`Self::stop_requested`] last drained the control listener.
@@ -133,6 +135,7 @@ impl NodeContext {
             status_notifier,
             control,
             counters: Rc::new(Counters::default()),
+            counts: Default::default(),
             stopped: std::cell::Cell::new(signalled),
             last_poll: std::cell::Cell::new(Instant::now()),
         })
@@ -474,8 +477,21 @@ impl NodeContext {
         }
     }
 
+    /// Sends `done`; its text is the node's counts as a JSON object when it keeps any
+    /// ([`Self::set_count`]), else "done".
     pub(crate) fn done(&self) {
-        self.event(NodeEventKind::Done, LogLevel::Info, "done");
+        let counts = self.counts.borrow();
+        let text = match counts.is_empty() {
+            true => "done".to_string(),
+            false => serde_json::json!({ "counts": *counts }).to_string(),
+        };
+        self.event(NodeEventKind::Done, LogLevel::Info, &text);
+    }
+
+    /// Sets a count of the node's own work (`name`: `refusals`, `replans`, ...) that the
+    /// launcher puts in `summary.json` under the node's `counts`, as of its last `done`.
+    pub fn set_count(&self, name: &str, n: u64) {
+        self.counts.borrow_mut().insert(name.to_string(), n);
     }
 
     /// The last event of a node that ends: `done`, or `failed` with the reason.

@@ -70,6 +70,10 @@ pub struct NodeReport {
     pub msgs_in: u64,
     /// Messages sent, as last reported by the node.
     pub msgs_out: u64,
+    /// Counts of its own work the node reported with its last `done` (MPT's `refusals`, the
+    /// planner's `replans`); absent when it reported none.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub counts: std::collections::BTreeMap<String, u64>,
     /// Whether it reported ready (services).
     pub ready: bool,
     /// The failure it reported, if any.

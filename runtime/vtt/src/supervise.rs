@@ -49,6 +49,8 @@ struct Proc<'a> {
     failure: Option<String>,
     msgs_in: u64,
     msgs_out: u64,
+    /// The counts the node reported with its last `done`.
+    counts: std::collections::BTreeMap<String, u64>,
 }
 
 impl<'a> Proc<'a> {
@@ -68,6 +70,7 @@ impl<'a> Proc<'a> {
             failure: None,
             msgs_in: 0,
             msgs_out: 0,
+            counts: Default::default(),
         }
     }
 
@@ -93,6 +96,7 @@ impl<'a> Proc<'a> {
             restarts: self.restarts,
             msgs_in: self.msgs_in,
             msgs_out: self.msgs_out,
+            counts: self.counts.clone(),
             ready: self.ready,
             failure: self.failure.clone(),
             last_log: tail(&self.log_path, LOG_TAIL),
@@ -200,6 +204,9 @@ fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) -> Option<usize> 
         }
         Some(NodeEventKind::Done) => {
             p.done = true;
+            if let Some(counts) = reported_counts(&e.text()) {
+                p.counts = counts;
+            }
             return Some(index);
         }
         Some(NodeEventKind::Linger) => {
@@ -210,6 +217,12 @@ fn handle_event(procs: &mut [Proc], e: &NodeEvent, echo: bool) -> Option<usize> 
         None => {}
     }
     None
+}
+
+/// The counts a `done` event's text carries (`{"counts": {name: n}}`), if it carries any.
+fn reported_counts(text: &str) -> Option<std::collections::BTreeMap<String, u64>> {
+    let v: serde_json::Value = serde_json::from_str(text).ok()?;
+    serde_json::from_value(v.get("counts")?.clone()).ok()
 }
 
 /// The launcher's iceoryx2 ports: node status in, stop requests and acknowledgements out.
