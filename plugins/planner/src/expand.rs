@@ -194,7 +194,11 @@ impl<'a> Expander<'a> {
     /// The end of a search that did not reach `goal`: exhausted (every successor tried) or
     /// its budget spent ([`PlanError::unreached`]).
     pub fn unreached(&self, exhausted: bool, tree: &[Polygon], goal: DVec2, it: u64) -> PlanError {
-        PlanError::unreached(exhausted, tree, goal, it, self.elapsed())
+        let from = match self.refusals.is_empty() {
+            true => "the start",
+            false => "where the robot stands",
+        };
+        PlanError::unreached((exhausted, from), tree, goal, it, self.elapsed())
     }
 
     /// Seconds since the search started.

@@ -50,8 +50,11 @@ pub enum PlanError {
     #[error("no pose containing the goal can stand: {0}")]
     GoalInfeasible(String),
     /// Every successor of every polygon in the tree was tried and none contains the goal.
-    #[error("exhausted: every polygon reachable from the start was tried ({tree} polygons, nearest {nearest_m:.2} m from the goal; {iterations} iterations, {seconds:.2} s)")]
+    #[error("exhausted: every polygon reachable from {from} was tried ({tree} polygons, nearest {nearest_m:.2} m from the goal; {iterations} iterations, {seconds:.2} s)")]
     Exhausted {
+        /// Where the robot starts from: "the start", or after a refused step "where the robot
+        /// stands".
+        from: &'static str,
         /// Iterations run.
         iterations: u64,
         /// Seconds spent.
@@ -102,9 +105,10 @@ pub struct Plan {
 
 impl PlanError {
     /// The end of a search that did not reach `goal`: [`PlanError::Exhausted`] when every
-    /// successor was tried, else [`PlanError::Budget`].
+    /// successor was tried (from `from`: "the start", "where the robot stands"), else
+    /// [`PlanError::Budget`].
     pub fn unreached(
-        exhausted: bool,
+        (exhausted, from): (bool, &'static str),
         tree: &[Polygon],
         goal: glam::DVec2,
         iterations: u64,
@@ -117,6 +121,7 @@ impl PlanError {
         let tree = tree.len();
         if exhausted {
             PlanError::Exhausted {
+                from,
                 iterations,
                 seconds,
                 tree,
