@@ -115,6 +115,31 @@ pub struct StepRefusal {
     pub t: f64,
 }
 
+impl StepRefusal {
+    /// The names of the kinds still violated, worst first ("unknown" for a code out of range).
+    pub fn kind_names(&self) -> Vec<&'static str> {
+        let used = (self.kind_count as usize).min(REFUSAL_KINDS);
+        (self.kinds[..used].iter())
+            .map(|&k| {
+                REFUSAL_KIND_NAMES
+                    .get(k as usize)
+                    .copied()
+                    .unwrap_or("unknown")
+            })
+            .collect()
+    }
+
+    /// "step k: from -> to, kind by amount, ...": the step, the polygons' ids and how far each
+    /// kind is violated.
+    pub fn describe(&self) -> String {
+        let kinds: Vec<String> = (self.kind_names().iter().zip(&self.margins))
+            .map(|(name, m)| format!("{name} by {:.3}", -m))
+            .collect();
+        let (from, to) = (self.from_id, self.to_id);
+        format!("step {}: {from} -> {to}, {}", self.step, kinds.join(", "))
+    }
+}
+
 /// The names of [`StepRefusal::kinds`] codes, by code.
 pub const REFUSAL_KIND_NAMES: [&str; 15] = [
     "length_min",

@@ -260,13 +260,9 @@ pub fn wire_refusal(r: &PlanRefusal, seq: u32) -> StepRefusal {
     out
 }
 
-/// One refusal as "step k: a -> b, kind by margin, ...".
+/// One refusal as [`StepRefusal::describe`] gives it.
 pub fn describe_refusal(r: &PlanRefusal) -> String {
-    let kinds: Vec<String> = (r.kinds.iter())
-        .map(|v| format!("{} by {:.3}", v.kind, -v.margin))
-        .collect();
-    let [a, b] = r.polygons;
-    format!("step {}: {a} -> {b}, {}", r.step, kinds.join(", "))
+    wire_refusal(r, 0).describe()
 }
 
 /// The way back to the planner: where refusals go and new sequence versions come from.

@@ -15,9 +15,7 @@ use vtt_node::topics;
 use vtt_node::{Lifetime, NodeContext, PluginDescriptor};
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{
-    Pose, StepRefusal, SupportPolygon, NO_ID, REFUSAL_KINDS, REFUSAL_KIND_NAMES, SCHEMA_VERSION,
-};
+use vtt_schemas::{Pose, StepRefusal, SupportPolygon, NO_ID, SCHEMA_VERSION};
 
 use crate::expand::{Adapt, Expander};
 use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
@@ -198,7 +196,11 @@ fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::er
         PlanError::Stopped => vtt_node::SdkError::StopRequested.into(),
         e if refused.is_empty() => format!("{name}: {e}").into(),
         e => {
-            let mut list: Vec<String> = refused.iter().take(LISTED).map(describe_refusal).collect();
+            let mut list: Vec<String> = refused
+                .iter()
+                .take(LISTED)
+                .map(StepRefusal::describe)
+                .collect();
             if refused.len() > LISTED {
                 list.push(format!("{} more", refused.len() - LISTED));
             }
@@ -210,25 +212,6 @@ fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::er
             .into()
         }
     }
-}
-
-/// One refusal as "step k: a -> b, kind by margin, ...".
-pub fn describe_refusal(r: &StepRefusal) -> String {
-    let kinds: Vec<String> = (0..(r.kind_count as usize).min(REFUSAL_KINDS))
-        .map(|k| {
-            let name = REFUSAL_KIND_NAMES
-                .get(r.kinds[k] as usize)
-                .unwrap_or(&"unknown");
-            format!("{name} by {:.3}", -r.margins[k])
-        })
-        .collect();
-    format!(
-        "step {}: {} -> {}, {}",
-        r.step,
-        r.from_id,
-        r.to_id,
-        kinds.join(", ")
-    )
 }
 
 /// Sends `plan`'s sequence as version `version` (`seconds` of search) and logs it.
@@ -336,7 +319,7 @@ fn write_sequence(
         "statics_calls": plan.statics_calls,
         "statics_round_trips": round_trips,
         "sequence_version": refused.len() + 1,
-        "refusals": refused.iter().map(describe_refusal).collect::<Vec<_>>(),
+        "refusals": refused.iter().map(StepRefusal::describe).collect::<Vec<_>>(),
         "sequence": sequence,
     });
     let json = serde_json::to_string_pretty(&doc).map_err(std::io::Error::other)?;

@@ -7,9 +7,7 @@ use rerun::{Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars};
 use vtt_ground::TerrainMesh;
 use vtt_robot::constraints::{convex_hull, stability_distance};
 use vtt_robot::{ConstraintsConfig, Robot};
-use vtt_schemas::{
-    StepRefusal, SupportPolygon, TrajectoryFrame, TriangleClass, REFUSAL_KINDS, REFUSAL_KIND_NAMES,
-};
+use vtt_schemas::{StepRefusal, SupportPolygon, TrajectoryFrame, TriangleClass};
 
 /// Timeline of the search: the polygon id, i.e. the order of addition to the tree.
 pub const PRT_TIMELINE: &str = "prt_iteration";
@@ -143,15 +141,7 @@ impl Scene {
     /// `prt/refused/<seq>`: the polygon MPT could not roll onto, red, labelled with the step
     /// and the constraint kinds still violated (the next sequence replaces `prt/sequence`).
     pub fn refusal(&self, r: &StepRefusal) -> rerun::RecordingStreamResult<()> {
-        let kinds: Vec<&str> = (r.kinds[..(r.kind_count as usize).min(REFUSAL_KINDS)].iter())
-            .map(|&k| {
-                REFUSAL_KIND_NAMES
-                    .get(k as usize)
-                    .copied()
-                    .unwrap_or("unknown")
-            })
-            .collect();
-        let label = format!("refused step {}: {}", r.step, kinds.join(", "));
+        let label = format!("refused step {}: {}", r.step, r.kind_names().join(", "));
         self.rec.log(
             format!("prt/refused/{}", r.seq),
             &LineStrips3D::new([Self::strip(&r.to_feet)])
