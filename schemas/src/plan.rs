@@ -140,6 +140,20 @@ impl StepRefusal {
     }
 }
 
+/// Refusals named by [`describe_refusals`] (the rest counted).
+pub const REFUSALS_LISTED: usize = 8;
+
+/// "MPT refused N steps (step k: a -> b, kind by amount; ...)", the first
+/// [`REFUSALS_LISTED`] described ([`StepRefusal::describe`]).
+pub fn describe_refusals(refusals: &[StepRefusal]) -> String {
+    let listed = refusals.iter().take(REFUSALS_LISTED);
+    let mut list: Vec<String> = listed.map(StepRefusal::describe).collect();
+    if refusals.len() > REFUSALS_LISTED {
+        list.push(format!("{} more", refusals.len() - REFUSALS_LISTED));
+    }
+    format!("MPT refused {} steps ({})", refusals.len(), list.join("; "))
+}
+
 /// The names of [`StepRefusal::kinds`] codes, by code.
 pub const REFUSAL_KIND_NAMES: [&str; 15] = [
     "length_min",

@@ -197,9 +197,7 @@ fn replanned(p: &dyn Planner, s: &Setup, step: usize) -> (Plan, Plan, Plan) {
         let params = params(p, &[]);
         let mut search = p.search(&mut ex, &problem, &params, &mut hooks).unwrap();
         let first = search.next(&mut ex, &mut hooks).unwrap();
-        let (from, to) = (first.sequence[step], first.sequence[step + 1]);
-        let accepted = first.sequence[..=step].to_vec();
-        ex.refuse(search.tree(), from, to, accepted).unwrap();
+        ex.refuse(search.tree(), &first.sequence, step).unwrap();
         let second = search.next(&mut ex, &mut hooks).unwrap();
         (first, second)
     };

@@ -212,9 +212,6 @@ impl Inbox {
     }
 }
 
-/// Refusals named in a failure message (the rest counted).
-const LISTED: usize = 8;
-
 /// Why `next` cannot follow `prev` after MPT refused step `step` of it: its first `step + 1`
 /// polygons must be the ones MPT made.
 fn check_prefix(prev: &Received, next: &Received, step: usize) -> Result<(), SdkError> {
@@ -306,15 +303,15 @@ impl<'a> Feedback<'a> {
         refusals: &mut Vec<PlanRefusal>,
     ) -> Result<Received, Box<dyn std::error::Error>> {
         let Some(refusal) = e.refusal(&seq.polygons, seq.version, t_s) else {
-            return Err(give_up(e, refusals, ""));
+            return Err(format!("mpt-primitive: {}", not_refusable(e, refusals)).into());
         };
         if !seq.replans {
-            return Err(give_up(e, refusals, " (the planner does not replan)"));
+            return Err(format!("mpt-primitive: {e} (the planner does not replan)").into());
         }
         if refusals.len() >= self.max_replans {
             refusals.push(refusal);
-            let why = format!("; max_replans ({}) reached", self.max_replans);
-            return Err(give_up(e, refusals, &why));
+            let why = replans_spent(refusals, self.max_replans);
+            return Err(format!("mpt-primitive: {why}").into());
         }
         self.ctx.info(&format!(
             "mpt-primitive: refused {}; waiting for sequence {}",
@@ -331,21 +328,29 @@ impl<'a> Feedback<'a> {
     }
 }
 
-/// Why MPT gives up: the step it could not make, after the refusals before it.
-fn give_up(e: &MptError, refusals: &[PlanRefusal], why: &str) -> Box<dyn std::error::Error> {
-    if refusals.is_empty() {
-        return format!("mpt-primitive: {e}{why}").into();
+/// Why MPT gives up on `e`, which refuses no step another sequence could avoid (statics
+/// unanswered, a sequence too short), after `refusals`.
+pub fn not_refusable(e: &MptError, refusals: &[PlanRefusal]) -> String {
+    match refusals.is_empty() {
+        true => e.to_string(),
+        false => format!("{e} (after {})", refusal_list(refusals)),
     }
-    format!("mpt-primitive: {}{why}", refusal_list(refusals)).into()
 }
 
-/// "MPT refused N steps (step k: a -> b, kind by margin; ...)", the first [`LISTED`] named.
+/// Why MPT gives up when `max_replans` is spent: every refusal, the one that spent it last.
+pub fn replans_spent(refusals: &[PlanRefusal], max_replans: usize) -> String {
+    format!(
+        "{}; max_replans ({max_replans}) reached",
+        refusal_list(refusals)
+    )
+}
+
+/// The refusals as [`vtt_schemas::describe_refusals`] gives them.
 pub fn refusal_list(refusals: &[PlanRefusal]) -> String {
-    let mut list: Vec<String> = refusals.iter().take(LISTED).map(describe_refusal).collect();
-    if refusals.len() > LISTED {
-        list.push(format!("{} more", refusals.len() - LISTED));
-    }
-    format!("MPT refused {} steps ({})", refusals.len(), list.join("; "))
+    let wire: Vec<StepRefusal> = (refusals.iter().zip(1..))
+        .map(|(r, k)| wire_refusal(r, k))
+        .collect();
+    vtt_schemas::describe_refusals(&wire)
 }
 
 /// The wire form of a trajectory frame of sequence `version`; `last` marks the final frame of

@@ -174,16 +174,22 @@ impl<'a> Expander<'a> {
             && (self.refusals.is_empty() || self.refusals.route(tree, p.id).is_some())
     }
 
-    /// Records MPT's refusal of the step `from -> to` of `tree` ([`Refusals::refuse`]), with
-    /// `accepted` the part of the sequence accepted; the dead polygons are forgotten for
-    /// duplicate detection. Only between searches (nothing guessed ahead outstanding).
+    /// Records MPT's refusal of step `step` of `sequence` (ids of `tree`: the roll from
+    /// `sequence[step]` onto the next, the polygons up to `step` accepted;
+    /// [`Refusals::refuse`]); the dead polygons are forgotten for duplicate detection. Only
+    /// between searches (nothing guessed ahead outstanding).
     pub fn refuse(
         &mut self,
         tree: &[Polygon],
-        from: u32,
-        to: u32,
-        accepted: Vec<u32>,
+        sequence: &[u32],
+        step: usize,
     ) -> Result<(), PlanError> {
+        let (Some(&from), Some(&to)) = (sequence.get(step), sequence.get(step + 1)) else {
+            let len = sequence.len();
+            let why = format!("refused step {step} is no step of a sequence of {len} polygons");
+            return Err(PlanError::Refusal(why));
+        };
+        let accepted = sequence[..=step].to_vec();
         let dead = (self.refusals.refuse(tree, from, to, accepted)).map_err(PlanError::Refusal)?;
         for id in dead {
             self.forget(tree[id as usize].centroid());

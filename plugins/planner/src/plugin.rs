@@ -179,16 +179,11 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         write_sequence(ctx_ref, &plan, seconds, trips.get(), &refused)?;
         let r = next_refusal(ctx_ref, &refusal_in, version, &mut early)?;
         t = std::time::Instant::now();
-        let (from, to, accepted) =
-            refused_step(&plan, &r).map_err(|e| failure(name, &refused, e))?;
-        ex.refuse(search.tree(), from, to, accepted)
-            .map_err(|e| failure(name, &refused, e))?;
+        let step = refused_step(&plan, &r).map_err(|e| failure(name, &refused, e))?;
+        (ex.refuse(search.tree(), &plan.sequence, step)).map_err(|e| failure(name, &refused, e))?;
         refused.push(r);
     }
 }
-
-/// Refusals named in a failure message (the rest counted).
-const LISTED: usize = 8;
 
 /// Why the planner ends: the search's error, after the refusals that led to it.
 fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::error::Error> {
@@ -196,20 +191,8 @@ fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::er
         PlanError::Stopped => vtt_node::SdkError::StopRequested.into(),
         e if refused.is_empty() => format!("{name}: {e}").into(),
         e => {
-            let mut list: Vec<String> = refused
-                .iter()
-                .take(LISTED)
-                .map(StepRefusal::describe)
-                .collect();
-            if refused.len() > LISTED {
-                list.push(format!("{} more", refused.len() - LISTED));
-            }
-            format!(
-                "MPT refused {} steps ({}); the planner found no other sequence: {e}",
-                refused.len(),
-                list.join("; ")
-            )
-            .into()
+            let list = vtt_schemas::describe_refusals(refused);
+            format!("{list}; the planner found no other sequence: {e}").into()
         }
     }
 }
@@ -276,19 +259,18 @@ fn next_refusal(
     found.ok_or(vtt_node::SdkError::StopRequested)
 }
 
-/// The transition `r` refuses in `plan`'s sequence and the part accepted before it.
-fn refused_step(plan: &Plan, r: &StepRefusal) -> Result<(u32, u32, Vec<u32>), PlanError> {
+/// The step of `plan`'s sequence that `r` refuses, when `r` names it by its polygons as they
+/// are in the sequence.
+fn refused_step(plan: &Plan, r: &StepRefusal) -> Result<usize, PlanError> {
     let k = r.step as usize;
     let s = &plan.sequence;
-    match (s.get(k), s.get(k + 1)) {
-        (Some(&from), Some(&to)) if from == r.from_id && to == r.to_id => {
-            Ok((from, to, s[..=k].to_vec()))
-        }
-        _ => Err(PlanError::Refusal(format!(
-            "MPT refused step {k} ({} -> {}), which is not a step of sequence {}",
-            r.from_id, r.to_id, r.sequence_version
-        ))),
+    if s.get(k) == Some(&r.from_id) && s.get(k + 1) == Some(&r.to_id) {
+        return Ok(k);
     }
+    Err(PlanError::Refusal(format!(
+        "MPT refused step {k} ({} -> {}), which is not a step of sequence {}",
+        r.from_id, r.to_id, r.sequence_version
+    )))
 }
 
 /// `sequence.json`; `round_trips`: messages to the statics server.

@@ -11,7 +11,7 @@ use vtt::check::{check, CheckedGraph};
 use vtt::launch::{launch, LaunchOptions};
 use vtt_mpt::mpt::{Checker, MptParams, MptResult, Trajectory};
 use vtt_mpt::plan_file::{PlanFile, PlanRefusal};
-use vtt_mpt::plugin::refusal_list;
+use vtt_mpt::plugin::{not_refusable, refusal_list, replans_spent};
 use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
 use vtt_planner::plugin::NodeParams;
@@ -340,13 +340,13 @@ impl Loop<'_> {
             let Err(e) = made else {
                 return Ok((seq, plan.tree.len(), traj.result(checker, prim), refusals));
             };
-            let r = e.refusal(&seq, version, self.mpt_s).ok_or(e.to_string())?;
+            let r = (e.refusal(&seq, version, self.mpt_s))
+                .ok_or_else(|| not_refusable(&e, &refusals))?;
             if refusals.len() >= self.max_replans {
-                return Err(format!("{e}; max_replans ({}) reached", self.max_replans));
+                refusals.push(r);
+                return Err(replans_spent(&refusals, self.max_replans));
             }
-            let accepted = plan.sequence[..=r.step].to_vec();
-            let [from, to] = r.polygons;
-            (ex.refuse(search.tree(), from, to, accepted)).map_err(|e| e.to_string())?;
+            (ex.refuse(search.tree(), &plan.sequence, r.step)).map_err(|e| e.to_string())?;
             refusals.push(r);
         }
     }
