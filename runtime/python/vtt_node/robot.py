@@ -1,7 +1,7 @@
 """The octahedral truss for Python planners (numpy): its members, the nominal pose, FindPose
 (paper Sec. III-C), FootGen's candidate foot, and the geometric constraints of Table I with
 the margins of the graph's `[constraints]`. It follows the Rust robot model
-(plugins/robot, plugins/planner) rule for rule, without gradients; node positions are k x 3
+(model/robot, plugins/planner) rule for rule, without gradients; node positions are k x 3
 arrays, metres, world frame, z up."""
 
 import math
