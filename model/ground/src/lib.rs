@@ -1,5 +1,6 @@
 //! The terrain as every stage sees it, shared by the terrain plugins that build it and the
-//! planners, MPT and viewer that receive it (a model library, not a plugin).
+//! planners, MPT and viewer that receive it (a model library, not a plugin: no transport; the
+//! node SDK's `MeshInputs::receive_as` rebuilds it with [`TerrainMesh::from_wire`]).
 //!
 //! - [`mesh::TerrainMesh`]: vertices, counter-clockwise triangles and a class per triangle,
 //!   with its wire form ([`TerrainMesh::to_wire`], [`TerrainMesh::from_wire`]) and OBJ output.

@@ -1,7 +1,5 @@
 //! The terrain mesh: vertices, counter-clockwise triangles and a class per triangle.
 
-use std::path::Path;
-
 use vtt_schemas::{
     TerrainMeshHeader, TerrainTriangle, TerrainVertex, TriangleClass, SCHEMA_VERSION,
 };
@@ -180,9 +178,8 @@ impl TerrainMesh {
         )
     }
 
-    /// Writes the mesh as Wavefront OBJ, with one group per triangle class, whole or not at
-    /// all ([`vtt_node::files::write_atomic`]).
-    pub fn write_obj(&self, path: &Path) -> Result<(), TerrainError> {
+    /// The mesh as Wavefront OBJ text (metres, z up), with one group per triangle class.
+    pub fn to_obj(&self) -> String {
         use std::fmt::Write as _;
         let mut w = String::from("# vtt terrain: metres, z up\n");
         for v in &self.vertices {
@@ -200,10 +197,7 @@ impl TerrainMesh {
                 }
             }
         }
-        vtt_node::files::write_atomic(path, w.as_bytes()).map_err(|source| TerrainError::Io {
-            path: path.display().to_string(),
-            source,
-        })
+        w
     }
 
     /// The header of this mesh on the wire.
@@ -235,21 +229,6 @@ impl TerrainMesh {
             v: self.triangles[t],
             class: self.classes[t] as u32,
         }
-    }
-
-    /// Waits up to `timeout` for one mesh on `inputs` and rebuilds it; a mesh that breaks
-    /// the contract is `SdkError::BadMessage`.
-    pub fn receive(
-        inputs: &vtt_node::mesh::MeshInputs,
-        ctx: &vtt_node::NodeContext,
-        timeout: std::time::Duration,
-    ) -> Result<Self, vtt_node::SdkError> {
-        let m = inputs.receive(ctx, timeout)?;
-        let (header, verts, tris) = (m.vertices.header(), m.vertices.items(), m.triangles.items());
-        Self::from_wire(header, verts, tris).map_err(|e| vtt_node::SdkError::BadMessage {
-            port: "terrain".into(),
-            reason: e.to_string(),
-        })
     }
 
     /// Rebuilds a mesh from its wire form, refusing anything that breaks the contract.

@@ -396,11 +396,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let (pp, params) = (node.primitive(), node.mpt());
     let prim = Primitive::generate(&robot, &cons, &pp)?;
-    let terrain = TerrainQuery::new(TerrainMesh::receive(
-        &mesh_in,
-        ctx,
-        Duration::from_secs(30),
-    )?)?;
+    let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
+    let terrain = TerrainQuery::new(mesh)?;
     let mut inbox = Inbox::default();
     let mut seq = inbox.receive(ctx, &seq_in, robot.n(), 0)?;
     let ctx_ref: &NodeContext = ctx;

@@ -118,11 +118,8 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let robot_cfg: RobotConfig = ctx.section("robot")?;
     let robot = Robot::new(&robot_cfg)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
-    let terrain = TerrainQuery::new(TerrainMesh::receive(
-        &mesh_in,
-        ctx,
-        Duration::from_secs(30),
-    )?)?;
+    let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
+    let terrain = TerrainQuery::new(mesh)?;
     let ctx_ref: &NodeContext = ctx;
     // Messages to the statics server so far (the client is the oracle's while it lives).
     let trips = std::cell::Cell::new(0);

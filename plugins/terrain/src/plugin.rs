@@ -99,7 +99,9 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
         mesh.vertices.len(),
         mesh.triangles.len()
     ));
-    mesh.write_obj(&ctx.out_dir().join("terrain.obj"))?;
+    let obj = ctx.out_dir().join("terrain.obj");
+    vtt_node::files::write_atomic(&obj, mesh.to_obj().as_bytes())
+        .map_err(|e| format!("{}: {e}", obj.display()))?;
     // History holds the mesh for late joiners only while the publishers live.
     ctx.serve_history(&[&v_out, &t_out])?;
     Ok(())

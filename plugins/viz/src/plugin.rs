@@ -269,7 +269,7 @@ fn listen(
         traj: traj_in,
         refusal: refusal_in,
     } = *inputs;
-    let mesh = match TerrainMesh::receive(mesh_in, ctx, Duration::from_secs(30)) {
+    let mesh = match mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire) {
         Ok(mesh) => Some(mesh),
         Err(vtt_node::SdkError::StopRequested) => None,
         Err(e) => return Err(e.into()),

@@ -94,4 +94,21 @@ impl MeshInputs {
         })?;
         mesh.ok_or(SdkError::StopRequested)
     }
+
+    /// [`Self::receive`], the mesh then rebuilt in place by `build` (for example a ground
+    /// model's `from_wire`); a mesh `build` refuses is [`SdkError::BadMessage`] with its
+    /// reason.
+    pub fn receive_as<T, E: std::fmt::Display>(
+        &self,
+        ctx: &NodeContext,
+        timeout: Duration,
+        build: impl FnOnce(&TerrainMeshHeader, &[TerrainVertex], &[TerrainTriangle]) -> Result<T, E>,
+    ) -> Result<T, SdkError> {
+        let m = self.receive(ctx, timeout)?;
+        let (header, verts, tris) = (m.vertices.header(), m.vertices.items(), m.triangles.items());
+        build(header, verts, tris).map_err(|e| SdkError::BadMessage {
+            port: format!("{VERTICES_PORT}/{TRIANGLES_PORT}"),
+            reason: e.to_string(),
+        })
+    }
 }

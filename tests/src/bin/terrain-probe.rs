@@ -45,7 +45,8 @@ fn main() -> std::process::ExitCode {
                 return Err(vtt_node::SdkError::StopRequested.into());
             }
         }
-        let mesh = vtt_terrain::TerrainMesh::receive(&inputs, ctx, Duration::from_secs(20))?;
+        let timeout = Duration::from_secs(20);
+        let mesh = inputs.receive_as(ctx, timeout, vtt_terrain::TerrainMesh::from_wire)?;
         let (usable, excluded, kept) = mesh.class_counts();
         let report = serde_json::json!({
             "vertices": mesh.vertices.len(),

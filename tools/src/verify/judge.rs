@@ -167,7 +167,7 @@ mod tests {
         let judge = Judge::from_graph(&g).unwrap();
         let built = judge.terrain.unwrap();
         let path = std::env::temp_dir().join(format!("vtt-judge-{}.obj", std::process::id()));
-        built.write_obj(&path).unwrap();
+        std::fs::write(&path, built.to_obj()).unwrap();
         let read = vtt_terrain::load::load(&path, 1.0, 1.0).unwrap();
         std::fs::remove_file(&path).unwrap();
         assert!(same_mesh(&built, &read));
