@@ -7,11 +7,10 @@ use glam::{DVec2, DVec3};
 use std::hint::black_box;
 use vtt_mpt::transform::transform;
 use vtt_mpt::{Primitive, PrimitiveParams};
-use vtt_planner::expand::Expander;
+use vtt_planner::plugin::NodeParams;
 use vtt_planner::polygon::find_pose;
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::registry::{Hooks, SearchParams};
-use vtt_planner::Validity;
 use vtt_robot::constraints::geometric_margins;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_statics::{Formulation, FrictionModel, StaticsProblem, StaticsSolver};
@@ -29,17 +28,7 @@ fn kernels(c: &mut Criterion) {
     let terrain = TerrainQuery::new(mesh).unwrap();
     let mut solver = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let seq = {
-        let mut ex = Expander::new(
-            Validity {
-                robot: &robot,
-                cons: &cons,
-                terrain: &terrain,
-                friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
-            },
-            &mut solver,
-            0.25,
-            vtt_planner::expand::Adapt::default_for(&robot, &cons),
-        );
+        let mut ex = NodeParams::default().expander(&robot, &cons, &terrain, &mut solver);
         let p = plan(
             &mut ex,
             DVec2::new(3.0, 10.0),

@@ -3,10 +3,9 @@
 use glam::{DVec2, DVec3};
 use vtt_mpt::mpt::{run, Checker, MptParams};
 use vtt_mpt::{Primitive, PrimitiveParams};
-use vtt_planner::expand::Expander;
+use vtt_planner::plugin::NodeParams;
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::registry::{Hooks, SearchParams};
-use vtt_planner::Validity;
 use vtt_robot::constraints::StaticsOracle;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_statics::{FrictionModel, StaticsSolver};
@@ -48,17 +47,11 @@ fn plan_sequence(
     seed: u64,
     friction_limit: f64,
 ) -> Vec<vtt_planner::Polygon> {
-    let mut ex = Expander::new(
-        Validity {
-            robot,
-            cons,
-            terrain: t,
-            friction_limit,
-        },
-        statics,
-        0.25,
-        vtt_planner::expand::Adapt::default_for(robot, cons),
-    );
+    let mut ex = NodeParams {
+        friction_limit,
+        ..NodeParams::default()
+    }
+    .expander(robot, cons, t, statics);
     let p = plan(
         &mut ex,
         DVec2::new(3.0, 10.0),

@@ -5,10 +5,9 @@
 use glam::DVec2;
 use vtt_mpt::mpt::{run, Checker, MptParams};
 use vtt_mpt::{Primitive, PrimitiveParams};
-use vtt_planner::expand::Expander;
+use vtt_planner::plugin::NodeParams;
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::registry::{Hooks, SearchParams};
-use vtt_planner::Validity;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::TrajectoryFrame;
 use vtt_statics::{FrictionModel, StaticsSolver};
@@ -53,17 +52,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
     let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let mut added = Vec::new();
     let p = {
-        let mut ex = Expander::new(
-            Validity {
-                robot: &robot,
-                cons: &cons,
-                terrain: &terrain,
-                friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
-            },
-            &mut statics,
-            0.25,
-            vtt_planner::expand::Adapt::default_for(&robot, &cons),
-        );
+        let mut ex = NodeParams::default().expander(&robot, &cons, &terrain, &mut statics);
         plan(
             &mut ex,
             DVec2::new(3.0, 10.0),

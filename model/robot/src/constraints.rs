@@ -227,26 +227,42 @@ pub fn geometric_margins(
     ground: &[usize],
     terrain: Option<&dyn Ground>,
 ) -> Vec<Margin> {
-    let n = robot.n();
     let mut out = Vec::new();
-    let mut acc = Acc { n, out: &mut out };
-    let topo = &robot.topology;
+    let mut acc = Acc {
+        n: robot.n(),
+        out: &mut out,
+    };
+    lengths(robot, cons, p, &mut acc);
+    angles(robot, cons, p, &mut acc);
+    manipulability(robot, cons, p, ground, &mut acc);
+    member_collisions(robot, p, &mut acc);
+    if let Some(t) = terrain {
+        clearances(robot, cons, p, ground, t, &mut acc);
+    }
+    stability(robot, cons, p, ground, &mut acc);
+    out
+}
 
-    for (m, &[a, b]) in topo.members.iter().enumerate() {
+/// l_min and l_max of every member.
+fn lengths(robot: &Robot, cons: &ConstraintsConfig, p: &[DVec3], acc: &mut Acc) {
+    for (m, &[a, b]) in robot.topology.members.iter().enumerate() {
         let d = p[b] - p[a];
         let l = d.length();
         let u = d / l;
         acc.push(Kind::LengthMin, m, l - cons.l_min, &[(a, -u), (b, u)]);
         acc.push(Kind::LengthMax, m, cons.l_max - l, &[(a, u), (b, -u)]);
     }
+}
 
+/// theta_min and theta_max of every pair of members at a node.
+fn angles(robot: &Robot, cons: &ConstraintsConfig, p: &[DVec3], acc: &mut Acc) {
     let (tmin, tmax) = (
         cons.theta_min_deg.to_radians(),
         cons.theta_max_deg.to_radians(),
     );
     let mut pair = 0;
-    for node in 0..n {
-        let at = topo.members_at(node);
+    for node in 0..robot.n() {
+        let at = robot.topology.members_at(node);
         for i in 0..at.len() {
             for j in i + 1..at.len() {
                 let (oa, ob) = (at[i].1, at[j].1);
@@ -267,12 +283,14 @@ pub fn geometric_margins(
             }
         }
     }
+}
 
-    manipulability(robot, cons, p, ground, &mut acc);
-
+/// Distance minus the member diameter of every pair of members that share no node.
+fn member_collisions(robot: &Robot, p: &[DVec3], acc: &mut Acc) {
+    let members = &robot.topology.members;
     let mut pair = 0;
-    for (i, &[a, b]) in topo.members.iter().enumerate() {
-        for &[c, d] in &topo.members[i + 1..] {
+    for (i, &[a, b]) in members.iter().enumerate() {
+        for &[c, d] in &members[i + 1..] {
             if a == c || a == d || b == c || b == d {
                 continue;
             }
@@ -298,46 +316,51 @@ pub fn geometric_margins(
             pair += 1;
         }
     }
+}
 
-    if let Some(t) = terrain {
-        let under: Vec<Option<(f64, DVec3)>> = p.iter().map(|q| t.surface(q.x, q.y)).collect();
-        for node in 0..n {
-            let Some((h, g)) = under[node].map(|s| height(s, p[node])) else {
-                acc.push(Kind::NodeClearance, node, -1.0, &[]);
-                continue;
-            };
-            if ground.contains(&node) {
-                let sg = if h >= 0.0 { -1.0 } else { 1.0 };
-                acc.push(
-                    Kind::GroundContact,
-                    node,
-                    cons.contact_tolerance - h.abs(),
-                    &[(node, g * sg)],
-                );
-            } else {
-                acc.push(Kind::NodeClearance, node, h, &[(node, g)]);
-            }
-        }
-        let radius = robot.config.member_diameter / 2.0;
-        for (m, &[a, b]) in topo.members.iter().enumerate() {
-            let clearance = match (under[a], under[b]) {
-                (Some(ua), Some(ub)) => t.segment_clearance_over(p[a], p[b], [ua, ub]),
-                _ => None,
-            };
-            match clearance {
-                Some(c) => acc.push(
-                    Kind::MemberClearance,
-                    m,
-                    c.distance + radius,
-                    &[(a, c.normal * (1.0 - c.s)), (b, c.normal * c.s)],
-                ),
-                None => acc.push(Kind::MemberClearance, m, -1.0, &[]),
-            }
+/// Node clearance, ground contact and member clearance over terrain `t`.
+fn clearances(
+    robot: &Robot,
+    cons: &ConstraintsConfig,
+    p: &[DVec3],
+    ground: &[usize],
+    t: &dyn Ground,
+    acc: &mut Acc,
+) {
+    let under: Vec<Option<(f64, DVec3)>> = p.iter().map(|q| t.surface(q.x, q.y)).collect();
+    for node in 0..robot.n() {
+        let Some((h, g)) = under[node].map(|s| height(s, p[node])) else {
+            acc.push(Kind::NodeClearance, node, -1.0, &[]);
+            continue;
+        };
+        if ground.contains(&node) {
+            let sg = if h >= 0.0 { -1.0 } else { 1.0 };
+            acc.push(
+                Kind::GroundContact,
+                node,
+                cons.contact_tolerance - h.abs(),
+                &[(node, g * sg)],
+            );
+        } else {
+            acc.push(Kind::NodeClearance, node, h, &[(node, g)]);
         }
     }
-
-    stability(robot, cons, p, ground, &mut acc);
-    out
+    let radius = robot.config.member_diameter / 2.0;
+    for (m, &[a, b]) in robot.topology.members.iter().enumerate() {
+        let clearance = match (under[a], under[b]) {
+            (Some(ua), Some(ub)) => t.segment_clearance_over(p[a], p[b], [ua, ub]),
+            _ => None,
+        };
+        match clearance {
+            Some(c) => acc.push(
+                Kind::MemberClearance,
+                m,
+                c.distance + radius,
+                &[(a, c.normal * (1.0 - c.s)), (b, c.normal * c.s)],
+            ),
+            None => acc.push(Kind::MemberClearance, m, -1.0, &[]),
+        }
+    }
 }
 
 /// Height of `q` above `surface` (the terrain's height and normal under it) and its

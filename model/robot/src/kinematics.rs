@@ -14,6 +14,29 @@ pub fn xi(n: usize, node: usize, k: usize) -> usize {
     k * n + node
 }
 
+/// dL/dx of `members`: row m holds `units[m]`, the unit vector u of member (a, b) from a to
+/// b, -u at node a's columns and +u at node b's; `col(node, k)` is the column of coordinate k
+/// of `node` among `cols` (`None`: not a variable).
+pub fn length_jacobian(
+    members: &[[usize; 2]],
+    units: &[DVec3],
+    cols: usize,
+    col: impl Fn(usize, usize) -> Option<usize>,
+) -> DMatrix<f64> {
+    let mut j = DMatrix::zeros(members.len(), cols);
+    for (row, (&[a, b], u)) in members.iter().zip(units).enumerate() {
+        for k in 0..3 {
+            if let Some(cb) = col(b, k) {
+                j[(row, cb)] = u[k];
+            }
+            if let Some(ca) = col(a, k) {
+                j[(row, ca)] = -u[k];
+            }
+        }
+    }
+    j
+}
+
 /// Stacks node positions into the node vector x of eq. (1).
 pub fn to_x(p: &[DVec3]) -> DVector<f64> {
     let n = p.len();
@@ -133,15 +156,12 @@ impl Robot {
     /// vector u of member (a, b) from a to b: -u at node a's columns, +u at node b's.
     pub fn ik_jacobian(&self, p: &[DVec3]) -> DMatrix<f64> {
         let n = self.n();
-        let mut r = DMatrix::zeros(self.topology.members.len(), 3 * n);
-        for (row, &[a, b]) in self.topology.members.iter().enumerate() {
-            let u = (p[b] - p[a]).normalize_or_zero();
-            for k in 0..3 {
-                r[(row, xi(n, a, k))] = -u[k];
-                r[(row, xi(n, b, k))] = u[k];
-            }
-        }
-        r
+        let members = &self.topology.members;
+        let units: Vec<DVec3> = members
+            .iter()
+            .map(|&[a, b]| (p[b] - p[a]).normalize_or_zero())
+            .collect();
+        length_jacobian(members, &units, 3 * n, |node, k| Some(xi(n, node, k)))
     }
 
     /// R restricted to the columns of the nodes not in `ground` (the controlled nodes).

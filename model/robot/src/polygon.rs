@@ -4,6 +4,7 @@
 use glam::{DVec2, DVec3};
 use nalgebra::{DMatrix, DVector};
 
+use crate::kinematics::length_jacobian;
 use crate::Robot;
 
 /// A support polygon: three feet on the terrain (eq. 7), the robot nodes standing on them,
@@ -80,22 +81,10 @@ pub fn find_pose(robot: &Robot, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DV
     let mut lambda = 1e-3;
     let mut c = cost(&p);
     for _ in 0..100 {
-        let mut j = DMatrix::zeros(members.len(), 3 * free.len());
-        let mut r = DVector::zeros(members.len());
-        for (row, &[a, b]) in members.iter().enumerate() {
-            let d = p[b] - p[a];
-            let len = d.length();
-            let u = d / len;
-            r[row] = len - l_nom;
-            for k in 0..3 {
-                if let Some(cb) = col(b, k) {
-                    j[(row, cb)] = u[k];
-                }
-                if let Some(ca) = col(a, k) {
-                    j[(row, ca)] = -u[k];
-                }
-            }
-        }
+        let d: Vec<DVec3> = members.iter().map(|&[a, b]| p[b] - p[a]).collect();
+        let units: Vec<DVec3> = d.iter().map(|d| *d / d.length()).collect();
+        let j = length_jacobian(&members, &units, 3 * free.len(), col);
+        let r = DVector::from_iterator(members.len(), d.iter().map(|d| d.length() - l_nom));
         if (j.transpose() * &r).amax() < 1e-12 {
             break;
         }

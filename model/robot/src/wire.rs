@@ -22,11 +22,9 @@ pub fn request(
         schema_version: SCHEMA_VERSION,
         request_id: id,
         mu,
+        pose: wire_pose(pose),
         ..Default::default()
     };
-    for (i, p) in pose.iter().take(MAX_NODES).enumerate() {
-        r.pose.nodes[i] = p.to_array();
-    }
     for (g, n) in ground.iter().zip(normals) {
         if *g < MAX_NODES {
             r.ground_mask |= 1 << g;
@@ -51,6 +49,16 @@ pub fn force_state(r: &StaticsResponse) -> Result<ForceState, String> {
         member_forces: solved.then(|| r.member_forces.to_vec()),
         max_friction_ratio: r.max_friction_ratio,
     })
+}
+
+/// The wire form of node positions (metres, world frame); nodes beyond [`MAX_NODES`] are
+/// left out.
+pub fn wire_pose(nodes: &[DVec3]) -> Pose {
+    let mut pose = Pose::default();
+    for (slot, p) in pose.nodes.iter_mut().zip(nodes) {
+        *slot = p.to_array();
+    }
+    pose
 }
 
 /// Node positions of a wire pose.

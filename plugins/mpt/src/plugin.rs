@@ -16,8 +16,7 @@ use vtt_robot::polygon::Polygon;
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{
-    Pose, StepRefusal, SupportPolygon, TrajectoryFrame, REFUSAL_KINDS, REFUSAL_KIND_NAMES,
-    SCHEMA_VERSION,
+    StepRefusal, SupportPolygon, TrajectoryFrame, REFUSAL_KINDS, REFUSAL_KIND_NAMES, SCHEMA_VERSION,
 };
 
 use crate::mpt::{Checker, MptError, MptParams, MptResult, TrajFrame, Trajectory};
@@ -45,8 +44,6 @@ vtt_node::params! {
         pub max_revision_iterations: usize = MptParams::default().max_revision_iterations, range(1, 100_000);
         /// length of one eq. (10) step, m
         pub revision_step: f64 = MptParams::default().revision_step, range(1e-6, 1.0);
-        /// deadline of one statics request, s
-        pub statics_timeout_s: f64 = 5.0, range(0.01, 600.0);
         /// refused steps answered by a new sequence before MPT gives up
         pub max_replans: usize = 20, range(0, 100_000);
     }
@@ -89,7 +86,7 @@ pub fn descriptor() -> PluginDescriptor {
             .chain(statics::ports())
             .collect(),
         outputs: vec![topics::TRAJECTORY.decl(), topics::REFUSAL.decl()],
-        params: NodeParams::decls(),
+        params: [NodeParams::decls(), statics::ClientParams::decls()].concat(),
     }
 }
 
@@ -356,10 +353,7 @@ pub fn refusal_list(refusals: &[PlanRefusal]) -> String {
 /// The wire form of a trajectory frame of sequence `version`; `last` marks the final frame of
 /// the trajectory.
 pub fn wire_frame(f: &TrajFrame, last: bool, version: u32) -> TrajectoryFrame {
-    let mut pose = Pose::default();
-    for (i, p) in f.nodes.iter().take(pose.nodes.len()).enumerate() {
-        pose.nodes[i] = p.to_array();
-    }
+    let pose = vtt_robot::wire::wire_pose(&f.nodes);
     let mut out = TrajectoryFrame {
         schema_version: SCHEMA_VERSION,
         step: f.step as u32,
@@ -390,10 +384,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let traj_out = ctx.open_output(&topics::TRAJECTORY)?;
     let refusal_out = ctx.open_output(&topics::REFUSAL)?;
     let node = NodeParams::from_params(&ctx.spec().params)?;
-    let timeout = Duration::from_secs_f64(node.statics_timeout_s);
-    let mut client = StaticsClient::open(ctx, timeout)?;
+    let client = StaticsClient::from_params(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
-    let plan_cfg: PlanConfig = ctx.section("plan")?;
     let (pp, params) = (node.primitive(), node.mpt());
     let prim = Primitive::generate(&robot, &cons, &pp)?;
     let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
@@ -401,11 +393,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let mut inbox = Inbox::default();
     let mut seq = inbox.receive(ctx, &seq_in, robot.n(), 0)?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics::new(cons.mu, |reqs: &[_], meanwhile: &mut dyn FnMut()| {
-        client
-            .ask_many_while(ctx_ref, reqs, meanwhile)
-            .map_err(|e| format!("statics: {e}"))
-    });
+    let mut oracle = RemoteStatics::new(cons.mu, client.asker(ctx_ref));
     let mut checker = Checker {
         robot: &robot,
         cons: &cons,
@@ -453,18 +441,31 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(e) = send_err {
         return Err(e.into());
     }
-    let mut plan = PlanFile::assemble(
-        &robot,
-        &cons,
-        (plan_cfg.start, plan_cfg.goal),
-        &seq.polygons,
-        &result,
-        (seq.planner_s, mpt_s, seq.tree_size),
-    );
+    let mut plan = assemble(ctx_ref, (&robot, &cons), &seq, &result, mpt_s)?;
     plan.stats.statics_round_trips = client.round_trips();
     plan.stats.replans = refusals.len();
     plan.refusals = refusals;
     write_plan(ctx_ref, plan, &result)
+}
+
+/// `plan.json` of the trajectory `result` along `seq`, made in `mpt_s` seconds, for the
+/// graph's start and goal.
+fn assemble(
+    ctx: &NodeContext,
+    (robot, cons): (&Robot, &ConstraintsConfig),
+    seq: &Received,
+    result: &MptResult,
+    mpt_s: f64,
+) -> Result<PlanFile, SdkError> {
+    let plan_cfg: PlanConfig = ctx.section("plan")?;
+    Ok(PlanFile::assemble(
+        robot,
+        cons,
+        (plan_cfg.start, plan_cfg.goal),
+        &seq.polygons,
+        result,
+        (seq.planner_s, mpt_s, seq.tree_size),
+    ))
 }
 
 /// Writes `plan` (its source filled in) and logs what it took.

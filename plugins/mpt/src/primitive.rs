@@ -170,6 +170,158 @@ impl Step<'_> {
     }
 }
 
+/// The state of [`Primitive::generate`] through the four phases of eq. (5).
+struct Generator<'a> {
+    step: Step<'a>,
+    /// Horizontal unit direction from the centre of mass to the next support's centre.
+    dir: DVec2,
+    /// Distance past an edge at which the centre of mass stops, m.
+    stop_at: f64,
+    frames: Vec<Frame>,
+    /// Current pose, metres.
+    x: Vec<DVec3>,
+}
+
+impl Generator<'_> {
+    fn push(&mut self, phase: Phase, ground: &[usize]) -> Result<(), PrimitiveError> {
+        let max = self.step.params.max_frames;
+        if self.frames.len() >= max {
+            return Err(PrimitiveError(format!(
+                "more than {max} frames (stuck in the {} phase)",
+                phase_name(phase)
+            )));
+        }
+        self.frames.push(Frame {
+            phase,
+            ground: ground.to_vec(),
+            nodes: self.x.clone(),
+        });
+        Ok(())
+    }
+
+    fn advance(&mut self, v: &[DVec3]) {
+        let dt = self.step.params.dt;
+        for (q, dv) in self.x.iter_mut().zip(v) {
+            *q += *dv * dt;
+        }
+    }
+
+    /// 1. Moving: the centre of mass toward the next support centre.
+    fn moving(&mut self) -> Result<(), PrimitiveError> {
+        let (robot, params) = (self.step.robot, self.step.params);
+        let (p0, p1, p2) = (
+            self.frames[0].nodes[0],
+            self.frames[0].nodes[1],
+            self.frames[0].nodes[2],
+        );
+        let (p0, p1, p2) = (p0.truncate(), p1.truncate(), p2.truncate());
+        loop {
+            let c = robot.com(&self.x).truncate();
+            let left = side_distance(p1, p2, p0, c) - self.stop_at;
+            if left <= 1e-12 {
+                return Ok(());
+            }
+            let speed = params.com_speed.min(left / params.dt);
+            let v = self
+                .step
+                .velocity(&self.x, &START_GROUND, Some(self.dir * speed), None)?;
+            self.advance(&v);
+            self.push(Phase::Moving, &START_GROUND)?;
+        }
+    }
+
+    /// 2. Landing: centre of mass held, node 3 along the arc around edge (1, 2).
+    fn landing(&mut self, landing: DVec3) -> Result<(), PrimitiveError> {
+        let params = self.step.params;
+        let dt = params.dt;
+        let axis = (self.x[2] - self.x[1]).normalize();
+        let hinge = (self.x[1] + self.x[2]) / 2.0;
+        let arm = |q: DVec3| q - hinge - axis * axis.dot(q - hinge);
+        let along = |q: DVec3| axis.dot(q - hinge);
+        loop {
+            let front = self.x[FRONT];
+            let (now, goal) = (arm(front), arm(landing));
+            let left = now.cross(goal).dot(axis).atan2(now.dot(goal));
+            if left.abs() < 1e-12 && front.distance(landing) < 1e-12 {
+                self.x[FRONT] = landing;
+                return Ok(());
+            }
+            // Turn about the edge at `node_speed`, closing the radius and axial offset to the
+            // landing point's in proportion (the moving phase may have bent members 3-1, 3-2).
+            let radius = now.length();
+            let turn = left.signum() * (params.node_speed * dt / radius).min(left.abs());
+            let f = if left.abs() > 1e-12 { turn / left } else { 1.0 };
+            let r = radius + (goal.length() - radius) * f;
+            let a = along(front) + (along(landing) - along(front)) * f;
+            let next =
+                hinge + axis * a + (glam::DQuat::from_axis_angle(axis, turn) * now).normalize() * r;
+            let next = if (f - 1.0).abs() < 1e-12 {
+                landing
+            } else {
+                next
+            };
+            let v3 = (next - front) / dt;
+            let v =
+                self.step
+                    .velocity(&self.x, &START_GROUND, Some(DVec2::ZERO), Some((FRONT, v3)))?;
+            self.advance(&v);
+            self.x[FRONT] = next;
+            // The frame in which node 3 touches down already has it in contact.
+            let contact: &[usize] = if next == landing {
+                &[0, 1, 2, FRONT]
+            } else {
+                &START_GROUND
+            };
+            self.push(Phase::Landing, contact)?;
+        }
+    }
+
+    /// 3. Transient: four ground nodes, the centre of mass into the new polygon.
+    fn transient(&mut self, landing: DVec3) -> Result<(), PrimitiveError> {
+        let (robot, params) = (self.step.robot, self.step.params);
+        let four = [0, 1, 2, FRONT];
+        let (p1, p2) = (
+            self.frames[0].nodes[1].truncate(),
+            self.frames[0].nodes[2].truncate(),
+        );
+        let pl = landing.truncate();
+        loop {
+            let c = robot.com(&self.x).truncate();
+            let left = self.stop_at - side_distance(p1, p2, pl, c);
+            if left <= 1e-12 {
+                return Ok(());
+            }
+            let speed = params.com_speed.min(left / params.dt);
+            let v = self
+                .step
+                .velocity(&self.x, &four, Some(self.dir * speed), None)?;
+            self.advance(&v);
+            self.push(Phase::Transient, &four)?;
+        }
+    }
+
+    /// 4. Returning: nodes 0, 4, 5 straight to the nominal pose on the new face.
+    fn returning(&mut self, final_pose: &[DVec3]) -> Result<(), PrimitiveError> {
+        let params = self.step.params;
+        loop {
+            let mut moved = false;
+            for i in [0usize, 4, 5] {
+                let to = final_pose[i] - self.x[i];
+                let d = to.length();
+                if d > 1e-12 {
+                    let s = (params.node_speed * params.dt).min(d);
+                    self.x[i] += to / d * s;
+                    moved = true;
+                }
+            }
+            if !moved {
+                return Ok(());
+            }
+            self.push(Phase::Returning, &END_GROUND)?;
+        }
+    }
+}
+
 fn phase_name(p: Phase) -> &'static str {
     p.name()
 }
@@ -181,127 +333,30 @@ impl Primitive {
         cons: &ConstraintsConfig,
         params: &PrimitiveParams,
     ) -> Result<Self, PrimitiveError> {
-        let mut x = robot.nominal_octahedron().map_err(PrimitiveError)?;
+        let x = robot.nominal_octahedron().map_err(PrimitiveError)?;
         let landing = x[1] + x[2] - x[0];
         let final_pose = vtt_robot::polygon::find_pose(robot, &[x[1], landing, x[2]], &END_GROUND);
-        let (p0, p1, p2) = (x[0].truncate(), x[1].truncate(), x[2].truncate());
+        let (p1, p2) = (x[1].truncate(), x[2].truncate());
         let next_centre = (p1 + p2 + landing.truncate()) / 3.0;
-        let dir = (next_centre - robot.com(&x).truncate()).normalize();
-        let stop_at = cons.stability_margin + params.margin_buffer;
-        let step = Step { robot, params };
-        let dt = params.dt;
-        let mut frames = vec![Frame {
-            phase: Phase::Moving,
-            ground: START_GROUND.to_vec(),
-            nodes: x.clone(),
-        }];
-        let push = |frames: &mut Vec<Frame>,
-                    phase,
-                    ground: &[usize],
-                    x: &[DVec3]|
-         -> Result<(), PrimitiveError> {
-            if frames.len() >= params.max_frames {
-                return Err(PrimitiveError(format!(
-                    "more than {} frames (stuck in the {} phase)",
-                    params.max_frames,
-                    phase_name(phase)
-                )));
-            }
-            frames.push(Frame {
-                phase,
-                ground: ground.to_vec(),
-                nodes: x.to_vec(),
-            });
-            Ok(())
+        let mut g = Generator {
+            step: Step { robot, params },
+            dir: (next_centre - robot.com(&x).truncate()).normalize(),
+            stop_at: cons.stability_margin + params.margin_buffer,
+            frames: vec![Frame {
+                phase: Phase::Moving,
+                ground: START_GROUND.to_vec(),
+                nodes: x.clone(),
+            }],
+            x,
         };
-        let advance = |x: &mut Vec<DVec3>, v: &[DVec3]| {
-            for (q, dv) in x.iter_mut().zip(v) {
-                *q += *dv * dt;
-            }
-        };
-        // 1. Moving: the centre of mass toward the next support centre.
-        let ground = START_GROUND;
-        loop {
-            let c = robot.com(&x).truncate();
-            let left = side_distance(p1, p2, p0, c) - stop_at;
-            if left <= 1e-12 {
-                break;
-            }
-            let speed = params.com_speed.min(left / dt);
-            let v = step.velocity(&x, &ground, Some(dir * speed), None)?;
-            advance(&mut x, &v);
-            push(&mut frames, Phase::Moving, &ground, &x)?;
-        }
-        // 2. Landing: centre of mass held, node 3 along the arc around edge (1, 2).
-        let axis = (x[2] - x[1]).normalize();
-        let hinge = (x[1] + x[2]) / 2.0;
-        let arm = |q: DVec3| q - hinge - axis * axis.dot(q - hinge);
-        let along = |q: DVec3| axis.dot(q - hinge);
-        loop {
-            let (now, goal) = (arm(x[FRONT]), arm(landing));
-            let left = now.cross(goal).dot(axis).atan2(now.dot(goal));
-            if left.abs() < 1e-12 && x[FRONT].distance(landing) < 1e-12 {
-                x[FRONT] = landing;
-                break;
-            }
-            // Turn about the edge at `node_speed`, closing the radius and axial offset to the
-            // landing point's in proportion (the moving phase may have bent members 3-1, 3-2).
-            let radius = now.length();
-            let turn = left.signum() * (params.node_speed * dt / radius).min(left.abs());
-            let f = if left.abs() > 1e-12 { turn / left } else { 1.0 };
-            let r = radius + (goal.length() - radius) * f;
-            let a = along(x[FRONT]) + (along(landing) - along(x[FRONT])) * f;
-            let next =
-                hinge + axis * a + (glam::DQuat::from_axis_angle(axis, turn) * now).normalize() * r;
-            let next = if (f - 1.0).abs() < 1e-12 {
-                landing
-            } else {
-                next
-            };
-            let v3 = (next - x[FRONT]) / dt;
-            let v = step.velocity(&x, &ground, Some(DVec2::ZERO), Some((FRONT, v3)))?;
-            advance(&mut x, &v);
-            x[FRONT] = next;
-            // The frame in which node 3 touches down already has it in contact.
-            let contact: &[usize] = if next == landing {
-                &[0, 1, 2, FRONT]
-            } else {
-                &ground
-            };
-            push(&mut frames, Phase::Landing, contact, &x)?;
-        }
-        // 3. Transient: four ground nodes, the centre of mass into the new polygon.
-        let four = [0, 1, 2, FRONT];
-        let pl = landing.truncate();
-        loop {
-            let c = robot.com(&x).truncate();
-            let left = stop_at - side_distance(p1, p2, pl, c);
-            if left <= 1e-12 {
-                break;
-            }
-            let speed = params.com_speed.min(left / dt);
-            let v = step.velocity(&x, &four, Some(dir * speed), None)?;
-            advance(&mut x, &v);
-            push(&mut frames, Phase::Transient, &four, &x)?;
-        }
-        // 4. Returning: nodes 0, 4, 5 straight to the nominal pose on the new face.
-        loop {
-            let mut moved = false;
-            for i in [0usize, 4, 5] {
-                let to = final_pose[i] - x[i];
-                let d = to.length();
-                if d > 1e-12 {
-                    let s = (params.node_speed * dt).min(d);
-                    x[i] += to / d * s;
-                    moved = true;
-                }
-            }
-            if !moved {
-                break;
-            }
-            push(&mut frames, Phase::Returning, &END_GROUND, &x)?;
-        }
-        Ok(Self { frames, dt })
+        g.moving()?;
+        g.landing(landing)?;
+        g.transient(landing)?;
+        g.returning(&final_pose)?;
+        Ok(Self {
+            frames: g.frames,
+            dt: params.dt,
+        })
     }
 
     /// First pose x_ini.

@@ -37,19 +37,6 @@ pub const DEFAULT_REACH_STEP: f64 = 0.3;
 pub const DEFAULT_REACH_COUNT: u32 = 2;
 
 impl Adapt {
-    /// Adaptation on with the default reaches, for `robot` within `cons`.
-    pub fn default_for(robot: &vtt_robot::Robot, cons: &vtt_robot::ConstraintsConfig) -> Self {
-        let l = robot.config.l_nom;
-        Self::new(
-            true,
-            l,
-            DEFAULT_REACH_STEP,
-            DEFAULT_REACH_COUNT,
-            cons.l_min,
-            cons.l_max,
-        )
-    }
-
     /// Reaches L_nom, L_nom - step, L_nom + step, ... (`count` each side) kept 0.05 m inside
     /// [l_min, l_max]; just L_nom when `enabled` is false.
     pub fn new(enabled: bool, l_nom: f64, step: f64, count: u32, l_min: f64, l_max: f64) -> Self {

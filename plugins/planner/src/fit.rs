@@ -34,8 +34,10 @@ pub fn fit_margins(
     ground: &[usize],
     violated: &[Margin],
 ) -> Vec<DVec3> {
-    let n = robot.n();
-    let free: Vec<usize> = (0..n).filter(|i| !ground.contains(i)).collect();
+    let free: Vec<usize> = (0..robot.n()).filter(|i| !ground.contains(i)).collect();
+    if !fixable(violated, &free, robot.n()) {
+        return pose.to_vec();
+    }
     let members: Vec<[usize; 2]> = robot
         .topology
         .members
@@ -43,18 +45,69 @@ pub fn fit_margins(
         .copied()
         .filter(|[a, b]| free.contains(a) || free.contains(b))
         .collect();
-    let residuals = |p: &[DVec3]| -> (DVector<f64>, DMatrix<f64>) {
-        let low: Vec<Margin> = geometric_margins(robot, cons, p, ground, Some(terrain))
-            .into_iter()
-            .filter(|m| m.value < TARGET && touches(m, &free, n))
-            .collect();
+    let fit = Fit {
+        robot,
+        cons,
+        terrain,
+        ground,
+        free: &free,
+        members: &members,
+    };
+    let mut p = pose.to_vec();
+    let (mut r, mut j) = fit.residuals(&p);
+    let mut c = r.norm_squared();
+    let mut lambda = 1e-2;
+    for _ in 0..ITERATIONS {
+        if r.len() == members.len() {
+            break;
+        }
+        let Some(trial) = lm_trial(&j, &r, lambda, &free, &p) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let (rt, jt) = fit.residuals(&trial);
+        let ct = rt.norm_squared();
+        if ct < c {
+            (p, c, r, j) = (trial, ct, rt, jt);
+            lambda = (lambda * 0.3).max(1e-9);
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e8 {
+                break;
+            }
+        }
+    }
+    p
+}
+
+/// The least-squares problem of [`fit_margins`]: its free nodes and the members that touch
+/// them.
+struct Fit<'a> {
+    robot: &'a Robot,
+    cons: &'a ConstraintsConfig,
+    terrain: &'a dyn Ground,
+    ground: &'a [usize],
+    free: &'a [usize],
+    members: &'a [[usize; 2]],
+}
+
+impl Fit<'_> {
+    /// Residuals at `p` (member lengths minus L_nom, then sqrt(WEIGHT) (margin - TARGET) of
+    /// each margin below TARGET) and their Jacobian in the free nodes' coordinates.
+    fn residuals(&self, p: &[DVec3]) -> (DVector<f64>, DMatrix<f64>) {
+        let (n, free, members) = (self.robot.n(), self.free, self.members);
+        let low: Vec<Margin> =
+            geometric_margins(self.robot, self.cons, p, self.ground, Some(self.terrain))
+                .into_iter()
+                .filter(|m| m.value < TARGET && touches(m, free, n))
+                .collect();
         let rows = members.len() + low.len();
         let mut r = DVector::zeros(rows);
         let mut j = DMatrix::zeros(rows, 3 * free.len());
         for (row, &[a, b]) in members.iter().enumerate() {
             let d = p[b] - p[a];
             let u = d / d.length();
-            r[row] = d.length() - robot.config.l_nom;
+            r[row] = d.length() - self.robot.config.l_nom;
             for (i, &f) in free.iter().enumerate() {
                 let sign = if f == b {
                     1.0
@@ -79,35 +132,7 @@ pub fn fit_margins(
             }
         }
         (r, j)
-    };
-    if !fixable(violated, &free, n) {
-        return pose.to_vec();
     }
-    let mut p = pose.to_vec();
-    let (mut r, mut j) = residuals(&p);
-    let mut c = r.norm_squared();
-    let mut lambda = 1e-2;
-    for _ in 0..ITERATIONS {
-        if r.len() == members.len() {
-            break;
-        }
-        let Some(trial) = lm_trial(&j, &r, lambda, &free, &p) else {
-            lambda *= 10.0;
-            continue;
-        };
-        let (rt, jt) = residuals(&trial);
-        let ct = rt.norm_squared();
-        if ct < c {
-            (p, c, r, j) = (trial, ct, rt, jt);
-            lambda = (lambda * 0.3).max(1e-9);
-        } else {
-            lambda *= 10.0;
-            if lambda > 1e8 {
-                break;
-            }
-        }
-    }
-    p
 }
 
 /// True when some margin is violated and the free nodes can change every violated one (a

@@ -13,9 +13,10 @@ use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::topics;
 use vtt_node::{Lifetime, NodeContext, PluginDescriptor};
+use vtt_robot::constraints::StaticsOracle;
 use vtt_robot::wire::RemoteStatics;
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{Pose, StepRefusal, SupportPolygon, NO_ID, SCHEMA_VERSION};
+use vtt_schemas::{StepRefusal, SupportPolygon, NO_ID, SCHEMA_VERSION};
 
 use crate::expand::{Adapt, Expander};
 use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
@@ -34,15 +35,13 @@ vtt_node::params! {
         pub reach_step: f64 = crate::expand::DEFAULT_REACH_STEP, range(0.01, 2.0);
         /// reaches tried on each side of L_nom (L_nom -/+ k reach_step, inside [l_min, l_max])
         pub reach_count: u32 = crate::expand::DEFAULT_REACH_COUNT, range(0, 10);
-        /// deadline of one statics request, s
-        pub statics_timeout_s: f64 = 5.0, range(0.01, 600.0);
     }
 }
 
 impl NodeParams {
     /// How polygons adapt, with the graph's robot and limits.
-    pub fn adapt(&self, robot: &RobotConfig, cons: &ConstraintsConfig) -> Adapt {
-        let (l_nom, l_min, l_max) = (robot.l_nom, cons.l_min, cons.l_max);
+    pub fn adapt(&self, robot: &Robot, cons: &ConstraintsConfig) -> Adapt {
+        let (l_nom, l_min, l_max) = (robot.config.l_nom, cons.l_min, cons.l_max);
         Adapt::new(
             self.adaptive,
             l_nom,
@@ -52,6 +51,28 @@ impl NodeParams {
             l_max,
         )
     }
+
+    /// The search state these params give on `terrain`, asking `statics` whether poses stand.
+    pub fn expander<'a>(
+        &self,
+        robot: &'a Robot,
+        cons: &'a ConstraintsConfig,
+        terrain: &'a TerrainQuery,
+        statics: &'a mut dyn StaticsOracle,
+    ) -> Expander<'a> {
+        let validity = Validity {
+            robot,
+            cons,
+            terrain,
+            friction_limit: self.friction_limit,
+        };
+        Expander::new(
+            validity,
+            statics,
+            self.duplicate_radius,
+            self.adapt(robot, cons),
+        )
+    }
 }
 
 /// Descriptor of planner `p`: its own params and the ones every planner shares.
@@ -59,6 +80,7 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
     let mut params = p.params();
     params.extend(SearchParams::decls());
     params.extend(NodeParams::decls());
+    params.extend(statics::ClientParams::decls());
     PluginDescriptor {
         name: p.name().into(),
         kind: "planner".into(),
@@ -83,10 +105,7 @@ pub type InSequence = (usize, usize, usize, f64, u32);
 /// The wire form of a polygon; `sequence` for the polygons of S. A planner that sends it
 /// replans on refusal (`replans` 1).
 pub fn to_wire(p: &Polygon, sequence: Option<InSequence>) -> SupportPolygon {
-    let mut pose = Pose::default();
-    for (i, q) in p.pose.iter().take(pose.nodes.len()).enumerate() {
-        pose.nodes[i] = q.to_array();
-    }
+    let pose = vtt_robot::wire::wire_pose(&p.pose);
     SupportPolygon {
         schema_version: SCHEMA_VERSION,
         id: p.id,
@@ -113,29 +132,14 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let seq_out = ctx.open_output(&topics::SEQUENCE)?;
     let refusal_in = ctx.open_input(&topics::REFUSAL)?;
     let node = NodeParams::from_params(&ctx.spec().params)?;
-    let timeout = Duration::from_secs_f64(node.statics_timeout_s);
-    let mut client = StaticsClient::open(ctx, timeout)?;
-    let robot_cfg: RobotConfig = ctx.section("robot")?;
-    let robot = Robot::new(&robot_cfg)?;
+    let client = StaticsClient::from_params(ctx)?;
+    let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
     let terrain = TerrainQuery::new(mesh)?;
     let ctx_ref: &NodeContext = ctx;
-    // Messages to the statics server so far (the client is the oracle's while it lives).
-    let trips = std::cell::Cell::new(0);
-    let mut oracle = RemoteStatics::new(cons.mu, |reqs: &[_], meanwhile: &mut dyn FnMut()| {
-        let answers = client.ask_many_while(ctx_ref, reqs, meanwhile);
-        trips.set(client.round_trips());
-        answers.map_err(|e| format!("statics: {e}"))
-    });
-    let validity = Validity {
-        robot: &robot,
-        cons: &cons,
-        terrain: &terrain,
-        friction_limit: node.friction_limit,
-    };
-    let adapt = node.adapt(&robot_cfg, &cons);
-    let mut ex = Expander::new(validity, &mut oracle, node.duplicate_radius, adapt);
+    let mut oracle = RemoteStatics::new(cons.mu, client.asker(ctx_ref));
+    let mut ex = node.expander(&robot, &cons, &terrain, &mut oracle);
     let problem = Problem {
         start: DVec2::from_array(plan_cfg.start),
         goal: DVec2::from_array(plan_cfg.goal),
@@ -173,7 +177,7 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         let version = refused.len() as u32 + 1;
         ctx_ref.set_count("replans", refused.len() as u64);
         publish(ctx_ref, &seq_out, &plan, (version, seconds), &refused)?;
-        write_sequence(ctx_ref, &plan, seconds, trips.get(), &refused)?;
+        write_sequence(ctx_ref, &plan, seconds, client.round_trips(), &refused)?;
         let r = next_refusal(ctx_ref, &refusal_in, version, &mut early)?;
         t = std::time::Instant::now();
         let step = refused_step(&plan, &r).map_err(|e| failure(name, &refused, e))?;

@@ -144,6 +144,19 @@ fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> Result<usize, String> {
 /// `yllcorner`|`yllcenter`, `cellsize`, optional `nodata_value`) then `nrows` rows of heights,
 /// the first row northmost (largest y). Samples sit at cell centres.
 fn load_asc(path: &Path) -> Loaded {
+    let (header, values, (nc, nr)) = read_asc(path)?;
+    asc_mesh(&header, &values, nc, nr)
+}
+
+/// An ASC grid's header keys (lower case) and values.
+type AscHeader = std::collections::HashMap<String, f64>;
+
+/// An ASC file as read: its header, its samples in file order (rows north to south) and its
+/// size (columns, rows), checked against the header.
+type AscGrid = (AscHeader, Vec<f64>, (usize, usize));
+
+/// The grid of the ASC file at `path`.
+fn read_asc(path: &Path) -> Result<AscGrid, String> {
     let reader = std::io::BufReader::new(open(path)?);
     let mut header = std::collections::HashMap::new();
     let mut values: Vec<f64> = Vec::new();
@@ -170,23 +183,9 @@ fn load_asc(path: &Path) -> Loaded {
             continue;
         }
         if expected.is_none() {
-            let get = |k: &str| {
-                header
-                    .get(k)
-                    .copied()
-                    .ok_or_else(|| format!("header lacks `{k}`"))
-            };
-            let (nc, nr) = (get("ncols")?, get("nrows")?);
-            if !(nc >= 2.0 && nr >= 2.0 && nc.fract() == 0.0 && nr.fract() == 0.0) {
-                return Err(format!("ncols {nc} and nrows {nr} must be integers >= 2"));
-            }
-            if nc * nr > MAX_VERTICES as f64 {
-                return Err(format!(
-                    "a {nc} x {nr} grid exceeds the cap of {MAX_VERTICES} samples"
-                ));
-            }
-            expected = Some((nc as usize, nr as usize));
-            values.reserve((nc * nr) as usize);
+            let (nc, nr) = asc_size(&header)?;
+            expected = Some((nc, nr));
+            values.reserve(nc * nr);
         }
         for w in words {
             let v: f64 = w
@@ -208,6 +207,31 @@ fn load_asc(path: &Path) -> Loaded {
             nr
         ));
     }
+    Ok((header, values, (nc, nr)))
+}
+
+/// `ncols` and `nrows` of an ASC header: integers >= 2 within [`MAX_VERTICES`] samples.
+fn asc_size(header: &AscHeader) -> Result<(usize, usize), String> {
+    let get = |k: &str| {
+        header
+            .get(k)
+            .copied()
+            .ok_or_else(|| format!("header lacks `{k}`"))
+    };
+    let (nc, nr) = (get("ncols")?, get("nrows")?);
+    if !(nc >= 2.0 && nr >= 2.0 && nc.fract() == 0.0 && nr.fract() == 0.0) {
+        return Err(format!("ncols {nc} and nrows {nr} must be integers >= 2"));
+    }
+    if nc * nr > MAX_VERTICES as f64 {
+        return Err(format!(
+            "a {nc} x {nr} grid exceeds the cap of {MAX_VERTICES} samples"
+        ));
+    }
+    Ok((nc as usize, nr as usize))
+}
+
+/// The mesh of an ASC grid of `nc` x `nr` samples (file order) placed by its header.
+fn asc_mesh(header: &AscHeader, values: &[f64], nc: usize, nr: usize) -> Loaded {
     let cell = header
         .get("cellsize")
         .copied()

@@ -168,11 +168,20 @@ impl Scene {
         rec.disable_timeline(PRT_TIMELINE);
         rec.set_duration_secs(PLAN_TIMELINE, f.t);
         let n = self.robot.n();
-        let p: Vec<DVec3> = f.pose.nodes[..n]
-            .iter()
-            .map(|&q| DVec3::from_array(q))
-            .collect();
+        let p = vtt_robot::wire::pose_nodes(&f.pose, n);
         let ground: Vec<usize> = (0..n).filter(|i| f.ground_mask & (1 << i) != 0).collect();
+        self.robot_at(f, &p, &ground)?;
+        self.plots(f, &p, &ground)
+    }
+
+    /// The truss of frame `f` (node positions `p`, metres), its centre of mass and support.
+    fn robot_at(
+        &self,
+        f: &TrajectoryFrame,
+        p: &[DVec3],
+        ground: &[usize],
+    ) -> rerun::RecordingStreamResult<()> {
+        let (rec, n) = (&self.rec, self.robot.n());
         let members = &self.robot.topology.members;
         rec.log(
             "robot/members",
@@ -196,7 +205,7 @@ impl Scene {
                 .with_radii((0..n).map(|i| if on_ground(i) { 0.12 } else { 0.08 }))
                 .with_labels((0..n).map(|i| i.to_string())),
         )?;
-        let com = self.robot.com(&p);
+        let com = self.robot.com(p);
         let floor = ground
             .iter()
             .map(|&g| p[g].z)
@@ -214,7 +223,7 @@ impl Scene {
                 .with_radii([0.06])
                 .with_colors([[255, 140, 0, 255]]),
         )?;
-        let hull = convex_hull(&p, &ground);
+        let hull = convex_hull(p, ground);
         let mut support: Vec<[f32; 3]> = hull.iter().map(|&g| p[g].as_vec3().to_array()).collect();
         if let Some(&first) = support.first() {
             support.push(first);
@@ -224,7 +233,18 @@ impl Scene {
             &LineStrips3D::new([support])
                 .with_colors([SEQUENCE])
                 .with_radii([0.03]),
-        )?;
+        )
+    }
+
+    /// The plots of frame `f`: member forces and lengths, friction ratio, stability margin.
+    fn plots(
+        &self,
+        f: &TrajectoryFrame,
+        p: &[DVec3],
+        ground: &[usize],
+    ) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        let members = &self.robot.topology.members;
         for (m, (&force, &length)) in f.member_forces[..members.len()]
             .iter()
             .zip(&f.lengths)
@@ -239,7 +259,7 @@ impl Scene {
                 &Scalars::single(f.max_friction_ratio),
             )?;
         }
-        if let Some(d) = stability_distance(&self.robot, &p, &ground) {
+        if let Some(d) = stability_distance(&self.robot, p, ground) {
             rec.log("plots/stability_margin", &Scalars::single(d))?;
         }
         Ok(())

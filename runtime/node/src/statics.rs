@@ -3,6 +3,7 @@
 //! [`STATICS_BATCH_CAPACITY`] on [`BATCH_PORT`]) and a client that numbers its requests and
 //! checks that each answer is for the question asked.
 
+use std::cell::Cell;
 use std::time::Duration;
 
 use vtt_schemas::{
@@ -48,10 +49,24 @@ pub struct StaticsClient {
     client: Client<StaticsRequest, StaticsResponse>,
     /// Present when the node declares [`BATCH_PORT`].
     batch: Option<Client<StaticsBatchRequest, StaticsBatchResponse>>,
-    next_id: u64,
+    next_id: Cell<u64>,
     timeout: Duration,
-    round_trips: u64,
+    round_trips: Cell<u64>,
 }
+
+crate::params! {
+    /// The params every node that asks the statics service declares.
+    pub struct ClientParams {
+        /// deadline of one statics request, s
+        pub statics_timeout_s: f64 = 5.0, range(0.01, 600.0);
+    }
+}
+
+/// Answers to a list of requests, in order, with `meanwhile` run while they are answered;
+/// an error is said in words (the form `vtt_robot::wire::RemoteStatics` wraps).
+pub type Ask<'a> = Box<
+    dyn FnMut(&[StaticsRequest], &mut dyn FnMut()) -> Result<Vec<StaticsResponse>, String> + 'a,
+>;
 
 impl StaticsClient {
     /// Opens the client on the node's [`PORT`] input; each attempt of a call waits up to
@@ -65,22 +80,42 @@ impl StaticsClient {
         Ok(Self {
             client: ctx.client(PORT)?,
             batch,
-            next_id: 1,
+            next_id: Cell::new(1),
             timeout,
-            round_trips: 0,
+            round_trips: Cell::new(0),
         })
+    }
+
+    /// [`Self::open`] with the deadline of the node's [`ClientParams`].
+    pub fn from_params(ctx: &NodeContext) -> Result<Self, SdkError> {
+        let p = ClientParams::from_params(&ctx.spec().params)?;
+        Self::open(ctx, Duration::from_secs_f64(p.statics_timeout_s))
+    }
+
+    /// [`Self::ask_many_while`] as a closure on `ctx`, its errors prefixed `statics: `.
+    pub fn asker<'a>(&'a self, ctx: &'a NodeContext) -> Ask<'a> {
+        Box::new(move |reqs, meanwhile| {
+            self.ask_many_while(ctx, reqs, meanwhile)
+                .map_err(|e| format!("statics: {e}"))
+        })
+    }
+
+    fn take_ids(&self, n: usize) -> u64 {
+        let first = self.next_id.get();
+        self.next_id.set(first + n as u64);
+        first
     }
 
     /// Requests sent and answered so far (a batch counts once).
     pub fn round_trips(&self) -> u64 {
-        self.round_trips
+        self.round_trips.get()
     }
 
     /// Answers to `reqs`, in order: in batches of up to [`STATICS_BATCH_CAPACITY`] when the
     /// node declares [`BATCH_PORT`], else one by one. Each request gets the next id; an
     /// answer to another request, or a batch answered short, is an error.
     pub fn ask_many(
-        &mut self,
+        &self,
         ctx: &NodeContext,
         reqs: &[StaticsRequest],
     ) -> Result<Vec<StaticsResponse>, SdkError> {
@@ -91,7 +126,7 @@ impl StaticsClient {
     /// awaited after it (up to [`crate::rpc::MAX_ACTIVE_REQUESTS`] batches in flight), so
     /// that the caller's own work overlaps the server's.
     pub fn ask_many_while(
-        &mut self,
+        &self,
         ctx: &NodeContext,
         reqs: &[StaticsRequest],
         meanwhile: &mut dyn FnMut(),
@@ -100,15 +135,15 @@ impl StaticsClient {
             meanwhile();
             return reqs.iter().map(|r| self.ask(ctx, *r)).collect();
         };
-        let first = self.next_id;
-        self.next_id += reqs.len() as u64;
+        let first = self.take_ids(reqs.len());
         let batches: Vec<StaticsBatchRequest> = reqs
             .chunks(STATICS_BATCH_CAPACITY)
             .enumerate()
             .map(|(k, chunk)| numbered(chunk, first + (k * STATICS_BATCH_CAPACITY) as u64))
             .collect();
         let answers = batch.call_many(ctx, &batches, self.timeout, meanwhile)?;
-        self.round_trips += answers.len() as u64;
+        self.round_trips
+            .set(self.round_trips() + answers.len() as u64);
         let mut out = Vec::with_capacity(reqs.len());
         for (b, a) in batches.iter().zip(&answers) {
             out.extend_from_slice(checked(b, a)?);
@@ -119,15 +154,14 @@ impl StaticsClient {
     /// Sends `req` under the next request id and returns its answer; an answer to another
     /// request is an error.
     pub fn ask(
-        &mut self,
+        &self,
         ctx: &NodeContext,
         mut req: StaticsRequest,
     ) -> Result<StaticsResponse, SdkError> {
-        let id = self.next_id;
-        self.next_id += 1;
+        let id = self.take_ids(1);
         req.request_id = id;
         let resp = self.client.call(ctx, &req, self.timeout)?;
-        self.round_trips += 1;
+        self.round_trips.set(self.round_trips() + 1);
         if resp.request_id != id {
             return Err(SdkError::BadMessage {
                 port: PORT.into(),

@@ -165,7 +165,7 @@ fn a_client_without_the_batch_port_asks_one_by_one() {
     let ns = &namespace.0;
     let server = spawn_batch_server(ns, Arc::new(AtomicBool::new(false)));
     let ctx = common::node(ns, "client", PORT, true);
-    let mut client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
+    let client = StaticsClient::open(&ctx, Duration::from_secs(5)).unwrap();
     let reqs: Vec<StaticsRequest> = (0..5)
         .map(|k| StaticsRequest {
             mu: k as f64,

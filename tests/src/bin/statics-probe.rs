@@ -45,7 +45,7 @@ fn summary(r: &StaticsResponse) -> serde_json::Value {
 fn main() -> std::process::ExitCode {
     vtt_node::run(descriptor(), |ctx| {
         let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
-        let mut client = StaticsClient::open(ctx, Duration::from_secs(5))?;
+        let client = StaticsClient::open(ctx, Duration::from_secs(5))?;
         let flat = robot.nominal_octahedron()?;
         let tilt = DQuat::from_rotation_x(30f64.to_radians());
         let steep: Vec<DVec3> = flat.iter().map(|p| tilt * *p).collect();

@@ -16,7 +16,7 @@ use vtt_mpt::Primitive;
 use vtt_planner::expand::Expander;
 use vtt_planner::plugin::NodeParams;
 use vtt_planner::registry::{self, Hooks, Problem, Search};
-use vtt_planner::{Polygon, Validity};
+use vtt_planner::Polygon;
 use vtt_robot::Robot;
 use vtt_terrain::classify::characterize;
 use vtt_terrain::TerrainQuery;
@@ -214,15 +214,7 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     let f = &cg.graph.file;
     let robot = Robot::new(&f.robot)?;
     let cons = &f.constraints;
-    let terrain_node = node_params(cg, "terrain")?;
-    let mut mesh = vtt_terrain::plugin::build(&f.terrain, &f.plan, &cg.graph.dir())
-        .map_err(|e| e.to_string())?;
-    if terrain_node.descriptor.name == "terrain-slope" {
-        let rule = vtt_terrain::plugin::slope_rule(&terrain_node.params, &f.robot, cons)
-            .map_err(|e| e.to_string())?;
-        characterize(&mut mesh, &rule);
-    }
-    let terrain = TerrainQuery::new(mesh).map_err(|e| e.to_string())?;
+    let terrain = terrain_of(cg)?;
     let statics_node = node_params(cg, "statics")?;
     let pyramid = statics_node.descriptor.name == "statics-pyramid";
     let mut statics =
@@ -235,17 +227,7 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     );
     let node = NodeParams::from_params(&planner.params).map_err(|e| e.to_string())?;
     let mut mpt_statics = statics.clone();
-    let mut ex = Expander::new(
-        Validity {
-            robot: &robot,
-            cons,
-            terrain: &terrain,
-            friction_limit: node.friction_limit,
-        },
-        &mut statics,
-        node.duplicate_radius,
-        node.adapt(&f.robot, cons),
-    );
+    let mut ex = node.expander(&robot, cons, &terrain, &mut statics);
     let name = planner.descriptor.name.as_str();
     let algorithm = registry::find(name)
         .ok_or_else(|| format!("planner {name} has no in-process implementation"))?;
@@ -296,6 +278,20 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
         .and_then(|_| plan.write(out))
         .map_err(|e| format!("{}: {e}", out.display()))?;
     Ok((t.elapsed().as_secs_f64(), plan))
+}
+
+/// The terrain `cg`'s terrain node would publish, characterized as it would be.
+fn terrain_of(cg: &CheckedGraph) -> Result<TerrainQuery, String> {
+    let f = &cg.graph.file;
+    let terrain_node = node_params(cg, "terrain")?;
+    let mut mesh = vtt_terrain::plugin::build(&f.terrain, &f.plan, &cg.graph.dir())
+        .map_err(|e| e.to_string())?;
+    if terrain_node.descriptor.name == "terrain-slope" {
+        let rule = vtt_terrain::plugin::slope_rule(&terrain_node.params, &f.robot, &f.constraints)
+            .map_err(|e| e.to_string())?;
+        characterize(&mut mesh, &rule);
+    }
+    TerrainQuery::new(mesh).map_err(|e| e.to_string())
 }
 
 /// The planner and MPT in one process, in the loop the graph runs: a step MPT refuses goes
@@ -374,6 +370,38 @@ pub fn run_case(
     Ok(r)
 }
 
+impl CaseResult {
+    /// A case not run yet: nothing measured (NaN seconds, zero counts), no outcome.
+    fn blank(env: &str, seed: u64, tc: bool, planner: &str) -> Self {
+        CaseResult {
+            env: env.into(),
+            seed,
+            tc,
+            planner: planner.into(),
+            success: false,
+            violations: 0,
+            prt_s: f64::NAN,
+            mpt_s: f64::NAN,
+            wall_s: f64::NAN,
+            tree_size: 0,
+            steps: 0,
+            revisions: 0,
+            refused: 0,
+            replans: 0,
+            steps_per_m: f64::NAN,
+            prt_statics_calls: 0,
+            prt_iterations: 0,
+            statics_round_trips: 0,
+            inprocess_s: f64::NAN,
+            inprocess_plan: String::new(),
+            start: [f64::NAN; 2],
+            goal: [f64::NAN; 2],
+            outcome: String::new(),
+            error: None,
+        }
+    }
+}
+
 fn case(
     opts: &BenchOptions,
     env: &str,
@@ -381,32 +409,7 @@ fn case(
     tc: bool,
     extra: &[String],
 ) -> Result<CaseResult, Interrupted> {
-    let mut r = CaseResult {
-        env: env.into(),
-        seed,
-        tc,
-        planner: opts.planner.clone(),
-        success: false,
-        violations: 0,
-        prt_s: f64::NAN,
-        mpt_s: f64::NAN,
-        wall_s: f64::NAN,
-        tree_size: 0,
-        steps: 0,
-        revisions: 0,
-        refused: 0,
-        replans: 0,
-        steps_per_m: f64::NAN,
-        prt_statics_calls: 0,
-        prt_iterations: 0,
-        statics_round_trips: 0,
-        inprocess_s: f64::NAN,
-        inprocess_plan: String::new(),
-        start: [f64::NAN; 2],
-        goal: [f64::NAN; 2],
-        outcome: String::new(),
-        error: None,
-    };
+    let mut r = CaseResult::blank(env, seed, tc, &opts.planner);
     let cg = case_overrides(opts, env, seed, tc).and_then(|mut set| {
         set.extend(extra.iter().cloned());
         set.extend(opts.set.iter().cloned());
@@ -456,24 +459,37 @@ fn case(
         return Ok(r);
     }
     let plan = match PlanFile::read(&out.join("plan.json")) {
-        Ok(plan) => {
-            r.prt_s = plan.stats.prt_s;
-            r.mpt_s = plan.stats.mpt_s;
-            r.tree_size = plan.stats.tree_size;
-            r.steps = plan.stats.steps;
-            r.revisions = plan.stats.revisions;
-            (r.refused, r.replans) = (plan.refusals.len(), plan.stats.replans);
-            let distance = DVec2::from(plan.start).distance(DVec2::from(plan.goal));
-            r.steps_per_m = plan.stats.steps as f64 / distance;
-            r.statics_round_trips = plan.stats.statics_round_trips;
-            r.success = true;
-            plan
-        }
+        Ok(plan) => plan,
         Err(e) => {
             r.error = Some(e);
             return Ok(r);
         }
     };
+    r.planned(&plan);
+    judge(&mut r, &cg, &out, &plan);
+    Ok(r)
+}
+
+impl CaseResult {
+    /// The figures of a launch that wrote `plan`.
+    fn planned(&mut self, plan: &PlanFile) {
+        let r = self;
+        r.prt_s = plan.stats.prt_s;
+        r.mpt_s = plan.stats.mpt_s;
+        r.tree_size = plan.stats.tree_size;
+        r.steps = plan.stats.steps;
+        r.revisions = plan.stats.revisions;
+        (r.refused, r.replans) = (plan.refusals.len(), plan.stats.replans);
+        let distance = DVec2::from(plan.start).distance(DVec2::from(plan.goal));
+        r.steps_per_m = plan.stats.steps as f64 / distance;
+        r.statics_round_trips = plan.stats.statics_round_trips;
+        r.success = true;
+    }
+}
+
+/// The planner's counts, `vtt verify`'s violations and the in-process plan of the launch
+/// of `cg` that wrote `plan` into `out`.
+fn judge(r: &mut CaseResult, cg: &CheckedGraph, out: &Path, plan: &PlanFile) {
     match planner_counts(&out.join("sequence.json")) {
         Ok((calls, iterations, trips)) => {
             (r.prt_statics_calls, r.prt_iterations) = (calls, iterations);
@@ -482,7 +498,7 @@ fn case(
         Err(e) => r.error = Some(e),
     }
     let judged =
-        crate::verify::Judge::from_graph(&cg.graph).and_then(|j| crate::verify::verify(&out, &j));
+        crate::verify::Judge::from_graph(&cg.graph).and_then(|j| crate::verify::verify(out, &j));
     match judged {
         Ok(v) => r.violations = v.total(),
         Err(e) => {
@@ -490,7 +506,7 @@ fn case(
             r.error = Some(e);
         }
     }
-    r.inprocess_plan = match in_process(&cg, &out.join("inprocess")) {
+    r.inprocess_plan = match in_process(cg, &out.join("inprocess")) {
         Ok((s, mine)) => {
             r.inprocess_s = s;
             match plan.first_difference(&mine) {
@@ -500,7 +516,6 @@ fn case(
         }
         Err(e) => format!("failed: {e}"),
     };
-    Ok(r)
 }
 
 /// N of "MPT refused N steps" in a failed launch's error, else 0.

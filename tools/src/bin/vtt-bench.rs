@@ -114,36 +114,8 @@ fn bench(
     ompl_log: Option<PathBuf>,
     scaling: bool,
 ) -> ExitCode {
-    use indicatif::{ProgressBar, ProgressStyle};
     let machine = bench::machine();
-    let total = opts.envs.len() as u64 * opts.seeds * opts.tc.len() as u64;
-    let bar = ProgressBar::new(total);
-    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]") {
-        bar.set_style(style);
-    }
-    let mut cases = Vec::new();
-    let mut interrupted = false;
-    'all: for env in &opts.envs {
-        for &tc in &opts.tc {
-            for seed in 1..=opts.seeds {
-                bar.set_message(format!("{env} tc={tc} seed {seed}"));
-                match bench::run_case(opts, env, seed, tc, &[]) {
-                    Ok(c) => {
-                        if let Some(e) = &c.error {
-                            bar.println(format!("{env} tc={tc} seed {seed}: {e}"));
-                        }
-                        cases.push(c);
-                    }
-                    Err(Interrupted) => {
-                        interrupted = true;
-                        break 'all;
-                    }
-                }
-                bar.inc(1);
-            }
-        }
-    }
-    bar.finish_and_clear();
+    let (cases, mut interrupted) = run_cases(opts);
     println!(
         "vtt bench on {machine} ({} cases, load {}{}{})",
         cases.len(),
@@ -155,30 +127,7 @@ fn bench(
         if interrupted { ", interrupted" } else { "" }
     );
     println!("{}", bench::table(&cases, &opts.envs));
-    let mut unwritten = false;
-    if let Some(p) = &json {
-        let doc = serde_json::json!({
-            "machine": machine,
-            "load": opts.load,
-            "set": opts.set,
-            "cases": cases,
-        });
-        if let Err(e) = bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
-            eprintln!("vtt bench: {}: {e}", p.display());
-            unwritten = true;
-        }
-    }
-    if let Some(p) = &ompl_log {
-        for (file, text) in bench::ompl_logs(p, &cases, &opts.envs, &machine) {
-            match bench::write(&file, &text) {
-                Ok(()) => println!("OMPL benchmark log: {}", file.display()),
-                Err(e) => {
-                    eprintln!("vtt bench: {}: {e}", file.display());
-                    unwritten = true;
-                }
-            }
-        }
-    }
+    let unwritten = !write_results(opts, &cases, &machine, json, ompl_log);
     if scaling && !interrupted {
         match bench::scaling(opts, &|m| eprintln!("scaling: {m}")) {
             Ok(t) => println!("{t}"),
@@ -191,4 +140,68 @@ fn bench(
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// Every case of `opts`, with a progress bar; true when Ctrl-C stopped them.
+fn run_cases(opts: &BenchOptions) -> (Vec<bench::CaseResult>, bool) {
+    use indicatif::{ProgressBar, ProgressStyle};
+    let total = opts.envs.len() as u64 * opts.seeds * opts.tc.len() as u64;
+    let bar = ProgressBar::new(total);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]") {
+        bar.set_style(style);
+    }
+    let mut cases = Vec::new();
+    for env in &opts.envs {
+        for &tc in &opts.tc {
+            for seed in 1..=opts.seeds {
+                bar.set_message(format!("{env} tc={tc} seed {seed}"));
+                let Ok(c) = bench::run_case(opts, env, seed, tc, &[]) else {
+                    bar.finish_and_clear();
+                    return (cases, true);
+                };
+                if let Some(e) = &c.error {
+                    bar.println(format!("{env} tc={tc} seed {seed}: {e}"));
+                }
+                cases.push(c);
+                bar.inc(1);
+            }
+        }
+    }
+    bar.finish_and_clear();
+    (cases, false)
+}
+
+/// Writes the JSON and the OMPL logs asked for; false when one could not be written (said).
+fn write_results(
+    opts: &BenchOptions,
+    cases: &[bench::CaseResult],
+    machine: &str,
+    json: Option<PathBuf>,
+    ompl_log: Option<PathBuf>,
+) -> bool {
+    let mut written = true;
+    if let Some(p) = &json {
+        let doc = serde_json::json!({
+            "machine": machine,
+            "load": opts.load,
+            "set": opts.set,
+            "cases": cases,
+        });
+        if let Err(e) = bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
+            eprintln!("vtt bench: {}: {e}", p.display());
+            written = false;
+        }
+    }
+    if let Some(p) = &ompl_log {
+        for (file, text) in bench::ompl_logs(p, cases, &opts.envs, machine) {
+            match bench::write(&file, &text) {
+                Ok(()) => println!("OMPL benchmark log: {}", file.display()),
+                Err(e) => {
+                    eprintln!("vtt bench: {}: {e}", file.display());
+                    written = false;
+                }
+            }
+        }
+    }
+    written
 }

@@ -124,6 +124,31 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
         .with_formulation(Formulation::Full)
         .with_closed_form(false);
 
+    ends(&plan, &mut r);
+    let csv_rows = lengths_rows(dir);
+    if csv_rows.len() != plan.trajectory.frames.len() {
+        r.add("lengths_csv_mismatch");
+    }
+    let frames = &plan.trajectory.frames;
+    let judge_frames = Frames {
+        model: &model,
+        cons,
+        surface: &surface,
+    };
+    let mut per_frame = judge_frames.all(&cones, frames, &csv_rows);
+    per_frame.sort_unstable_by_key(|(k, _)| *k);
+    for (k, found) in per_frame {
+        for (kind, value) in found.violations {
+            r.add_at(&kind, k, value);
+        }
+        r.worst_force_difference = r.worst_force_difference.max(found.worst_force);
+    }
+    continuity(model.nodes, cons, frames, &mut r);
+    Ok(r)
+}
+
+/// The plan's ends: the start in the first polygon, the goal in the last, frames present.
+fn ends(plan: &PlanFile, r: &mut VerifyReport) {
     match (plan.sequence.first(), plan.sequence.last()) {
         (Some(first), Some(last)) => {
             if !contains(&first.feet, DVec2::from_array(plan.start)) {
@@ -138,58 +163,52 @@ pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
     if plan.trajectory.frames.is_empty() {
         r.add("empty_trajectory");
     }
+}
 
+/// The rows of `lengths.csv` in `dir` (none when it cannot be read), header left out.
+fn lengths_rows(dir: &Path) -> Vec<Vec<f64>> {
     let csv = std::fs::read_to_string(dir.join("lengths.csv")).unwrap_or_default();
-    let csv_rows: Vec<Vec<f64>> = csv
-        .lines()
+    csv.lines()
         .skip(1)
         .map(|l| l.split(',').filter_map(|v| v.parse().ok()).collect())
-        .collect();
-    if csv_rows.len() != plan.trajectory.frames.len() {
-        r.add("lengths_csv_mismatch");
-    }
+        .collect()
+}
 
-    let frames = &plan.trajectory.frames;
-    let judge_frames = Frames {
-        model: &model,
-        cons,
-        surface: &surface,
-    };
-    let each = |cones: &mut StaticsSolver, k: usize| {
-        let row = csv_rows.get(k).map(Vec::as_slice);
-        judge_frames.findings(cones, &frames[k], row)
-    };
-    // Frames are independent: judged in parallel, one solver per thread, merged in order.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = threads.min(frames.len()).max(1);
-    // Frame k goes to worker k mod threads, so that runs of costly frames are shared.
-    let mut per_frame: Vec<(usize, FrameFindings)> = std::thread::scope(|scope| {
-        let workers: Vec<_> = (0..threads)
-            .map(|w| {
-                let mut cones = cones.clone();
-                let each = &each;
-                scope.spawn(move || {
-                    (w..frames.len())
-                        .step_by(threads)
-                        .map(|k| (k, each(&mut cones, k)))
-                        .collect::<Vec<_>>()
+impl Frames<'_> {
+    /// The findings of every frame, in order, with the `lengths.csv` row of each. Frames are
+    /// independent: judged in parallel, one copy of `cones` per thread, frame k on worker
+    /// k mod threads so that runs of costly frames are shared.
+    fn all(
+        &self,
+        cones: &StaticsSolver,
+        frames: &[PlanFrame],
+        csv_rows: &[Vec<f64>],
+    ) -> Vec<(usize, FrameFindings)> {
+        let each = |cones: &mut StaticsSolver, k: usize| {
+            let row = csv_rows.get(k).map(Vec::as_slice);
+            self.findings(cones, &frames[k], row)
+        };
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let threads = threads.min(frames.len()).max(1);
+        std::thread::scope(|scope| {
+            let workers: Vec<_> = (0..threads)
+                .map(|w| {
+                    let mut cones = cones.clone();
+                    let each = &each;
+                    scope.spawn(move || {
+                        (w..frames.len())
+                            .step_by(threads)
+                            .map(|k| (k, each(&mut cones, k)))
+                            .collect::<Vec<_>>()
+                    })
                 })
-            })
-            .collect();
-        workers
-            .into_iter()
-            .flat_map(|w| w.join().expect("a verify worker panicked"))
-            .collect()
-    });
-    per_frame.sort_unstable_by_key(|(k, _)| *k);
-    for (k, found) in per_frame {
-        for (kind, value) in found.violations {
-            r.add_at(&kind, k, value);
-        }
-        r.worst_force_difference = r.worst_force_difference.max(found.worst_force);
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().expect("a verify worker panicked"))
+                .collect()
+        })
     }
-    continuity(model.nodes, cons, frames, &mut r);
-    Ok(r)
 }
 
 /// What one frame violates on its own: (kind, margin or 0), and its worst member force

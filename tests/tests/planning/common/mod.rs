@@ -5,7 +5,8 @@
 
 use glam::{DVec2, DVec3};
 use vtt_planner::expand::Expander;
-use vtt_planner::{Plan, Polygon, Validity};
+use vtt_planner::plugin::NodeParams;
+use vtt_planner::{Plan, Polygon};
 use vtt_robot::constraints::{force_margins, geometric_margins, StaticsOracle};
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_statics::{FrictionModel, StaticsSolver};
@@ -72,17 +73,7 @@ pub fn setup_mesh(mut mesh: TerrainMesh, tc: bool, plan: PlanConfig) -> Setup {
 
 impl Setup {
     pub fn expander<'a>(&'a self, statics: &'a mut dyn StaticsOracle) -> Expander<'a> {
-        Expander::new(
-            Validity {
-                robot: &self.robot,
-                cons: &self.cons,
-                terrain: &self.terrain,
-                friction_limit: vtt_planner::DEFAULT_FRICTION_LIMIT,
-            },
-            statics,
-            0.25,
-            vtt_planner::expand::Adapt::default_for(&self.robot, &self.cons),
-        )
+        NodeParams::default().expander(&self.robot, &self.cons, &self.terrain, statics)
     }
 
     /// The best-first baseline from the plan's start to its goal, default params.
