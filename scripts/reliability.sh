@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The long reliability runs (tests/tests/soak.rs, ignored in the default suite): SIGKILL of
 # each node kind 20 times, a killed statics server restarted 20 times, 100 launches back to
-# back and 4 at once. Prints the figures the README's reliability section reports.
+# back and 4 at once. Prints the figures docs/reliability.md reports.
 # `scripts/reliability.sh N` runs the kill and restart soaks beside N busy-loop processes.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,6 +1,6 @@
 //! Reliability under faults and load, on the real shipped graph. These take minutes, so they
 //! are `#[ignore]`d in the default suite and run by `scripts/reliability.sh`, which prints the
-//! figures the README reports.
+//! figures docs/reliability.md reports.
 
 use std::path::Path;
 use std::process::{Child, Stdio};
