@@ -232,6 +232,13 @@ pub fn f64s(v: &serde_json::Value) -> Vec<f64> {
         .collect()
 }
 
+/// True when the tool that `var` (`VTT_REQUIRE_RERUN`, `VTT_REQUIRE_OMPL`, ...) stands for
+/// must be there: `var` is set (.ci/run sets it once the tool is installed), or the suite
+/// runs in CI (`CI=true`), where a test gated on a tool must never pass by skipping.
+pub fn required(var: &str) -> bool {
+    std::env::var_os(var).is_some() || std::env::var("CI").is_ok_and(|v| v == "true")
+}
+
 /// True when a `python3` runs here; else says which test does not run (a failure with
 /// `VTT_REQUIRE_IOX_PYTHON`, as .ci/run sets). The Python examples are scripts run by
 /// `#!/usr/bin/env python3`; a machine with only the Rust toolchain may have none.
@@ -242,10 +249,7 @@ pub fn python3_runs(what: &str) -> bool {
         .is_ok_and(|o| o.status.success());
     if !runs {
         let why = format!("no python3 on PATH: {what} NOT run");
-        assert!(
-            std::env::var_os("VTT_REQUIRE_IOX_PYTHON").is_none(),
-            "{why}"
-        );
+        assert!(!required("VTT_REQUIRE_IOX_PYTHON"), "{why}");
         eprintln!("{why}");
     }
     runs
@@ -272,10 +276,7 @@ pub fn python_with(modules: &[&str]) -> Option<String> {
                 "{python} cannot import {} (pip install iceoryx2==0.10.0 numpy==2.4.6)",
                 modules.join(", ")
             );
-            assert!(
-                std::env::var_os("VTT_REQUIRE_IOX_PYTHON").is_none(),
-                "{why}"
-            );
+            assert!(!required("VTT_REQUIRE_IOX_PYTHON"), "{why}");
             eprintln!("{why}: the Python node tests were NOT run");
             None
         }

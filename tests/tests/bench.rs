@@ -111,7 +111,7 @@ fn load_with_ompl(logs: &[std::path::PathBuf], db: &std::path::Path) {
     cmd.arg("-d").arg(db).args(logs);
     let out = match cmd.output() {
         Ok(o) => o,
-        Err(e) if std::env::var_os("VTT_REQUIRE_OMPL").is_some() => {
+        Err(e) if required("VTT_REQUIRE_OMPL") => {
             panic!("{tool} is required (VTT_REQUIRE_OMPL) but cannot run: {e}")
         }
         Err(e) => {

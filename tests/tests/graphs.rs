@@ -35,14 +35,7 @@ fn check_sequence(out: &std::path::Path, goal: [f64; 2]) -> serde_json::Value {
 
 #[test]
 fn every_shipped_graph_plans_through_real_processes() {
-    for g in [
-        "holes",
-        "spikes",
-        "hills",
-        "holes-no-tc",
-        "spikes-no-tc",
-        "hills-no-tc",
-    ] {
+    for g in PLANNED_IN_DETAIL {
         let dir = scratch(&format!("graph_{g}"));
         let out = dir.join("out");
         let o = launch_with(&format!("graphs/{g}.toml"), &out, &[]);
@@ -183,23 +176,92 @@ fn a_killed_statics_server_is_restarted_and_the_plan_still_verifies() {
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
 }
 
+/// The shipped graphs launched by `every_shipped_graph_plans_through_real_processes`.
+const PLANNED_IN_DETAIL: [&str; 6] = [
+    "holes",
+    "spikes",
+    "hills",
+    "holes-no-tc",
+    "spikes-no-tc",
+    "hills-no-tc",
+];
+
+/// The shipped graphs that plan and verify with either statics plugin.
+const PLANNED: [&str; 11] = [
+    "holes",
+    "spikes",
+    "hills",
+    "fbm-smooth",
+    "fbm-medium",
+    "fbm-rough",
+    "stairs",
+    "stairs-15",
+    "stairs-35",
+    "rubble",
+    "wall-gap",
+];
+
+/// The shipped graphs with no way across, and what the launch must say.
+const REFUSED: [(&str, &str); 2] = [
+    (
+        "trench",
+        "exhausted: every polygon reachable from the start was tried",
+    ),
+    ("ditch", "the planner found no other sequence: exhausted"),
+];
+
+/// The shipped graphs launched by other test files: the Python ones (`python.rs`).
+const LAUNCHED_ELSEWHERE: [&str; 2] = ["holes-python", "holes-listener-python"];
+
+#[test]
+fn every_shipped_graph_is_launched_by_the_suite() {
+    let mut shipped: Vec<String> = std::fs::read_dir(workspace().join("graphs"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    shipped.sort();
+    let launched: Vec<&str> = (PLANNED_IN_DETAIL.iter().chain(&PLANNED))
+        .chain(REFUSED.iter().map(|(g, _)| g))
+        .chain(&LAUNCHED_ELSEWHERE)
+        .copied()
+        .collect();
+    let missing: Vec<&String> = shipped
+        .iter()
+        .filter(|g| !launched.contains(&g.as_str()))
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "shipped graphs no test launches: {missing:?}"
+    );
+    let unknown: Vec<&&str> = launched
+        .iter()
+        .filter(|g| !shipped.iter().any(|s| s == *g))
+        .collect();
+    assert!(unknown.is_empty(), "listed but not shipped: {unknown:?}");
+}
+
+/// Ground with no way across is refused as exhausted, with the refused steps named where
+/// MPT refused some, and the launch leaves no plan.
+#[test]
+fn every_graph_with_no_way_across_is_refused_for_its_reason() {
+    for (g, reason) in REFUSED {
+        let out = scratch(&format!("graph_refused_{g}")).join("out");
+        let o = launch_with(&format!("graphs/{g}.toml"), &out, &[]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{g} planned");
+        assert!(err.contains(reason), "{g}: {err}");
+        assert!(!out.join("plan.json").exists(), "{g} left a plan.json");
+    }
+}
+
 /// `vtt verify` judges any valid equilibrium: every shipped graph that plans, with either statics
 /// plugin, verifies clean.
 #[test]
 fn every_graph_verifies_with_either_statics_plugin() {
-    let graphs = [
-        "holes",
-        "spikes",
-        "hills",
-        "fbm-smooth",
-        "fbm-medium",
-        "fbm-rough",
-        "stairs-15",
-        "rubble",
-        "wall-gap",
-    ];
     for plugin in ["statics-socp", "statics-pyramid"] {
-        for g in graphs {
+        for g in PLANNED {
             let out = scratch(&format!("graph_{plugin}_{g}")).join("out");
             let set = format!("node.statics.plugin={plugin}");
             let o = launch_with(&format!("graphs/{g}.toml"), &out, &[&set]);

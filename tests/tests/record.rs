@@ -260,16 +260,27 @@ fn a_recorded_launch_holds_every_message_the_plan_was_made_of() {
 fn python_reads(file: &Path, frames: &[TrajectoryFrame]) {
     let python = std::env::var("VTT_MCAP_PYTHON").unwrap_or_else(|_| "python3".into());
     let script = workspace().join("examples/python/read_recording.py");
-    let o = Command::new(&python).arg(&script).arg(file).output();
-    let o = match o {
-        Ok(o) if o.status.success() => o,
-        other => {
-            let why = format!("{python} {}: {other:?}", script.display());
-            assert!(std::env::var_os("VTT_REQUIRE_MCAP").is_none(), "{why}");
-            eprintln!("{why}: the Python reader part was NOT run (pip install mcap)");
-            return;
-        }
-    };
+    // Not installed is a Python that cannot import `mcap`; a reader that runs and fails is a
+    // failure, whatever is installed.
+    let probe = Command::new(&python).args(["-c", "import mcap"]).output();
+    if !probe.as_ref().is_ok_and(|o| o.status.success()) {
+        let why = format!("{python} cannot import mcap: {probe:?}");
+        assert!(!required("VTT_REQUIRE_MCAP"), "{why}");
+        eprintln!("{why}: the Python reader part was NOT run (pip install mcap)");
+        return;
+    }
+    let o = Command::new(&python)
+        .arg(&script)
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{python} {} exited with {}: {}",
+        script.display(),
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
         text.contains(&format!("mpt/trajectory {}", frames.len())),

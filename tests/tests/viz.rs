@@ -35,7 +35,7 @@ fn rerun_cli() -> Option<&'static str> {
         "{why}: the Rerun-CLI part of this test was NOT run (pip install rerun-sdk=={})",
         vtt_viz::RERUN_VERSION
     );
-    if std::env::var_os("VTT_REQUIRE_RERUN").is_some() {
+    if required("VTT_REQUIRE_RERUN") {
         panic!("{msg}");
     }
     eprintln!("NOTE: {msg}");
@@ -412,7 +412,7 @@ fn browser_python() -> Option<String> {
     let msg = format!(
         "{why}: the browser test was NOT run (apt install chromium; pip install playwright)"
     );
-    if std::env::var_os("VTT_REQUIRE_BROWSER").is_some() {
+    if required("VTT_REQUIRE_BROWSER") {
         panic!("{msg}");
     }
     eprintln!("NOTE: {msg}");
