@@ -122,6 +122,21 @@ fn swapping_the_planner_is_one_override() {
     assert_eq!(seq["planner"], "planner-astar");
 }
 
+/// The paper's PRT is one override too, and its plan verifies.
+#[test]
+fn the_papers_prt_is_one_override() {
+    let out = scratch("graph_paper_prt").join("out");
+    let mode = "node.planner.params.planner-prt.mode=\"paper\"";
+    let o = launch_with("graphs/holes.toml", &out, &[mode]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    check_sequence(&out, [27.0, 10.0]);
+    let graph = std::fs::read_to_string(out.join("graph.toml")).unwrap();
+    assert!(graph.contains("mode = \"paper\""), "{graph}");
+    let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
+    let report: serde_json::Value = serde_json::from_slice(&v.stdout).unwrap();
+    assert!(v.status.success() && report["total"] == 0, "{report}");
+}
+
 #[test]
 fn an_unreachable_goal_fails_the_launch_with_the_reason() {
     let dir = scratch("graph_unreachable");

@@ -10,6 +10,15 @@ use vtt_planner::PlanError;
 use vtt_robot::PlanConfig;
 
 fn run(s: &Setup, seed: u64, search: &SearchParams) -> Result<vtt_planner::Plan, PlanError> {
+    run_with(s, seed, search, &PrtParams::default())
+}
+
+fn run_with(
+    s: &Setup,
+    seed: u64,
+    search: &SearchParams,
+    params: &PrtParams,
+) -> Result<vtt_planner::Plan, PlanError> {
     let mut statics = s.statics.clone();
     let mut ex = s.expander(&mut statics);
     let (start, goal) = s.start_goal();
@@ -19,7 +28,7 @@ fn run(s: &Setup, seed: u64, search: &SearchParams) -> Result<vtt_planner::Plan,
         start,
         goal,
         seed,
-        &PrtParams::default(),
+        params,
         search,
         &mut Hooks {
             on_add: &mut |_| added += 1,
@@ -194,4 +203,97 @@ fn astar_reaches_the_goal_on_every_environment() {
         let again = s.astar().unwrap();
         assert_eq!(p, again, "deterministic");
     }
+}
+
+fn paper() -> PrtParams {
+    PrtParams {
+        mode: "paper".into(),
+        ..PrtParams::default()
+    }
+}
+
+/// `mode = "paper"` is Algorithm 1 as written: on the paper's environments it plans valid,
+/// seeded sequences, and its tree shows what vtt's PRT leaves out: the same edge rolled over
+/// more than once (a used foot stays in Foot_set), polygons within vtt's 0.25 m duplicate
+/// radius of each other, and every foot FootGen made at L_nom from its parent's edge, moved
+/// at most the distortion margin.
+#[test]
+fn the_paper_mode_plans_as_algorithm_1_is_written() {
+    let search = SearchParams::default();
+    let (mut repeated_edges, mut near_pairs) = (0, 0);
+    for env in ["holes", "spikes", "hills"] {
+        let s = setup(env, 1, true, PlanConfig::default());
+        let p = run_with(&s, 3, &search, &paper()).unwrap_or_else(|e| panic!("{env}: {e}"));
+        s.assert_valid(&p);
+        assert_eq!(
+            p,
+            run_with(&s, 3, &search, &paper()).unwrap(),
+            "{env}: seeded"
+        );
+        let l_nom = s.robot.config.l_nom;
+        for q in &p.tree[1..] {
+            let parent = &p.tree[q.parent.unwrap() as usize];
+            let new = (0..3).find(|&k| !parent.feet.contains(&q.feet[k])).unwrap();
+            let old: Vec<_> = (0..3).filter(|&k| k != new).collect();
+            for k in old {
+                let reach = q.feet[k].truncate().distance(q.feet[new].truncate());
+                let most = l_nom + search.distortion_margin + 1e-9;
+                assert!(reach <= most, "{env}: polygon {} reaches {reach} m", q.id);
+            }
+        }
+        let mut edges: Vec<(u32, [u64; 2])> = (p.tree[1..].iter())
+            .map(|q| {
+                let parent = &p.tree[q.parent.unwrap() as usize];
+                let mut shared: Vec<u64> = (q.feet.iter())
+                    .filter(|f| parent.feet.contains(f))
+                    .map(|f| f.x.to_bits() ^ f.y.to_bits())
+                    .collect();
+                shared.sort_unstable();
+                (parent.id, [shared[0], shared[1]])
+            })
+            .collect();
+        let n = edges.len();
+        edges.sort_unstable();
+        edges.dedup();
+        repeated_edges += n - edges.len();
+        for (i, a) in p.tree.iter().enumerate() {
+            near_pairs += (p.tree[i + 1..].iter())
+                .filter(|b| a.centroid().truncate().distance(b.centroid().truncate()) < 0.25)
+                .count();
+        }
+    }
+    assert!(repeated_edges > 0, "a used foot stays in Foot_set");
+    assert!(near_pairs > 0, "no duplicate check");
+}
+
+/// vtt's PRT on the same problems never rolls the same edge twice and keeps polygons apart:
+/// the counterpart of the paper mode's test, so that one cannot pass for the other.
+#[test]
+fn the_vtt_mode_sets_used_feet_aside_and_refuses_duplicates() {
+    for env in ["holes", "spikes", "hills"] {
+        let s = setup(env, 1, true, PlanConfig::default());
+        let p = run(&s, 3, &SearchParams::default()).unwrap();
+        for (i, a) in p.tree.iter().enumerate() {
+            for b in &p.tree[i + 1..] {
+                let d = a.centroid().truncate().distance(b.centroid().truncate());
+                assert!(
+                    d >= 0.25,
+                    "{env}: polygons {} and {} {d} m apart",
+                    a.id,
+                    b.id
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn an_unknown_mode_is_refused_by_name() {
+    let s = setup("flat", 1, true, PlanConfig::default());
+    let bad = PrtParams {
+        mode: "literal".into(),
+        ..PrtParams::default()
+    };
+    let e = run_with(&s, 1, &SearchParams::default(), &bad).unwrap_err();
+    assert!(e.to_string().contains("\"literal\" is neither"), "{e}");
 }

@@ -110,6 +110,8 @@ pub struct Expander<'a> {
     pub widened: bool,
     /// The steps MPT refused, and the accepted part of the sequence in force.
     pub refusals: Refusals,
+    /// Algorithm 1 as the paper writes it ([`Self::as_paper`]).
+    pub paper: bool,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
     /// The cell of each polygon recorded, in order.
     recorded: Vec<(i64, i64)>,
@@ -132,10 +134,23 @@ impl<'a> Expander<'a> {
             adapt,
             widened: false,
             refusals: Refusals::default(),
+            paper: false,
             cells: HashMap::new(),
             recorded: Vec::new(),
             started: Instant::now(),
         }
+    }
+
+    /// Makes polygons as the paper's Algorithm 1 does: FootGen and FindPose at L_nom only (no
+    /// other reaches, no fitted poses, never widened), the whole friction cone usable, no
+    /// duplicate check and no four-foot stance rule, the goal not checked before the search.
+    /// A roll MPT refused is still not made again from the same parent (the loop is vtt's).
+    pub fn as_paper(&mut self) {
+        let cons = self.validity.cons;
+        let l_nom = self.validity.robot.config.l_nom;
+        self.adapt = Adapt::new(false, l_nom, 0.0, 0, cons.l_min, cons.l_max);
+        self.validity.friction_limit = 1.0;
+        self.paper = true;
     }
 
     /// The plan that ends at polygon `last` of `tree` (which holds the goal): the root path
@@ -549,10 +564,10 @@ impl<'a> Expander<'a> {
         );
         let centroid = (feet[0] + feet[1] + feet[2]) / 3.0;
         let refused = (self.refusals).blocks(parent.id, centroid, self.duplicate_radius);
-        if refused || self.is_duplicate(centroid) {
+        if refused || (!self.paper && self.is_duplicate(centroid)) {
             return Err(Rejection::Duplicate);
         }
-        if self.stance_blocked(parent, node, foot) {
+        if !self.paper && self.stance_blocked(parent, node, foot) {
             return Err(Rejection::Constraint);
         }
         match self.fitted_pose(&feet, &nodes, self.widened) {

@@ -17,6 +17,7 @@ pub mod astar;
 pub mod expand;
 pub mod fit;
 pub mod lookahead;
+pub mod paper;
 pub mod plugin;
 pub mod polygon;
 pub mod prt;

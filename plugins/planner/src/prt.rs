@@ -33,7 +33,8 @@ use vtt_node::{ParamDecl, Params};
 
 use crate::expand::{Candidate, Expander, Marks};
 use crate::lookahead::Ahead;
-use crate::registry::{self, Hooks, Planner, Problem, Search as _, SearchParams};
+use crate::paper::PaperSearch;
+use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
 vtt_node::params! {
@@ -45,6 +46,8 @@ vtt_node::params! {
         pub max_candidate_attempts: u32 = 3, range(1, 1000);
         /// most statics questions guessed to stand before they are asked in one batch (1: each asked before the search goes on; the plan is the same)
         pub statics_lookahead: u32 = 8, range(1, 128);
+        /// "vtt": the search with vtt's departures from the paper (docs/choices.md); "paper": Algorithm 1 as written (crate::paper)
+        pub mode: String = String::from("vtt"), choices["vtt", "paper"];
     }
 }
 
@@ -84,7 +87,28 @@ impl Planner for Prt {
         let bad = |e: vtt_node::SdkError| PlanError::Params(e.to_string());
         let p = PrtParams::from_params(params).map_err(bad)?;
         let search = SearchParams::from_params(params).map_err(bad)?;
-        Ok(Box::new(PrtSearch::new(ex, problem, p, search, hooks)?))
+        searcher(ex, problem, p, search, hooks)
+    }
+}
+
+/// The search `params.mode` names: vtt's PRT or the paper's.
+fn searcher(
+    ex: &mut Expander,
+    problem: &Problem,
+    params: PrtParams,
+    search: SearchParams,
+    hooks: &mut Hooks,
+) -> Result<Box<dyn registry::Search>, PlanError> {
+    match params.mode.as_str() {
+        "vtt" => Ok(Box::new(PrtSearch::new(
+            ex, problem, params, search, hooks,
+        )?)),
+        "paper" => Ok(Box::new(PaperSearch::new(
+            ex, problem, params, search, hooks,
+        )?)),
+        other => Err(PlanError::Params(format!(
+            "mode: {other:?} is neither \"vtt\" nor \"paper\""
+        ))),
     }
 }
 
@@ -92,7 +116,7 @@ fn unit(rng: &mut ChaCha8Rng) -> f64 {
     (rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
 }
 
-/// Runs PRT from `start` to `goal` to its first sequence. `hooks.on_add` sees every polygon
+/// Runs PRT (in `params.mode`) from `start` to `goal` to its first sequence. `hooks.on_add` sees every polygon
 /// as it is added (the start first); `hooks.stop` is polled every iteration. Statics is asked
 /// ahead of need ([`crate::lookahead`]): the tree, sequence and iterations are those of asking
 /// one by one.
@@ -106,7 +130,7 @@ pub fn plan(
     hooks: &mut Hooks,
 ) -> Result<Plan, PlanError> {
     let problem = Problem { start, goal, seed };
-    PrtSearch::new(ex, &problem, params.clone(), search.clone(), hooks)?.next(ex, hooks)
+    searcher(ex, &problem, params.clone(), search.clone(), hooks)?.next(ex, hooks)
 }
 
 /// PRT between sequences: the search state and what no iteration changes.
@@ -352,17 +376,25 @@ impl Run<'_> {
         reached.then(|| Ok(ex.reached(s.tree.clone(), last as u32, s.iterations)))
     }
 
-    /// Obj_Point: uniform over the terrain, or the goal with probability `mixing_factor`.
     fn objective(&self, rng: &mut ChaCha8Rng) -> DVec2 {
-        let (lo, hi) = self.bounds;
-        if unit(rng) >= self.params.mixing_factor {
-            DVec2::new(
-                lo[0] + unit(rng) * (hi[0] - lo[0]),
-                lo[1] + unit(rng) * (hi[1] - lo[1]),
-            )
-        } else {
-            self.goal
-        }
+        objective(rng, self.bounds, self.goal, self.params.mixing_factor)
+    }
+}
+
+/// Obj_Point: uniform over the terrain's `bounds`, or `goal` with probability `mixing`.
+pub(crate) fn objective(
+    rng: &mut ChaCha8Rng,
+    (lo, hi): ([f64; 3], [f64; 3]),
+    goal: DVec2,
+    mixing: f64,
+) -> DVec2 {
+    if unit(rng) >= mixing {
+        DVec2::new(
+            lo[0] + unit(rng) * (hi[0] - lo[0]),
+            lo[1] + unit(rng) * (hi[1] - lo[1]),
+        )
+    } else {
+        goal
     }
 }
 
@@ -371,8 +403,8 @@ impl Run<'_> {
 /// that a copy kept to go back to ([`Back`]) costs no candidate copies; one is copied when
 /// it changes while shared.
 #[derive(Default, Clone)]
-struct Candidates {
-    items: Vec<Rc<Candidate>>,
+pub(crate) struct Candidates {
+    pub(crate) items: Vec<Rc<Candidate>>,
     /// `items[i].foot` in the ground plane.
     feet: Vec<DVec2>,
 }
@@ -386,12 +418,12 @@ impl From<Vec<Candidate>> for Candidates {
 }
 
 impl Candidates {
-    fn is_empty(&self) -> bool {
+    pub(crate) fn is_empty(&self) -> bool {
         self.items.is_empty()
     }
 
     /// Drops the candidates of polygons a refusal made dead.
-    fn retain_alive(&mut self, ex: &Expander) {
+    pub(crate) fn retain_alive(&mut self, ex: &Expander) {
         let alive: Vec<bool> = (self.items.iter())
             .map(|c| !ex.refusals.is_dead(c.parent))
             .collect();
@@ -411,12 +443,12 @@ impl Candidates {
         self.items.push(c);
     }
 
-    fn extend(&mut self, cs: Vec<Candidate>) {
+    pub(crate) fn extend(&mut self, cs: Vec<Candidate>) {
         cs.into_iter().for_each(|c| self.push(Rc::new(c)));
     }
 
     /// FindNextFoot: the candidate nearest `obj` (the first of equals, for determinism).
-    fn nearest(&self, obj: DVec2) -> usize {
+    pub(crate) fn nearest(&self, obj: DVec2) -> usize {
         let mut best = (0, f64::INFINITY);
         for (i, f) in self.feet.iter().enumerate() {
             let d = f.distance_squared(obj);

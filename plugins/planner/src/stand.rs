@@ -46,7 +46,12 @@ impl Expander<'_> {
         let (feet, nodes, pose) = self
             .stand_around(start, heading)?
             .map_err(PlanError::StartInfeasible)?;
-        if let Err(why) = self.stand_around(goal, heading)? {
+        // Algorithm 1 does not check the goal before it searches.
+        let goal_stand = match self.paper {
+            true => Ok(()),
+            false => self.stand_around(goal, heading)?.map(|_| ()),
+        };
+        if let Err(why) = goal_stand {
             let excluded = t
                 .surface_at(goal.x, goal.y)
                 .is_some_and(|s| s.class == TriangleClass::ExcludedSteep);
