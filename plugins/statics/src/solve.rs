@@ -57,18 +57,9 @@ pub enum FrictionModel {
     },
 }
 
-/// One statics question.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StaticsProblem {
-    /// Node positions, world frame, metres.
-    pub pose: Vec<DVec3>,
-    /// Ground nodes.
-    pub ground: Vec<usize>,
-    /// Unit terrain normal under each ground node (same order as `ground`).
-    pub normals: Vec<DVec3>,
-    /// Friction coefficient.
-    pub mu: f64,
-}
+/// One statics question: the robot model's (pose in metres, world frame; ground nodes; the
+/// unit terrain normal under each, in `ground`'s order; friction coefficient).
+pub type StaticsProblem = vtt_robot::constraints::StaticsQuery;
 
 /// Why a problem was refused before solving.
 #[derive(Debug, Clone, Error, PartialEq)]
