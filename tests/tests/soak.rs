@@ -1,6 +1,6 @@
-//! Reliability under faults and load, on the real shipped graph. These take minutes, so they
-//! are `#[ignore]`d in the default suite and run by `scripts/reliability.sh`, which prints the
-//! figures docs/reliability.md reports.
+//! Reliability under faults and load, on the real shipped graph. The long soaks take minutes,
+//! so they are `#[ignore]`d in the default suite and run by `scripts/reliability.sh`, which
+//! prints the figures docs/reliability.md reports; a short one runs in the suite.
 
 use std::path::Path;
 use std::process::{Child, Stdio};
@@ -57,13 +57,13 @@ fn sigkill_of_each_node_kind_twenty_times() {
     let load = BusyLoad::from_env();
     eprintln!("kill soak under a load of {} busy processes", load.len());
     for id in ["terrain", "statics", "planner", "mpt", "viz"] {
-        kill_twenty_times(id, id, |out, seed| {
+        kill_soak(id, id, 20, |out, seed| {
             start(out, &["--set", &format!("terrain.seed={seed}")])
         });
     }
     // The Python planner (graphs/holes-python.toml), a node like any other.
     if let Some(bin) = python_with(&["iceoryx2", "numpy"]) {
-        kill_twenty_times("planner-greedy-python", "planner", |out, seed| {
+        kill_soak("planner-greedy-python", "planner", 20, |out, seed| {
             let graph = Path::new("graphs/holes-python.toml");
             let seed = format!("terrain.seed={seed}");
             spawn(with_python(
@@ -74,12 +74,24 @@ fn sigkill_of_each_node_kind_twenty_times() {
     }
 }
 
-/// Twenty launches by `launch(out, terrain seed)`, each with node `id` SIGKILLed at a
+/// The short soak of CI: each node kind SIGKILLed twice (10 kills), the statics server killed
+/// and restarted 5 times; `scripts/reliability.sh` runs the long ones.
+#[test]
+fn a_short_soak_of_ten_kills_and_five_restarts() {
+    for id in ["terrain", "statics", "planner", "mpt", "viz"] {
+        kill_soak(id, id, 2, |out, seed| {
+            start(out, &["--set", &format!("terrain.seed={seed}")])
+        });
+    }
+    restart_soak(5);
+}
+
+/// `runs` launches by `launch(out, terrain seed)`, each with node `id` SIGKILLed at a
 /// different moment: every hit names the node, in `summary.json` too, within 5 s, and leaves
 /// nothing behind. `label` names the runs in the output.
-fn kill_twenty_times(label: &str, id: &str, launch: impl Fn(&Path, u64) -> Child) {
+fn kill_soak(label: &str, id: &str, runs: u64, launch: impl Fn(&Path, u64) -> Child) {
     let (mut hit, mut missed, mut report_s) = (0, 0, Vec::new());
-    for i in 0..20u64 {
+    for i in 0..runs {
         let dir = scratch(&format!("soak_kill_{label}_{i}"));
         let out = dir.join("out");
         let mut child = launch(&out, i + 1);
@@ -120,7 +132,7 @@ fn kill_twenty_times(label: &str, id: &str, launch: impl Fn(&Path, u64) -> Child
     }
     let max = report_s.iter().copied().fold(0.0, f64::max);
     eprintln!(
-        "kill {label}: {hit} of 20 hit a live node ({missed} had finished), launcher exit after the kill: median {:.2} s, max {max:.2} s",
+        "kill {label}: {hit} of {runs} hit a live node ({missed} had finished), launcher exit after the kill: median {:.2} s, max {max:.2} s",
         if report_s.is_empty() { 0.0 } else { median(&mut report_s) }
     );
 }
@@ -130,8 +142,14 @@ fn kill_twenty_times(label: &str, id: &str, launch: impl Fn(&Path, u64) -> Child
 fn a_killed_statics_server_with_restart_still_plans_twenty_times() {
     let load = BusyLoad::from_env();
     eprintln!("restart soak under a load of {} busy processes", load.len());
+    restart_soak(20);
+}
+
+/// `runs` launches with the statics server SIGKILLed mid-plan and `restart = "on-failure"`:
+/// each plan completes, verifies and leaves nothing behind.
+fn restart_soak(runs: u64) {
     let mut restarted = 0;
-    for i in 0..20u64 {
+    for i in 0..runs {
         let dir = scratch(&format!("soak_restart_{i}"));
         let out = dir.join("out");
         let child = start(&out, &["--set", "node.statics.restart=\"on-failure\""]);
@@ -161,7 +179,11 @@ fn a_killed_statics_server_with_restart_still_plans_twenty_times() {
         );
         assert_clean(&out);
     }
-    eprintln!("statics killed mid-plan 20 times with restart = on-failure: {restarted} restarts, 20 of 20 plans complete and verify");
+    assert!(
+        restarted > 0,
+        "no kill of {runs} landed on a live statics server"
+    );
+    eprintln!("statics killed mid-plan {runs} times with restart = on-failure: {restarted} restarts, {runs} of {runs} plans complete and verify");
 }
 
 fn open_fds() -> usize {
