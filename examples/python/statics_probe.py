@@ -31,6 +31,11 @@ DESCRIPTOR = {
 }
 
 
+# The octahedron's nodes and members; the wire carries up to 12 and 30 (m.MAX_NODES,
+# m.MAX_MEMBERS), the rest unused.
+NODES, MEMBERS = 6, 12
+
+
 def nominal_request(l_nom, mu):
     """The octahedron of member length `l_nom` (m) resting on face 0-1-2 on flat ground."""
     r, h = l_nom / math.sqrt(3), l_nom * math.sqrt(2 / 3)
@@ -56,8 +61,8 @@ def probe(node):
     times_us.sort()
     result = {
         "status": answer.status,
-        "reactions": [list(r) for r in answer.reactions],
-        "member_forces": list(answer.member_forces),
+        "reactions": [list(r) for r in answer.reactions[:NODES]],
+        "member_forces": list(answer.member_forces[:MEMBERS]),
         "residual": answer.residual,
         "round_trip_us": {"n": len(times_us)} | ({
             "median": statistics.median(times_us),

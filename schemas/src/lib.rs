@@ -33,17 +33,20 @@ pub use terrain::*;
 /// History: 1 first contract; 2 added `TrajectoryFrame::max_friction_ratio`; 3 added
 /// `StepRefusal`, `SupportPolygon::sequence_version` and `replans`,
 /// `TrajectoryFrame::sequence_version` (was reserved), and `NodeEvent` text of 1016 bytes (was
-/// 240: a failure naming its refused steps was cut).
-pub const SCHEMA_VERSION: u32 = 3;
+/// 240: a failure naming its refused steps was cut); 4 room for 12 nodes and 30 members (was
+/// 6 and 12: the eight convex deltahedra up to the icosahedron).
+pub const SCHEMA_VERSION: u32 = 4;
 
 /// Name of the iceoryx2 service attribute that holds [`SCHEMA_VERSION`] (as decimal text).
 pub const SCHEMA_ATTRIBUTE: &str = "vtt.schema";
 
-/// Number of nodes of the robot on the wire (the octahedral VTT has 6).
-pub const MAX_NODES: usize = 6;
+/// Nodes of the robot the wire has room for (the icosahedron's 12; the octahedral VTT uses 6).
+/// Slots past the robot's node count are zero.
+pub const MAX_NODES: usize = 12;
 
-/// Number of members of the robot on the wire (the octahedral VTT has 12).
-pub const MAX_MEMBERS: usize = 12;
+/// Members of the robot the wire has room for (the icosahedron's 30; the octahedral VTT uses
+/// 12). Slots past the robot's member count are zero.
+pub const MAX_MEMBERS: usize = 30;
 
 /// Sentinel id meaning "none" (e.g. the parent of the root polygon).
 pub const NO_ID: u32 = u32::MAX;
@@ -91,12 +94,12 @@ mod tests {
         // Sizes are part of the contract for foreign-language plugins.
         assert_eq!(core::mem::size_of::<TerrainVertex>(), 24);
         assert_eq!(core::mem::size_of::<TerrainTriangle>(), 16);
-        assert_eq!(core::mem::size_of::<Pose>(), 6 * 24);
+        assert_eq!(core::mem::size_of::<Pose>(), 12 * 24);
         assert_eq!(core::mem::align_of::<NodeEvent>(), 8);
-        assert_eq!(core::mem::size_of::<StaticsRequest>(), 312);
-        assert_eq!(core::mem::size_of::<StaticsResponse>(), 464);
-        assert_eq!(core::mem::size_of::<StaticsBatchRequest>(), 16 + 128 * 312);
-        assert_eq!(core::mem::size_of::<StaticsBatchResponse>(), 16 + 128 * 464);
+        assert_eq!(core::mem::size_of::<StaticsRequest>(), 600);
+        assert_eq!(core::mem::size_of::<StaticsResponse>(), 800);
+        assert_eq!(core::mem::size_of::<StaticsBatchRequest>(), 16 + 128 * 600);
+        assert_eq!(core::mem::size_of::<StaticsBatchResponse>(), 16 + 128 * 800);
     }
 
     #[test]

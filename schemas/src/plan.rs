@@ -155,7 +155,7 @@ pub fn describe_refusals(refusals: &[StepRefusal]) -> String {
 }
 
 /// The names of [`StepRefusal::kinds`] codes, by code.
-pub const REFUSAL_KIND_NAMES: [&str; 15] = [
+pub const REFUSAL_KIND_NAMES: [&str; 16] = [
     "length_min",
     "length_max",
     "angle_min",
@@ -171,6 +171,7 @@ pub const REFUSAL_KIND_NAMES: [&str; 15] = [
     "friction",
     "statics_infeasible",
     "no_shared_edge",
+    "unrollable",
 ];
 
 /// Phase of the one-step rolling motion primitive (paper Sec. III-A).

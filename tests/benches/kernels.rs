@@ -6,7 +6,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use glam::{DVec2, DVec3};
 use std::hint::black_box;
 use vtt_mpt::transform::transform;
-use vtt_mpt::{Primitive, PrimitiveParams};
+use vtt_mpt::{PrimitiveParams, Primitives};
 use vtt_planner::plugin::NodeParams;
 use vtt_planner::polygon::find_pose;
 use vtt_planner::prt::{plan, PrtParams};
@@ -90,7 +90,7 @@ fn kernels(c: &mut Criterion) {
     c.bench_function("statics_pyramid", |b| {
         b.iter(|| pyramid.solve(black_box(&problem)).unwrap())
     });
-    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let prim = Primitives::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
     c.bench_function("primitive_transform", |b| {
         b.iter(|| transform(&robot, &prim, black_box(&seq[5]), &seq[6]).unwrap())
     });

@@ -2,7 +2,7 @@
 
 use glam::{DVec2, DVec3};
 use vtt_mpt::mpt::{run, Checker, MptParams};
-use vtt_mpt::{Primitive, PrimitiveParams};
+use vtt_mpt::{PrimitiveParams, Primitives};
 use vtt_planner::plugin::NodeParams;
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::registry::{Hooks, SearchParams};
@@ -72,7 +72,7 @@ fn plan_sequence(
 fn trajectories_on_every_environment_satisfy_every_constraint() {
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let cons = ConstraintsConfig::default();
-    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let prim = Primitives::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
     for env in ["flat", "holes", "spikes", "hills"] {
         for tc in [true, false] {
             let t = terrain(env, tc);
@@ -142,7 +142,7 @@ fn trajectories_on_every_environment_satisfy_every_constraint() {
 fn revision_fixes_a_planted_violation() {
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let cons = ConstraintsConfig::default();
-    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let prim = vtt_mpt::Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
     let t = terrain("flat", true);
     let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let mut checker = Checker {
@@ -184,7 +184,7 @@ fn revision_fixes_a_planted_violation() {
 fn the_friction_reserve_keeps_every_step_standing() {
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let cons = ConstraintsConfig::default();
-    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let prim = Primitives::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
     let t = seeded_terrain("spikes", 8, true);
     let infeasible_frames = |friction_limit: f64| {
         let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);

@@ -4,7 +4,7 @@
 
 use glam::DVec2;
 use vtt_mpt::mpt::{run, Checker, MptParams};
-use vtt_mpt::{Primitive, PrimitiveParams};
+use vtt_mpt::{PrimitiveParams, Primitives};
 use vtt_planner::plugin::NodeParams;
 use vtt_planner::prt::{plan, PrtParams};
 use vtt_planner::registry::{Hooks, SearchParams};
@@ -79,7 +79,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
     scene.sequence(&wire_seq).unwrap();
 
     // The first four steps of the trajectory are plenty for the plots.
-    let prim = Primitive::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
+    let prim = Primitives::generate(&robot, &cons, &PrimitiveParams::default()).unwrap();
     let mut checker = Checker {
         robot: &robot,
         cons: &cons,

@@ -660,6 +660,13 @@ pub fn numeric_gradient(
     g
 }
 
+/// True when `m`'s gradient has a component on one of the `free` nodes (of `n`): moving them
+/// changes it.
+pub fn touches(m: &Margin, free: &[usize], n: usize) -> bool {
+    free.iter()
+        .any(|&f| (0..3).any(|k| m.grad[xi(n, f, k)].abs() > 1e-12))
+}
+
 /// "kind #index by value" for each violation, worst first.
 pub fn describe(violations: &[Margin]) -> String {
     let mut v: Vec<&Margin> = violations.iter().collect();
@@ -693,7 +700,7 @@ mod tests {
 
     fn setup() -> (Robot, ConstraintsConfig, Vec<DVec3>) {
         let r = Robot::new(&RobotConfig::default()).unwrap();
-        let mut p = r.nominal_octahedron().unwrap();
+        let mut p = r.nominal_pose();
         for (i, q) in p.iter_mut().enumerate() {
             *q += DVec3::new(
                 0.05 * i as f64,
@@ -707,7 +714,7 @@ mod tests {
     #[test]
     fn nominal_pose_is_feasible_with_margin() {
         let r = Robot::new(&RobotConfig::default()).unwrap();
-        let p = r.nominal_octahedron().unwrap();
+        let p = r.nominal_pose();
         let c = ConstraintsConfig::default();
         let m = geometric_margins(&r, &c, &p, &[0, 1, 2], None);
         assert!(
@@ -779,7 +786,7 @@ mod tests {
     fn violations_are_caught() {
         let r = Robot::new(&RobotConfig::default()).unwrap();
         let c = ConstraintsConfig::default();
-        let mut p = r.nominal_octahedron().unwrap();
+        let mut p = r.nominal_pose();
         // Stretch node 4 far out: members too long, angles too open, centre of mass shifts.
         p[4] += DVec3::new(2.0, 2.0, 0.0);
         let m = geometric_margins(&r, &c, &p, &[0, 1, 2], None);
@@ -794,7 +801,7 @@ mod tests {
         let (s, t) = closest_params(q[0], q[1], q[2], q[3]);
         assert!((s - 0.5).abs() < 1e-12 && (t - 0.5).abs() < 1e-12);
         // A node below the terrain and a ground node off it.
-        let mut p = r.nominal_octahedron().unwrap();
+        let mut p = r.nominal_pose();
         p[3].z = -0.1;
         p[0].z = 0.02;
         struct Flat;

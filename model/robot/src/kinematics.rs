@@ -63,6 +63,12 @@ pub struct Robot {
     lumped_mass: Vec<f64>,
     /// Total mass, kg.
     total_mass: f64,
+    /// The nominal shape ([`crate::shape`]), in no particular placement, metres.
+    shape: Vec<DVec3>,
+    /// The face the nominal pose stands on, counter-clockwise seen from above.
+    rest_face: [usize; 3],
+    /// The nominal shape standing on `rest_face` ([`Self::nominal_pose`]), metres.
+    nominal: Vec<DVec3>,
 }
 
 impl Robot {
@@ -76,12 +82,100 @@ impl Robot {
             lumped_mass[b] += config.member_mass * config.member_com_fraction;
         }
         let total_mass = lumped_mass.iter().sum();
-        Ok(Self {
+        let mut robot = Self {
             topology,
             config: config.clone(),
             lumped_mass,
             total_mass,
-        })
+            shape: Vec::new(),
+            rest_face: [0, 1, 2],
+            nominal: Vec::new(),
+        };
+        if robot.is_octahedron() {
+            robot.nominal = robot.regular_octahedron();
+            robot.shape = robot.nominal.clone();
+        } else {
+            robot.shape = crate::shape::nominal_shape(&robot.topology, config.l_nom)?;
+            robot.rest_face = robot.widest_stance();
+            robot.nominal = robot.standing_on(robot.rest_face);
+        }
+        Ok(robot)
+    }
+
+    /// True for the octahedron of REFERENCE.md's labelling, whose nominal pose is closed form.
+    pub fn is_octahedron(&self) -> bool {
+        self.topology.node_count == 6
+            && self.topology.members == crate::topology::octahedron_members()
+    }
+
+    /// The name of the topology: `[robot] topology`, "octahedron" for the default, else
+    /// "truss of N nodes and M members".
+    pub fn topology_name(&self) -> String {
+        match &self.config.topology {
+            Some(name) => name.clone(),
+            None if self.is_octahedron() => "octahedron".into(),
+            None => format!(
+                "truss of {} nodes and {} members",
+                self.n(),
+                self.topology.members.len()
+            ),
+        }
+    }
+
+    /// The nominal shape in no particular placement, metres.
+    pub fn shape(&self) -> &[DVec3] {
+        &self.shape
+    }
+
+    /// The face the nominal pose stands on, counter-clockwise seen from above: (0, 1, 2) for
+    /// the named topologies; else the first face with the largest centre-of-mass margin.
+    pub fn rest_face(&self) -> [usize; 3] {
+        self.rest_face
+    }
+
+    /// The nominal shape standing on `face` ([`crate::shape::standing_on`]): the face on
+    /// z = 0 around the origin, `face[0]` toward +y, the body above. Metres.
+    pub fn standing_on(&self, face: [usize; 3]) -> Vec<DVec3> {
+        crate::shape::standing_on(&self.shape, face)
+    }
+
+    /// Signed horizontal distance, metres, from the centre of mass of `pose` to the nearest
+    /// edge of the triangle of `face` (negative: outside, it tips).
+    pub fn face_margin(&self, pose: &[DVec3], face: [usize; 3]) -> f64 {
+        let c = self.com(pose).truncate();
+        let [a, b, o] = face.map(|i| pose[i].truncate());
+        let inside = (b - a).perp_dot(o - a).signum();
+        [(a, b), (b, o), (o, a)]
+            .iter()
+            .map(|&(p, q)| inside * (q - p).perp_dot(c - p) / (q - p).length())
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// The centre-of-mass margin of the nominal shape standing on `face` on flat ground,
+    /// metres ([`Self::face_margin`]): below the stability margin, the truss cannot stand on
+    /// that face (8 of the gyroelongated square bipyramid's 16 faces tip it over).
+    pub fn nominal_margin(&self, face: [usize; 3]) -> f64 {
+        self.face_margin(&self.standing_on(face), face)
+    }
+
+    /// The first face whose standing pose has the largest centre-of-mass margin (to 1e-9 m),
+    /// its nodes counter-clockwise seen from above in that pose.
+    fn widest_stance(&self) -> [usize; 3] {
+        let margins: Vec<f64> = self
+            .topology
+            .faces
+            .iter()
+            .map(|&f| self.face_margin(&self.standing_on(f), f))
+            .collect();
+        let best = margins.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let k = margins.iter().position(|&m| m >= best - 1e-9).unwrap_or(0);
+        let [a, b, c] = self.topology.faces[k];
+        let p = self.standing_on([a, b, c]);
+        if (p[b] - p[a]).truncate().perp_dot((p[c] - p[a]).truncate()) >= 0.0 {
+            [a, b, c]
+        } else {
+            [a, c, b]
+        }
     }
 
     /// Number of nodes.
@@ -99,13 +193,15 @@ impl Robot {
         self.lumped_mass[i]
     }
 
-    /// The nominal regular octahedron resting on face (0, 1, 2), centred on the origin, with
-    /// top node i+3 opposite bottom node i (see shared/REFERENCE.md). Only for the
-    /// octahedral topology.
-    pub fn nominal_octahedron(&self) -> Result<Vec<DVec3>, String> {
-        if self.topology.members != crate::topology::octahedron_members() {
-            return Err("the nominal pose is defined for the octahedron only".into());
-        }
+    /// The nominal pose: the nominal shape standing on [`Self::rest_face`], its centroid at
+    /// the origin, `rest_face()[0]` toward +y (for the octahedron, face (0, 1, 2) with top
+    /// node i+3 opposite bottom node i, see shared/REFERENCE.md). Metres.
+    pub fn nominal_pose(&self) -> Vec<DVec3> {
+        self.nominal.clone()
+    }
+
+    /// The regular octahedron standing on face (0, 1, 2), in closed form.
+    fn regular_octahedron(&self) -> Vec<DVec3> {
         let l = self.config.l_nom;
         let r = l / 3f64.sqrt();
         let h = l * (2.0f64 / 3.0).sqrt();
@@ -113,14 +209,14 @@ impl Robot {
             let a = deg.to_radians();
             DVec3::new(r * a.cos(), r * a.sin(), z)
         };
-        Ok(vec![
+        vec![
             at(90.0, 0.0),
             at(210.0, 0.0),
             at(330.0, 0.0),
             at(270.0, h),
             at(30.0, h),
             at(150.0, h),
-        ])
+        ]
     }
 
     /// Member lengths L, metres, in member order.
@@ -188,7 +284,7 @@ mod tests {
     }
 
     fn perturbed() -> Vec<DVec3> {
-        let mut p = robot().nominal_octahedron().unwrap();
+        let mut p = robot().nominal_pose();
         for (i, q) in p.iter_mut().enumerate() {
             *q += DVec3::new(
                 0.07 * i as f64,
@@ -202,7 +298,7 @@ mod tests {
     #[test]
     fn nominal_pose_matches_the_reference() {
         let r = robot();
-        let p = r.nominal_octahedron().unwrap();
+        let p = r.nominal_pose();
         let expect = [
             [0.0, 1.1547, 0.0],
             [-1.0, -0.5774, 0.0],
@@ -227,7 +323,7 @@ mod tests {
     #[test]
     fn singular_values_match_the_reference() {
         let r = robot();
-        let p = r.nominal_octahedron().unwrap();
+        let p = r.nominal_pose();
         let mut full: Vec<f64> = r
             .ik_jacobian(&p)
             .singular_values()

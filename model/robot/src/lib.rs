@@ -7,6 +7,7 @@
 //!   centre-of-mass Jacobian M (eq. 2) and the inverse-kinematics Jacobian R (eq. 3).
 //! - [`constraints`]: every constraint of Table I as a signed margin (>= 0 when satisfied) with
 //!   its gradient in x.
+//! - [`shape`]: the nominal shape of any triangulated truss, and that shape standing on a face.
 //! - [`polygon`]: the support polygon (three feet and the nodes on them) and FindPose, its
 //!   nominal pose.
 //! - [`wire`]: poses and force answers on the wire, and the statics service as an oracle.
@@ -16,6 +17,7 @@
 pub mod constraints;
 pub mod kinematics;
 pub mod polygon;
+pub mod shape;
 pub mod wire;
 
 pub use kinematics::Robot;

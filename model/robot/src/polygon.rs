@@ -49,22 +49,10 @@ pub fn find_pose(robot: &Robot, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DV
     let n = robot.n();
     let l_nom = robot.config.l_nom;
     let zbar = (feet[0].z + feet[1].z + feet[2].z) / 3.0;
-    let flat: Vec<DVec3> = feet.iter().map(|f| DVec3::new(f.x, f.y, zbar)).collect();
-    let centre = (flat[0] + flat[1] + flat[2]) / 3.0;
-    let height = l_nom * (2.0f64 / 3.0).sqrt();
+    let flat: [DVec3; 3] = feet.map(|f| DVec3::new(f.x, f.y, zbar));
+    let mut p = initial_guess(robot, &flat, nodes);
     let topo = &robot.topology;
-    let mut p = vec![centre + DVec3::Z * height; n];
-    for (k, &g) in nodes.iter().enumerate() {
-        p[g] = flat[k];
-    }
-    // Initial guess: each free node above the mirror of the ground node it does not touch.
     let free: Vec<usize> = (0..n).filter(|i| !nodes.contains(i)).collect();
-    for &f in &free {
-        if let Some(k) = (0..3).find(|&k| topo.member_between(f, nodes[k]).is_none()) {
-            let mirror = centre * 2.0 - flat[k];
-            p[f] = DVec3::new(mirror.x, mirror.y, zbar + height);
-        }
-    }
     let members: Vec<[usize; 2]> = topo
         .members
         .iter()
@@ -112,6 +100,48 @@ pub fn find_pose(robot: &Robot, feet: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DV
         p[g] = feet[k];
     }
     p
+}
+
+/// FindPose's starting point on the level feet `flat`. The octahedron: each free node at the
+/// nominal height above the mirror, through the feet's centroid, of the ground node it does
+/// not touch. Any other truss: its nominal shape standing on `nodes`, turned about z and
+/// moved so that those nodes fit `flat` in the least-squares sense (2-D Procrustes).
+fn initial_guess(robot: &Robot, flat: &[DVec3; 3], nodes: &[usize; 3]) -> Vec<DVec3> {
+    let n = robot.n();
+    let centre = (flat[0] + flat[1] + flat[2]) / 3.0;
+    if !robot.is_octahedron() {
+        let shape = robot.standing_on(*nodes);
+        let (cs, turn) = procrustes(nodes.map(|g| shape[g]), flat);
+        let q = glam::DQuat::from_rotation_z(turn);
+        return shape.iter().map(|s| q * (*s - cs) + centre).collect();
+    }
+    let height = robot.config.l_nom * (2.0f64 / 3.0).sqrt();
+    let topo = &robot.topology;
+    let mut p = vec![centre + DVec3::Z * height; n];
+    for (k, &g) in nodes.iter().enumerate() {
+        p[g] = flat[k];
+    }
+    for f in (0..n).filter(|i| !nodes.contains(i)) {
+        if let Some(k) = (0..3).find(|&k| topo.member_between(f, nodes[k]).is_none()) {
+            let mirror = centre * 2.0 - flat[k];
+            p[f] = DVec3::new(mirror.x, mirror.y, flat[0].z + height);
+        }
+    }
+    p
+}
+
+/// The turn about z (radians) that best maps `src`, about its centroid, onto `dst` about
+/// theirs in the ground plane (least squares), with `src`'s centroid.
+pub fn procrustes(src: [DVec3; 3], dst: &[DVec3; 3]) -> (DVec3, f64) {
+    let cs = (src[0] + src[1] + src[2]) / 3.0;
+    let cd = (dst[0] + dst[1] + dst[2]) / 3.0;
+    let (mut sxx, mut sxy) = (0.0, 0.0);
+    for (s, d) in src.iter().zip(dst) {
+        let (a, b) = ((*s - cs).truncate(), (*d - cd).truncate());
+        sxx += a.dot(b);
+        sxy += a.perp_dot(b);
+    }
+    (cs, sxy.atan2(sxx))
 }
 
 /// A Levenberg-Marquardt trial: `p` with its `free` nodes moved by the step that solves

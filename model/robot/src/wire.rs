@@ -3,7 +3,8 @@
 
 use glam::DVec3;
 use vtt_schemas::{
-    Pose, StaticsReason, StaticsRequest, StaticsResponse, StaticsStatus, MAX_NODES, SCHEMA_VERSION,
+    Pose, StaticsReason, StaticsRequest, StaticsResponse, StaticsStatus, MAX_MEMBERS, MAX_NODES,
+    SCHEMA_VERSION,
 };
 
 use crate::constraints::{ForceState, StaticsOracle, StaticsQuery};
@@ -34,8 +35,9 @@ pub fn request(
     r
 }
 
-/// What the force constraints need of a response; an invalid-request answer is an error.
-pub fn force_state(r: &StaticsResponse) -> Result<ForceState, String> {
+/// What the force constraints need of a response for a truss of `members` members (the wire's
+/// slots past them are not forces); an invalid-request answer is an error.
+pub fn force_state(r: &StaticsResponse, members: usize) -> Result<ForceState, String> {
     let status =
         StaticsStatus::from_u32(r.status).ok_or_else(|| format!("unknown status {}", r.status))?;
     if status == StaticsStatus::InvalidRequest {
@@ -46,7 +48,7 @@ pub fn force_state(r: &StaticsResponse) -> Result<ForceState, String> {
         Some(StaticsReason::Friction) | Some(StaticsReason::Solver)
     );
     Ok(ForceState {
-        member_forces: solved.then(|| r.member_forces.to_vec()),
+        member_forces: solved.then(|| r.member_forces[..members.min(MAX_MEMBERS)].to_vec()),
         max_friction_ratio: r.max_friction_ratio,
     })
 }
@@ -75,15 +77,17 @@ pub fn pose_nodes(p: &Pose, n: usize) -> Vec<DVec3> {
 /// (`StaticsClient::ask_many_while`, which batches and pipelines).
 pub struct RemoteStatics<F> {
     mu: f64,
+    members: usize,
     ask: F,
 }
 
 impl<F: FnMut(&[StaticsRequest], &mut dyn FnMut()) -> Result<Vec<StaticsResponse>, String>>
     RemoteStatics<F>
 {
-    /// An oracle with friction coefficient `mu` by default.
-    pub fn new(mu: f64, ask: F) -> Self {
-        Self { mu, ask }
+    /// An oracle for a truss of `members` members, with friction coefficient `mu` by
+    /// default.
+    pub fn new(mu: f64, members: usize, ask: F) -> Self {
+        Self { mu, members, ask }
     }
 }
 
@@ -103,7 +107,7 @@ impl<F: FnMut(&[StaticsRequest], &mut dyn FnMut()) -> Result<Vec<StaticsResponse
     ) -> Result<ForceState, String> {
         let r = (self.ask)(&[request(0, pose, ground, normals, mu)], &mut || {})?;
         let first = r.first().ok_or("no answer to a statics request")?;
-        force_state(first)
+        force_state(first, self.members)
     }
 
     fn forces_many(&mut self, queries: &[StaticsQuery]) -> Result<Vec<ForceState>, String> {
@@ -127,6 +131,8 @@ impl<F: FnMut(&[StaticsRequest], &mut dyn FnMut()) -> Result<Vec<StaticsResponse
                 reqs.len()
             ));
         }
-        answers.iter().map(force_state).collect()
+        (answers.iter())
+            .map(|a| force_state(a, self.members))
+            .collect()
     }
 }

@@ -1,8 +1,9 @@
 //! The node trajectory: the one-step rolling motion primitive and its transformation along
 //! the support polygon sequence (paper Sec. III-A, III-D, Algorithm 2).
 //!
-//! - [`primitive`]: generates the primitive once on flat ground by differential kinematics
-//!   (eq. 5) in four phases.
+//! - [`primitive`]: generates a primitive on flat ground by differential kinematics (eq. 5)
+//!   in four phases.
+//! - [`rolls`]: one primitive per class of symmetric rolls (one for the octahedron).
 //! - [`transform`]: MatchNode, the rigid pre-alignment and the per-node maps of eqs. (8)-(9).
 //! - [`mpt`]: Algorithm 2 with the constraint check of every frame and the Revision of
 //!   eq. (10).
@@ -13,6 +14,8 @@ pub mod mpt;
 pub mod plan_file;
 pub mod plugin;
 pub mod primitive;
+pub mod rolls;
 pub mod transform;
 
-pub use primitive::{Frame, Primitive, PrimitiveParams};
+pub use primitive::{Frame, Primitive, PrimitiveParams, Roll};
+pub use rolls::Primitives;

@@ -20,7 +20,9 @@ use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_schemas::Phase;
 
 use crate::plan_file::{PlanRefusal, PlanViolation};
-use crate::primitive::{Frame, Primitive};
+use crate::primitive::Frame;
+use crate::rolls::Primitives;
+use crate::transform::NoStep;
 use crate::transform::{remap, transform};
 use vtt_robot::polygon::Polygon;
 
@@ -95,6 +97,18 @@ pub enum MptError {
         /// Polygon ids.
         to: u32,
     },
+    /// The roll between two polygons has no primitive (its class cannot roll).
+    #[error("step {step}: polygons {from} and {to}: no primitive for the roll {why}")]
+    Unrollable {
+        /// Step index.
+        step: usize,
+        /// Polygon ids.
+        from: u32,
+        /// Polygon ids.
+        to: u32,
+        /// Why its class has none.
+        why: String,
+    },
     /// The revision budget ran out.
     #[error("step {step}: frame {frame} still violates {constraints} after {revisions} revisions")]
     Revision {
@@ -122,7 +136,8 @@ pub enum MptError {
 
 impl MptError {
     /// The refusal this error is, when it refuses one step of `seq` (version `version`) that
-    /// another sequence could avoid: revisions run out, or two polygons that share no edge;
+    /// another sequence could avoid: revisions run out, two polygons that share no edge, or a
+    /// roll with no primitive;
     /// `t_s`: seconds since MPT started.
     pub fn refusal(&self, seq: &[Polygon], version: u32, t_s: f64) -> Option<PlanRefusal> {
         let (step, frame, kinds, revisions) = match self {
@@ -137,6 +152,7 @@ impl MptError {
                 (*step, *frame, kinds, *revisions)
             }
             MptError::Match { step, .. } => (*step, 0, vec![violation("no_shared_edge", -1.0)], 0),
+            MptError::Unrollable { step, .. } => (*step, 0, vec![violation("unrollable", -1.0)], 0),
             _ => return None,
         };
         let feet = |p: &Polygon| p.feet.iter().map(|f| f.to_array()).collect();
@@ -589,15 +605,15 @@ fn amount(v: &[Margin]) -> f64 {
 /// Runs Algorithm 2 over `seq`. `on_step` sees each finished step's frames.
 pub fn run(
     checker: &mut Checker,
-    prim: &Primitive,
+    prims: &Primitives,
     seq: &[Polygon],
     params: &MptParams,
     on_step: &mut dyn FnMut(&[TrajFrame]),
     stop: &dyn Fn() -> bool,
 ) -> Result<MptResult, MptError> {
     let mut traj = Trajectory::default();
-    traj.extend(checker, prim, seq, params, on_step, stop)?;
-    Ok(traj.result(checker, prim))
+    traj.extend(checker, prims, seq, params, on_step, stop)?;
+    Ok(traj.result(checker, prims))
 }
 
 /// A trajectory made step by step along a sequence whose steps not yet made may change (a
@@ -618,7 +634,7 @@ impl Trajectory {
     pub fn extend(
         &mut self,
         checker: &mut Checker,
-        prim: &Primitive,
+        prims: &Primitives,
         seq: &[Polygon],
         params: &MptParams,
         on_step: &mut dyn FnMut(&[TrajFrame]),
@@ -632,17 +648,17 @@ impl Trajectory {
                 return Err(MptError::Stopped);
             }
             let start = self.frames.len();
-            self.step(checker, prim, &seq[self.steps..self.steps + 2], params)?;
+            self.step(checker, prims, &seq[self.steps..self.steps + 2], params)?;
             on_step(&self.frames[start..]);
         }
         Ok(())
     }
 
     /// The finished trajectory.
-    pub fn result(self, checker: &Checker, prim: &Primitive) -> MptResult {
+    pub fn result(self, checker: &Checker, prims: &Primitives) -> MptResult {
         MptResult {
             frames: self.frames,
-            dt: prim.dt,
+            dt: prims.dt,
             revisions: self.revisions,
             statics_calls: checker.statics_calls,
         }
@@ -653,15 +669,20 @@ impl Trajectory {
     fn step(
         &mut self,
         checker: &mut Checker,
-        prim: &Primitive,
+        prims: &Primitives,
         pair: &[Polygon],
         params: &MptParams,
     ) -> Result<(), MptError> {
         let step = self.steps;
-        let frames = transform(checker.robot, prim, &pair[0], &pair[1]).ok_or(MptError::Match {
-            step,
-            from: pair[0].id,
-            to: pair[1].id,
+        let (from, to) = (pair[0].id, pair[1].id);
+        let frames = transform(checker.robot, prims, &pair[0], &pair[1]).map_err(|e| match e {
+            NoStep::NoSharedEdge => MptError::Match { step, from, to },
+            NoStep::Unrollable(why) => MptError::Unrollable {
+                step,
+                from,
+                to,
+                why,
+            },
         })?;
         let (frames, states, revisions) = revised(checker, frames, step, params)?;
         let skip = if step == 0 { 0 } else { 1 };
@@ -671,7 +692,7 @@ impl Trajectory {
                 .and_then(|s| s.member_forces.clone())
                 .unwrap_or_default();
             self.frames.push(TrajFrame {
-                t: self.frames.len() as f64 * prim.dt,
+                t: self.frames.len() as f64 * prims.dt,
                 step,
                 phase: f.phase,
                 ground: f.ground.clone(),

@@ -1,7 +1,7 @@
 //! `plan.json` and `lengths.csv`: the product a robot consumes (a contract that tools and
 //! tests read). Both are written whole or not at all (temporary file, then rename).
 //!
-//! `plan.json` (format "vtt-plan/1"): `robot` {members, node_mass, member_mass,
+//! `plan.json` (format "vtt-plan/1"): `robot` {topology (when named), members, node_mass, member_mass,
 //! member_com_fraction, l_nom, member_diameter, gravity}, `constraints` {l_min, l_max,
 //! theta_min_deg, theta_max_deg, kappa_min, f_comp, f_tens, mu, stability_margin,
 //! contact_tolerance, max_frame_step}, `start`, `goal` ([x, y]), `sequence` [{feet,
@@ -10,7 +10,8 @@
 //! polygons, feet, frame, kinds [{kind, margin}], revisions, t_s}], and `source` {vtt_version, git_revision, terrain
 //! {generator, seed | file, sha256}}: what made the plan (absent from plans written before it
 //! existed). Metres, newtons, seconds; world frame, z up.
-//! `lengths.csv`: `t,L1..L12`, one row per frame: the actuator commands.
+//! `lengths.csv`: `t,L1..Lm` (m members: 12 for the octahedron), one row per frame: the
+//! actuator commands.
 
 use std::io::Write;
 use std::path::Path;
@@ -30,6 +31,9 @@ pub const FORMAT: &str = "vtt-plan/1";
 /// `robot`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanRobot {
+    /// The `[robot] topology` name, when the graph gave one (the members say the same).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub topology: Option<String>,
     /// Members as node pairs.
     pub members: Vec<[usize; 2]>,
     /// kg.
@@ -66,6 +70,7 @@ impl PlanRobot {
             member_com_fraction: self.member_com_fraction,
             member_diameter: self.member_diameter,
             gravity: self.gravity,
+            topology: None,
             node_count: self.members.iter().flatten().max().map_or(0, |m| m + 1),
             members: self.members.clone(),
         }
@@ -161,7 +166,8 @@ pub struct PlanRefusal {
 /// ratio, as the kind's).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 pub struct PlanViolation {
-    /// `length_min`, `stability`, ... (`no_shared_edge` when the polygons share no edge).
+    /// `length_min`, `stability`, ... (`no_shared_edge` when the polygons share no edge,
+    /// `unrollable` when their roll has no primitive).
     pub kind: String,
     /// Worst margin.
     pub margin: f64,
@@ -326,6 +332,7 @@ impl PlanFile {
     pub fn robot_of(robot: &Robot) -> PlanRobot {
         let c = &robot.config;
         PlanRobot {
+            topology: robot.config.topology.clone(),
             members: robot.topology.members.clone(),
             node_mass: c.node_mass,
             member_mass: c.member_mass,

@@ -21,7 +21,7 @@ use vtt_schemas::{
 
 use crate::mpt::{Checker, MptError, MptParams, MptResult, TrajFrame, Trajectory};
 use crate::plan_file::{PlanFile, PlanRefusal, PlanSource};
-use crate::{Primitive, PrimitiveParams};
+use crate::{PrimitiveParams, Primitives};
 use vtt_schemas::config::TerrainConfig;
 
 vtt_node::params! {
@@ -375,6 +375,28 @@ pub fn wire_frame(f: &TrajFrame, last: bool, version: u32) -> TrajectoryFrame {
     out
 }
 
+/// One line on the truss and its primitives: the topology, how far the nominal shape's
+/// members are from L_nom, and each class of rolls.
+fn rolls_summary(robot: &Robot, prims: &Primitives) -> String {
+    let t = &robot.topology;
+    let error = vtt_robot::shape::worst_length_error(t, robot.shape(), robot.config.l_nom);
+    let classes: Vec<String> = prims
+        .classes
+        .iter()
+        .map(|c| format!("{} rolls {}", c.members, c.describe()))
+        .collect();
+    format!(
+        "mpt-primitive: {} ({} nodes, {} members, {} faces; nominal members within {error:.1e} m \
+         of l_nom), {} roll classes: {}",
+        robot.topology_name(),
+        robot.n(),
+        t.members.len(),
+        t.faces.len(),
+        prims.classes.len(),
+        classes.join("; ")
+    )
+}
+
 /// The process body. Every port is opened first, so that connections are made while the
 /// terrain and the sequence are being made.
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
@@ -387,13 +409,15 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let client = StaticsClient::from_params(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let (pp, params) = (node.primitive(), node.mpt());
-    let prim = Primitive::generate(&robot, &cons, &pp)?;
+    let prims = Primitives::generate(&robot, &cons, &pp)?;
+    ctx.info(&rolls_summary(&robot, &prims));
     let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
     let terrain = TerrainQuery::new(mesh)?;
     let mut inbox = Inbox::default();
     let mut seq = inbox.receive(ctx, &seq_in, robot.n(), 0)?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics::new(cons.mu, client.asker(ctx_ref));
+    let mut oracle =
+        RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));
     let mut checker = Checker {
         robot: &robot,
         cons: &cons,
@@ -422,7 +446,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     loop {
         let e = match traj.extend(
             &mut checker,
-            &prim,
+            &prims,
             &seq.polygons,
             &params,
             &mut on_step,
@@ -436,7 +460,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         seq = feedback.refuse(&e, &seq, t_s, &mut refusals)?;
         in_force.set((seq.version, seq.polygons.len() - 1));
     }
-    let result = traj.result(&checker, &prim);
+    let result = traj.result(&checker, &prims);
     let mpt_s = clock.elapsed().as_secs_f64();
     if let Some(e) = send_err {
         return Err(e.into());

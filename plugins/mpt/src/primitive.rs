@@ -1,6 +1,8 @@
-//! The one-step rolling motion primitive (paper Sec. III-A), generated on flat ground from the
-//! nominal regular octahedron standing on face (0, 1, 2), rolling over edge (1, 2) so that
-//! node 3 lands on the mirror image of node 0 across that edge.
+//! The one-step rolling motion primitive (paper Sec. III-A), generated on flat ground for one
+//! [`Roll`]: the nominal shape standing on face (c, a, b), rolling over edge (a, b) so that the
+//! node `front` (the third node of the other face on that edge) lands on the mirror image of
+//! c across the edge. For the octahedron: face (0, 1, 2) over edge (1, 2), node 3 landing;
+//! the phases below are written in those labels.
 //!
 //! Each step of length `dt` sets the node velocity xdot as the solution of eq. (5),
 //! min ||xdot - k (d - Lap x)||, where Lap is the graph Laplacian of the truss and d sums, at
@@ -14,11 +16,12 @@
 //!    3-2 at their length), the other free nodes follow eq. (5);
 //! 3. transient: four ground nodes; v_C toward the next centre until the centre of mass is
 //!    `stability_margin + margin_buffer` inside the new polygon (1, 2, 3);
-//! 4. returning: nodes 0, 4, 5 move straight toward the nominal pose on the new face at up to
-//!    `node_speed`.
+//! 4. returning: the nodes off the new face (0, 4, 5) move straight toward the nominal pose
+//!    on the new face at up to `node_speed`.
 //!
 //! The last pose is the first one relabelled (0 <-> 3) and mirrored across the edge, so
-//! primitives chain.
+//! primitives chain. A truss whose landing leaves no free node to hold the centre of mass (the
+//! tetrahedron: its one free node is the one that lands) has no primitive.
 
 use glam::{DVec2, DVec3};
 use nalgebra::{DMatrix, DVector};
@@ -74,14 +77,32 @@ pub struct Primitive {
     pub frames: Vec<Frame>,
     /// Seconds between frames.
     pub dt: f64,
+    /// The roll it makes, in the robot's labels.
+    pub roll: Roll,
 }
 
-/// Node in the primitive's labels that lands (rolls over edge (1, 2) away from 0).
-pub const FRONT: usize = 3;
-/// Ground nodes at the start, in counter-clockwise order.
-pub const START_GROUND: [usize; 3] = [0, 1, 2];
-/// Ground nodes at the end, in counter-clockwise order.
-pub const END_GROUND: [usize; 3] = [1, 3, 2];
+/// A roll: standing on face `start` = [c, a, b] (counter-clockwise seen from above), over
+/// edge (a, b), onto face (a, `front`, b).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Roll {
+    /// Ground nodes at the start, counter-clockwise: [c, a, b].
+    pub start: [usize; 3],
+    /// The node that lands.
+    pub front: usize,
+}
+
+impl Roll {
+    /// Ground nodes at the end, counter-clockwise: [a, front, b].
+    pub fn end(&self) -> [usize; 3] {
+        [self.start[1], self.front, self.start[2]]
+    }
+
+    /// The four ground nodes of the transient phase: [c, a, b, front].
+    pub fn four(&self) -> [usize; 4] {
+        let [c, a, b] = self.start;
+        [c, a, b, self.front]
+    }
+}
 
 /// Signed distance of `c` from the line through `a`, `b`, positive on the side of `inside`.
 fn side_distance(a: DVec2, b: DVec2, inside: DVec2, c: DVec2) -> f64 {
@@ -129,6 +150,14 @@ impl Step<'_> {
             r[a] += u * (l_nom - l);
             r[b] -= u * (l_nom - l);
         }
+        if vc.is_some() && free.is_empty() {
+            return Err(PrimitiveError(match given {
+                Some((g, _)) => {
+                    format!("while node {g} lands no free node is left to hold the centre of mass")
+                }
+                None => "no free node is left to move the centre of mass".into(),
+            }));
+        }
         let nf = 3 * free.len();
         let rows = if vc.is_some() { 2 } else { 0 };
         let mut kkt = DMatrix::zeros(nf + rows, nf + rows);
@@ -173,6 +202,7 @@ impl Step<'_> {
 /// The state of [`Primitive::generate`] through the four phases of eq. (5).
 struct Generator<'a> {
     step: Step<'a>,
+    roll: Roll,
     /// Horizontal unit direction from the centre of mass to the next support's centre.
     dir: DVec2,
     /// Distance past an edge at which the centre of mass stops, m.
@@ -209,12 +239,8 @@ impl Generator<'_> {
     /// 1. Moving: the centre of mass toward the next support centre.
     fn moving(&mut self) -> Result<(), PrimitiveError> {
         let (robot, params) = (self.step.robot, self.step.params);
-        let (p0, p1, p2) = (
-            self.frames[0].nodes[0],
-            self.frames[0].nodes[1],
-            self.frames[0].nodes[2],
-        );
-        let (p0, p1, p2) = (p0.truncate(), p1.truncate(), p2.truncate());
+        let start = self.roll.start;
+        let [p0, p1, p2] = start.map(|i| self.frames[0].nodes[i].truncate());
         loop {
             let c = robot.com(&self.x).truncate();
             let left = side_distance(p1, p2, p0, c) - self.stop_at;
@@ -224,9 +250,9 @@ impl Generator<'_> {
             let speed = params.com_speed.min(left / params.dt);
             let v = self
                 .step
-                .velocity(&self.x, &START_GROUND, Some(self.dir * speed), None)?;
+                .velocity(&self.x, &start, Some(self.dir * speed), None)?;
             self.advance(&v);
-            self.push(Phase::Moving, &START_GROUND)?;
+            self.push(Phase::Moving, &start)?;
         }
     }
 
@@ -234,16 +260,17 @@ impl Generator<'_> {
     fn landing(&mut self, landing: DVec3) -> Result<(), PrimitiveError> {
         let params = self.step.params;
         let dt = params.dt;
-        let axis = (self.x[2] - self.x[1]).normalize();
-        let hinge = (self.x[1] + self.x[2]) / 2.0;
+        let (start, front) = (self.roll.start, self.roll.front);
+        let axis = (self.x[start[2]] - self.x[start[1]]).normalize();
+        let hinge = (self.x[start[1]] + self.x[start[2]]) / 2.0;
         let arm = |q: DVec3| q - hinge - axis * axis.dot(q - hinge);
         let along = |q: DVec3| axis.dot(q - hinge);
         loop {
-            let front = self.x[FRONT];
-            let (now, goal) = (arm(front), arm(landing));
+            let at = self.x[front];
+            let (now, goal) = (arm(at), arm(landing));
             let left = now.cross(goal).dot(axis).atan2(now.dot(goal));
-            if left.abs() < 1e-12 && front.distance(landing) < 1e-12 {
-                self.x[FRONT] = landing;
+            if left.abs() < 1e-12 && at.distance(landing) < 1e-12 {
+                self.x[front] = landing;
                 return Ok(());
             }
             // Turn about the edge at `node_speed`, closing the radius and axial offset to the
@@ -252,7 +279,7 @@ impl Generator<'_> {
             let turn = left.signum() * (params.node_speed * dt / radius).min(left.abs());
             let f = if left.abs() > 1e-12 { turn / left } else { 1.0 };
             let r = radius + (goal.length() - radius) * f;
-            let a = along(front) + (along(landing) - along(front)) * f;
+            let a = along(at) + (along(landing) - along(at)) * f;
             let next =
                 hinge + axis * a + (glam::DQuat::from_axis_angle(axis, turn) * now).normalize() * r;
             let next = if (f - 1.0).abs() < 1e-12 {
@@ -260,18 +287,15 @@ impl Generator<'_> {
             } else {
                 next
             };
-            let v3 = (next - front) / dt;
-            let v =
-                self.step
-                    .velocity(&self.x, &START_GROUND, Some(DVec2::ZERO), Some((FRONT, v3)))?;
+            let v3 = (next - at) / dt;
+            let v = self
+                .step
+                .velocity(&self.x, &start, Some(DVec2::ZERO), Some((front, v3)))?;
             self.advance(&v);
-            self.x[FRONT] = next;
+            self.x[front] = next;
             // The frame in which node 3 touches down already has it in contact.
-            let contact: &[usize] = if next == landing {
-                &[0, 1, 2, FRONT]
-            } else {
-                &START_GROUND
-            };
+            let four = self.roll.four();
+            let contact: &[usize] = if next == landing { &four } else { &start };
             self.push(Phase::Landing, contact)?;
         }
     }
@@ -279,11 +303,8 @@ impl Generator<'_> {
     /// 3. Transient: four ground nodes, the centre of mass into the new polygon.
     fn transient(&mut self, landing: DVec3) -> Result<(), PrimitiveError> {
         let (robot, params) = (self.step.robot, self.step.params);
-        let four = [0, 1, 2, FRONT];
-        let (p1, p2) = (
-            self.frames[0].nodes[1].truncate(),
-            self.frames[0].nodes[2].truncate(),
-        );
+        let (four, start) = (self.roll.four(), self.roll.start);
+        let [p1, p2] = [start[1], start[2]].map(|i| self.frames[0].nodes[i].truncate());
         let pl = landing.truncate();
         loop {
             let c = robot.com(&self.x).truncate();
@@ -300,12 +321,14 @@ impl Generator<'_> {
         }
     }
 
-    /// 4. Returning: nodes 0, 4, 5 straight to the nominal pose on the new face.
+    /// 4. Returning: the nodes off the new face (0, 4, 5) straight to the nominal pose on it.
     fn returning(&mut self, final_pose: &[DVec3]) -> Result<(), PrimitiveError> {
         let params = self.step.params;
+        let end = self.roll.end();
+        let off: Vec<usize> = (0..self.x.len()).filter(|i| !end.contains(i)).collect();
         loop {
             let mut moved = false;
-            for i in [0usize, 4, 5] {
+            for &i in &off {
                 let to = final_pose[i] - self.x[i];
                 let d = to.length();
                 if d > 1e-12 {
@@ -317,7 +340,7 @@ impl Generator<'_> {
             if !moved {
                 return Ok(());
             }
-            self.push(Phase::Returning, &END_GROUND)?;
+            self.push(Phase::Returning, &end)?;
         }
     }
 }
@@ -327,24 +350,51 @@ fn phase_name(p: Phase) -> &'static str {
 }
 
 impl Primitive {
-    /// Generates the primitive for `robot` (octahedral) with the stability margin of `cons`.
+    /// The roll the nominal pose starts ([`Robot::nominal_pose`] on its rest face (c, a, b)
+    /// over edge (a, b); for the octahedron (0, 1, 2) over (1, 2), node 3 landing).
+    pub fn first_roll(robot: &Robot) -> Option<Roll> {
+        let [c, a, b] = robot.rest_face();
+        let front = robot.topology.across(a, b, c)?;
+        Some(Roll {
+            start: [c, a, b],
+            front,
+        })
+    }
+
+    /// Generates the primitive of [`Self::first_roll`] for `robot` with the stability margin
+    /// of `cons`.
     pub fn generate(
         robot: &Robot,
         cons: &ConstraintsConfig,
         params: &PrimitiveParams,
     ) -> Result<Self, PrimitiveError> {
-        let x = robot.nominal_octahedron().map_err(PrimitiveError)?;
-        let landing = x[1] + x[2] - x[0];
-        let final_pose = vtt_robot::polygon::find_pose(robot, &[x[1], landing, x[2]], &END_GROUND);
-        let (p1, p2) = (x[1].truncate(), x[2].truncate());
+        let roll = Self::first_roll(robot)
+            .ok_or_else(|| PrimitiveError("the rest face has no neighbour to roll onto".into()))?;
+        Self::generate_roll(robot, cons, params, roll, robot.nominal_pose())
+    }
+
+    /// Generates the primitive of `roll` starting from `x`, the nominal shape standing on
+    /// `roll.start` on flat ground (z = 0).
+    pub fn generate_roll(
+        robot: &Robot,
+        cons: &ConstraintsConfig,
+        params: &PrimitiveParams,
+        roll: Roll,
+        x: Vec<DVec3>,
+    ) -> Result<Self, PrimitiveError> {
+        let [c, a, b] = roll.start;
+        let landing = x[a] + x[b] - x[c];
+        let final_pose = vtt_robot::polygon::find_pose(robot, &[x[a], landing, x[b]], &roll.end());
+        let (p1, p2) = (x[a].truncate(), x[b].truncate());
         let next_centre = (p1 + p2 + landing.truncate()) / 3.0;
         let mut g = Generator {
             step: Step { robot, params },
+            roll,
             dir: (next_centre - robot.com(&x).truncate()).normalize(),
             stop_at: cons.stability_margin + params.margin_buffer,
             frames: vec![Frame {
                 phase: Phase::Moving,
-                ground: START_GROUND.to_vec(),
+                ground: roll.start.to_vec(),
                 nodes: x.clone(),
             }],
             x,
@@ -356,6 +406,7 @@ impl Primitive {
         Ok(Self {
             frames: g.frames,
             dt: params.dt,
+            roll,
         })
     }
 

@@ -1,5 +1,8 @@
 //! MatchNode and Transform (paper Algorithm 2, eqs. 8-9).
 //!
+//! MatchNode is the symmetry of the truss that carries the primitive's roll onto the step's
+//! ([`crate::rolls`]).
+//!
 //! Rigid pre-alignment: the primitive is generated around the origin rolling toward -y,
 //! while S_i stands anywhere, turned any way. Eq. (8) maps each node's displacement from the
 //! primitive's first pose by A_n, a rank-one correction of the identity along that node's net
@@ -15,15 +18,16 @@
 
 use glam::{DQuat, DVec3};
 
-use crate::primitive::{Frame, Primitive, FRONT};
-use vtt_robot::polygon::Polygon;
+use crate::primitive::{Frame, Primitive, Roll};
+use crate::rolls::Primitives;
+use vtt_robot::polygon::{procrustes, Polygon};
 
 /// Below this net displacement (metres) a node counts as not moving.
 const STILL: f64 = 1e-9;
 
-/// MatchNode: `perm[j]` is the robot node playing primitive node j when rolling from `from`
-/// to `to` (their shared edge is the primitive's edge (1, 2)). `None` if they share no edge.
-pub fn match_nodes(robot: &vtt_robot::Robot, from: &Polygon, to: &Polygon) -> Option<[usize; 6]> {
+/// The roll from `from` to `to`: from's face ordered (c, a, b) with (a, b) the edge they
+/// share, and the node of `to` not on `from`. `None` if they share no edge.
+pub fn step_roll(from: &Polygon, to: &Polygon) -> Option<Roll> {
     let k = (0..3).find(|&k| {
         to.nodes.contains(&from.nodes[k]) && to.nodes.contains(&from.nodes[(k + 1) % 3])
     })?;
@@ -33,22 +37,18 @@ pub fn match_nodes(robot: &vtt_robot::Robot, from: &Polygon, to: &Polygon) -> Op
         from.nodes[(k + 2) % 3],
     );
     let front = *to.nodes.iter().find(|n| !from.nodes.contains(n))?;
-    let t = &robot.topology;
-    let opposite = |x: usize| (0..robot.n()).find(|&y| y != x && t.member_between(x, y).is_none());
-    let perm = [c, a, b, front, opposite(a)?, opposite(b)?];
-    debug_assert_eq!(perm[FRONT], front);
-    let mut seen = perm.to_vec();
-    seen.sort_unstable();
-    seen.dedup();
-    (seen.len() == 6).then_some(perm)
+    Some(Roll {
+        start: [c, a, b],
+        front,
+    })
 }
 
 /// The primitive relabelled by `perm` (frame poses indexed by robot node).
-pub fn relabel(prim: &Primitive, perm: &[usize; 6]) -> Vec<Frame> {
+pub fn relabel(prim: &Primitive, perm: &[usize]) -> Vec<Frame> {
     prim.frames
         .iter()
         .map(|f| {
-            let mut nodes = vec![DVec3::ZERO; 6];
+            let mut nodes = vec![DVec3::ZERO; perm.len()];
             for (j, &p) in perm.iter().enumerate() {
                 nodes[p] = f.nodes[j];
             }
@@ -64,16 +64,9 @@ pub fn relabel(prim: &Primitive, perm: &[usize; 6]) -> Vec<Frame> {
 /// The rigid pre-alignment: rotation about z and translation putting the matched primitive's
 /// first ground nodes onto `feet` (least squares in the ground plane, mean height).
 pub fn pre_align(frames: &mut [Frame], ground: &[usize; 3], feet: &[DVec3; 3]) {
-    let src: Vec<DVec3> = ground.iter().map(|&g| frames[0].nodes[g]).collect();
-    let cs = (src[0] + src[1] + src[2]) / 3.0;
+    let (cs, turn) = procrustes(ground.map(|g| frames[0].nodes[g]), feet);
     let cd = (feet[0] + feet[1] + feet[2]) / 3.0;
-    let (mut sxx, mut sxy) = (0.0, 0.0);
-    for (s, d) in src.iter().zip(feet) {
-        let (a, b) = ((*s - cs).truncate(), (*d - cd).truncate());
-        sxx += a.dot(b);
-        sxy += a.perp_dot(b);
-    }
-    let q = DQuat::from_rotation_z(sxy.atan2(sxx));
+    let q = DQuat::from_rotation_z(turn);
     for f in frames.iter_mut() {
         for p in f.nodes.iter_mut() {
             *p = q * (*p - cs) + cd;
@@ -121,16 +114,29 @@ pub fn remap(frames: &[Frame], start: &[DVec3], end: &[DVec3]) -> Vec<Frame> {
         .collect()
 }
 
+/// Why a step has no frames.
+#[derive(Debug, Clone, PartialEq)]
+pub enum NoStep {
+    /// The polygons share no edge.
+    NoSharedEdge,
+    /// The roll's class has no primitive; the reason.
+    Unrollable(String),
+}
+
 /// MatchNode + pre-alignment + Transform for one step from `from` to `to`.
 pub fn transform(
     robot: &vtt_robot::Robot,
-    prim: &Primitive,
+    prims: &Primitives,
     from: &Polygon,
     to: &Polygon,
-) -> Option<Vec<Frame>> {
-    let perm = match_nodes(robot, from, to)?;
+) -> Result<Vec<Frame>, NoStep> {
+    let roll = step_roll(from, to).ok_or(NoStep::NoSharedEdge)?;
+    let (prim, perm) = prims
+        .matching(robot, roll)
+        .ok_or(NoStep::NoSharedEdge)?
+        .map_err(NoStep::Unrollable)?;
     let mut frames = relabel(prim, &perm);
-    let ground = [perm[0], perm[1], perm[2]];
+    let ground = prim.roll.start.map(|g| perm[g]);
     let feet = ground.map(|g| {
         from.feet[from
             .nodes
@@ -139,5 +145,5 @@ pub fn transform(
             .expect("ground node")]
     });
     pre_align(&mut frames, &ground, &feet);
-    Some(remap(&frames, &from.pose, &to.pose))
+    Ok(remap(&frames, &from.pose, &to.pose))
 }

@@ -11,10 +11,11 @@ use std::time::Instant;
 use glam::{DVec2, DVec3};
 use vtt_robot::constraints::{geometric_margins, ForceState, Margin, StaticsOracle, StaticsQuery};
 
-use crate::fit::{fit_margins, touches};
+use crate::fit::fit_margins;
 use crate::polygon::{ccw, find_pose, foot_candidate, rolling_node};
 use crate::refusals::Refusals;
 use crate::{Plan, PlanError, Polygon, Validity};
+use vtt_robot::constraints::touches;
 
 /// Distortion directions of a candidate's variants besides no distortion: this many, evenly
 /// spaced, the first pointing away from the rolled edge.
@@ -328,13 +329,20 @@ impl<'a> Expander<'a> {
         }
     }
 
-    /// FootGen: the candidate feet of every edge of `p` except the one toward its parent.
+    /// FootGen: the candidate feet of every edge of `p` except the one toward its parent and
+    /// those rolling onto a face the nominal shape cannot stand on.
     pub fn candidates(&self, p: &Polygon) -> Vec<Candidate> {
         (0..3)
             .filter(|&k| Some(k) != p.parent_edge)
             .filter_map(|k| {
                 let (a, b, c) = (k, (k + 1) % 3, (k + 2) % 3);
-                let node = rolling_node(self.validity.robot, p.nodes[a], p.nodes[b], p.nodes[c])?;
+                let robot = self.validity.robot;
+                let node = rolling_node(robot, p.nodes[a], p.nodes[b], p.nodes[c])?;
+                // A face the nominal shape cannot stand on is no support polygon.
+                let face = [p.nodes[a], p.nodes[b], node];
+                if robot.nominal_margin(face) < self.validity.cons.stability_margin {
+                    return None;
+                }
                 let mut cand = Candidate {
                     parent: p.id,
                     edge: k,

@@ -11,7 +11,7 @@ use glam::DVec3;
 use nalgebra::{DMatrix, DVector};
 
 use crate::polygon::lm_trial;
-use vtt_robot::constraints::{geometric_margins, Ground, Margin};
+use vtt_robot::constraints::{geometric_margins, touches, Ground, Margin};
 use vtt_robot::kinematics::xi;
 use vtt_robot::{ConstraintsConfig, Robot};
 
@@ -142,12 +142,6 @@ fn fixable(violated: &[Margin], free: &[usize], n: usize) -> bool {
     !violated.is_empty() && violated.iter().all(|m| touches(m, free, n))
 }
 
-/// True when `m`'s gradient has a component on a free node.
-pub(crate) fn touches(m: &Margin, free: &[usize], n: usize) -> bool {
-    free.iter()
-        .any(|&f| (0..3).any(|k| m.grad[xi(n, f, k)].abs() > 1e-12))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -171,7 +165,7 @@ mod tests {
     fn a_pose_violating_clearance_is_moved_clear_and_stays_near_l_nom() {
         let robot = Robot::new(&RobotConfig::default()).unwrap();
         let cons = ConstraintsConfig::default();
-        let feet: [DVec3; 3] = std::array::from_fn(|k| robot.nominal_octahedron().unwrap()[k]);
+        let feet: [DVec3; 3] = std::array::from_fn(|k| robot.nominal_pose()[k]);
         let ground = [0, 1, 2];
         let before = find_pose(&robot, &feet, &ground);
         let low = |p: &[DVec3]| {
@@ -206,7 +200,7 @@ mod tests {
     #[test]
     fn a_valid_pose_is_left_as_it_is() {
         let robot = Robot::new(&RobotConfig::default()).unwrap();
-        let p = robot.nominal_octahedron().unwrap();
+        let p = robot.nominal_pose();
         struct Flat;
         impl Ground for Flat {
             fn surface(&self, _: f64, _: f64) -> Option<(f64, DVec3)> {

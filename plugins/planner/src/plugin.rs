@@ -138,7 +138,8 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
     let terrain = TerrainQuery::new(mesh)?;
     let ctx_ref: &NodeContext = ctx;
-    let mut oracle = RemoteStatics::new(cons.mu, client.asker(ctx_ref));
+    let mut oracle =
+        RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));
     let mut ex = node.expander(&robot, &cons, &terrain, &mut oracle);
     let problem = Problem {
         start: DVec2::from_array(plan_cfg.start),

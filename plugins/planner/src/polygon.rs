@@ -18,16 +18,9 @@ pub fn ccw(feet: [DVec3; 3], nodes: [usize; 3]) -> ([DVec3; 3], [usize; 3]) {
 }
 
 /// The node that lands when the robot rolls over the edge of ground nodes `a`, `b` away from
-/// ground node `c`: their common neighbour other than `c`.
+/// ground node `c`: the third node of the other face on that edge.
 pub fn rolling_node(robot: &Robot, a: usize, b: usize, c: usize) -> Option<usize> {
-    let t = &robot.topology;
-    (0..robot.n()).find(|&n| {
-        n != a
-            && n != b
-            && n != c
-            && t.member_between(n, a).is_some()
-            && t.member_between(n, b).is_some()
-    })
+    robot.topology.across(a, b, c)
 }
 
 /// Angles (radians) scanned on the FootGen circle, from 75 degrees above the outward
@@ -123,8 +116,8 @@ fn crossing(
     Some(0.5 * (hi + lo))
 }
 
-/// The start polygon's feet: the nominal octahedron's bottom face around `start`, turned so
-/// that its edge (1, 2) faces the goal, each foot dropped onto the terrain.
+/// The start polygon's feet: the nominal pose's rest face (c, a, b) around `start`, turned
+/// so that its edge (a, b) faces the goal, each foot dropped onto the terrain.
 pub fn start_feet(
     robot: &Robot,
     terrain: &TerrainQuery,
@@ -135,8 +128,8 @@ pub fn start_feet(
     feet_around(robot, terrain, start, dir.y.atan2(dir.x), 1.0)
 }
 
-/// The nominal octahedron's bottom face scaled by `scale` about its centroid, centred at
-/// `centre` with its edge (1, 2) facing `heading` (radians from +x), each foot dropped onto
+/// The nominal pose's rest face (c, a, b) scaled by `scale` about its centroid, centred at
+/// `centre` with its edge (a, b) facing `heading` (radians from +x), each foot dropped onto
 /// the terrain; `None` when a foot is off the terrain.
 pub fn feet_around(
     robot: &Robot,
@@ -145,16 +138,17 @@ pub fn feet_around(
     heading: f64,
     scale: f64,
 ) -> Option<([DVec3; 3], [usize; 3])> {
-    let nominal = robot.nominal_octahedron().ok()?;
-    // In the nominal pose edge (1, 2) faces -y (270 degrees).
+    let nominal = robot.nominal_pose();
+    let rest = robot.rest_face();
+    // In the nominal pose edge (a, b) faces -y (270 degrees).
     let q = DQuat::from_rotation_z(heading - 270f64.to_radians());
     let mut feet = [DVec3::ZERO; 3];
     for (k, f) in feet.iter_mut().enumerate() {
-        let p = q * (nominal[k] * scale) + centre.extend(0.0);
+        let p = q * (nominal[rest[k]] * scale) + centre.extend(0.0);
         let s = terrain.surface_at(p.x, p.y)?;
         *f = DVec3::from_array(s.p);
     }
-    Some(ccw(feet, [0, 1, 2]))
+    Some(ccw(feet, rest))
 }
 
 #[cfg(test)]
@@ -202,7 +196,7 @@ mod tests {
     #[test]
     fn find_pose_on_a_regular_triangle_is_the_regular_octahedron() {
         let robot = Robot::new(&RobotConfig::default()).unwrap();
-        let nominal = robot.nominal_octahedron().unwrap();
+        let nominal = robot.nominal_pose();
         let shift = DVec3::new(5.0, 5.0, 0.0);
         let feet = [nominal[0] + shift, nominal[1] + shift, nominal[2] + shift];
         let p = find_pose(&robot, &feet, &[0, 1, 2]);

@@ -91,7 +91,7 @@ mod tests {
         let pool = Pool::new(3, &solver);
         let reqs: Vec<StaticsRequest> = (0..40)
             .map(|k| {
-                let mut nodes = robot.nominal_octahedron().unwrap();
+                let mut nodes = robot.nominal_pose();
                 for p in &mut nodes {
                     p.x += 0.01 * k as f64;
                 }

@@ -125,7 +125,7 @@ mod tests {
     #[test]
     fn round_trip_of_a_feasible_request() {
         let s = solver();
-        let pose = s.robot().nominal_octahedron().unwrap();
+        let pose = s.robot().nominal_pose();
         let req = request(42, &pose, &[0, 1, 2], &[DVec3::Z; 3], 0.5);
         let resp = answer(&s, &req);
         assert_eq!(resp.request_id, 42);
@@ -141,7 +141,7 @@ mod tests {
     #[test]
     fn garbage_gets_an_error_answer() {
         let s = solver();
-        let pose = s.robot().nominal_octahedron().unwrap();
+        let pose = s.robot().nominal_pose();
         let good = request(1, &pose, &[0, 1, 2], &[DVec3::Z; 3], 0.5);
         let mut cases = vec![];
         let mut r = good;

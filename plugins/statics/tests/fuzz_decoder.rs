@@ -12,10 +12,7 @@ use vtt_statics::{wire, FrictionModel, StaticsSolver};
 /// a coordinate or normal set to an arbitrary f64 (NaN and infinities included), mu, the
 /// ground mask or the schema version arbitrary.
 fn request() -> impl Strategy<Value = StaticsRequest> {
-    let nominal = Robot::new(&RobotConfig::default())
-        .unwrap()
-        .nominal_octahedron()
-        .unwrap();
+    let nominal = Robot::new(&RobotConfig::default()).unwrap().nominal_pose();
     (
         proptest::array::uniform6(proptest::array::uniform3(-0.3..0.3f64)),
         proptest::array::uniform3(-0.2..0.2f64),
@@ -83,7 +80,8 @@ proptest! {
 fn regression_a_node_far_away_is_refused() {
     let mut req = StaticsRequest::from_bytes(include_bytes!("regressions/far_node.bin"))
         .expect("a whole request");
-    // Recorded under schema version 2; the statics request's layout has not changed since.
+    // Recorded under schema version 2 (6 nodes); its rows were moved to the 12-node layout of
+    // version 4 (the six unused rows zero), the values unchanged.
     req.schema_version = SCHEMA_VERSION;
     let robot = Robot::new(&RobotConfig::default()).unwrap();
     let solver = StaticsSolver::new(robot, ConstraintsConfig::default(), FrictionModel::Cone);

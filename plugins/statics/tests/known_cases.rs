@@ -1,10 +1,12 @@
 //! Statics against cases with known answers (shared/REFERENCE.md), for both friction models.
 
 use glam::{DQuat, DVec3};
-use nalgebra::{DMatrix, DVector};
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 use vtt_statics::solve::Infeasibility;
 use vtt_statics::{FrictionModel, StaticsProblem, StaticsSolver};
+
+mod common;
+use common::truss_forces;
 
 const W: f64 = 294.3;
 
@@ -14,10 +16,7 @@ fn solver(model: FrictionModel) -> StaticsSolver {
 }
 
 fn nominal() -> Vec<DVec3> {
-    Robot::new(&RobotConfig::default())
-        .unwrap()
-        .nominal_octahedron()
-        .unwrap()
+    Robot::new(&RobotConfig::default()).unwrap().nominal_pose()
 }
 
 /// The nominal pose with its bottom face on a plane tilted by `deg` about the x axis.
@@ -31,38 +30,11 @@ fn on_slope(deg: f64) -> StaticsProblem {
     }
 }
 
-/// Member axial forces of the internally determinate truss under node weights, half of each
-/// member's weight at each end, and the given reactions: least squares with nalgebra.
+/// Member axial forces of the octahedron (internally determinate) under node weights, half
+/// of each member's weight at each end, and the given reactions.
 fn determinate_truss(p: &[DVec3], ground: &[usize], reactions: &[DVec3]) -> Vec<f64> {
     let r = Robot::new(&RobotConfig::default()).unwrap();
-    let members = &r.topology.members;
-    let mut a = DMatrix::zeros(18, members.len());
-    let mut b = DVector::zeros(18);
-    for node in 0..6 {
-        let mut load = DVec3::new(0.0, 0.0, -9.81);
-        for (m, &[i, j]) in members.iter().enumerate() {
-            if i == node || j == node {
-                let other = if i == node { j } else { i };
-                let u = (p[other] - p[node]).normalize();
-                for k in 0..3 {
-                    a[(3 * node + k, m)] = u[k];
-                }
-                load.z -= 2.0 * 9.81 / 2.0;
-            }
-        }
-        if let Some(g) = ground.iter().position(|&g| g == node) {
-            load += reactions[g];
-        }
-        for k in 0..3 {
-            b[3 * node + k] = -load[k];
-        }
-    }
-    let t = a.clone().svd(true, true).solve(&b, 1e-12).unwrap();
-    assert!(
-        (a * &t - b).amax() < 1e-9,
-        "the truss equations are consistent"
-    );
-    t.iter().copied().collect()
+    truss_forces(&r, p, ground, reactions)
 }
 
 #[test]

@@ -6,10 +6,10 @@ meanings are documented there); do not edit.
 
 import ctypes
 
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 SCHEMA_ATTRIBUTE = "vtt.schema"
-MAX_NODES = 6
-MAX_MEMBERS = 12
+MAX_NODES = 12
+MAX_MEMBERS = 30
 NO_ID = 4294967295
 STATICS_TEXT_CAPACITY = 120
 STATICS_BATCH_CAPACITY = 128
@@ -79,10 +79,10 @@ class PlanRequest(ctypes.Structure):
 
 
 class Pose(ctypes.Structure):
-    """`vtt::Pose`: 144 bytes, aligned to 8."""
+    """`vtt::Pose`: 288 bytes, aligned to 8."""
 
     _fields_ = [
-        ("nodes", ((ctypes.c_double * 3) * 6)),
+        ("nodes", ((ctypes.c_double * 3) * 12)),
     ]
 
     @staticmethod
@@ -91,7 +91,7 @@ class Pose(ctypes.Structure):
 
 
 class SupportPolygon(ctypes.Structure):
-    """`vtt::SupportPolygon`: 272 bytes, aligned to 8."""
+    """`vtt::SupportPolygon`: 416 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -141,7 +141,7 @@ class StepRefusal(ctypes.Structure):
 
 
 class TrajectoryFrame(ctypes.Structure):
-    """`vtt::TrajectoryFrame`: 376 bytes, aligned to 8."""
+    """`vtt::TrajectoryFrame`: 808 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -150,8 +150,8 @@ class TrajectoryFrame(ctypes.Structure):
         ("ground_mask", ctypes.c_uint32),
         ("t", ctypes.c_double),
         ("pose", Pose),
-        ("lengths", (ctypes.c_double * 12)),
-        ("member_forces", (ctypes.c_double * 12)),
+        ("lengths", (ctypes.c_double * 30)),
+        ("member_forces", (ctypes.c_double * 30)),
         ("last", ctypes.c_uint32),
         ("sequence_version", ctypes.c_uint32),
         ("max_friction_ratio", ctypes.c_double),
@@ -163,7 +163,7 @@ class TrajectoryFrame(ctypes.Structure):
 
 
 class StaticsRequest(ctypes.Structure):
-    """`vtt::StaticsRequest`: 312 bytes, aligned to 8."""
+    """`vtt::StaticsRequest`: 600 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -171,7 +171,7 @@ class StaticsRequest(ctypes.Structure):
         ("request_id", ctypes.c_uint64),
         ("mu", ctypes.c_double),
         ("pose", Pose),
-        ("normals", ((ctypes.c_double * 3) * 6)),
+        ("normals", ((ctypes.c_double * 3) * 12)),
     ]
 
     @staticmethod
@@ -180,7 +180,7 @@ class StaticsRequest(ctypes.Structure):
 
 
 class StaticsResponse(ctypes.Structure):
-    """`vtt::StaticsResponse`: 464 bytes, aligned to 8."""
+    """`vtt::StaticsResponse`: 800 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -188,9 +188,9 @@ class StaticsResponse(ctypes.Structure):
         ("request_id", ctypes.c_uint64),
         ("reason", ctypes.c_uint32),
         ("worst_member", ctypes.c_uint32),
-        ("member_forces", (ctypes.c_double * 12)),
-        ("reactions", ((ctypes.c_double * 3) * 6)),
-        ("friction_ratio", (ctypes.c_double * 6)),
+        ("member_forces", (ctypes.c_double * 30)),
+        ("reactions", ((ctypes.c_double * 3) * 12)),
+        ("friction_ratio", (ctypes.c_double * 12)),
         ("max_friction_ratio", ctypes.c_double),
         ("residual", ctypes.c_double),
         ("solve_time_s", ctypes.c_double),
@@ -205,7 +205,7 @@ class StaticsResponse(ctypes.Structure):
 
 
 class StaticsBatchRequest(ctypes.Structure):
-    """`vtt::StaticsBatchRequest`: 39952 bytes, aligned to 8."""
+    """`vtt::StaticsBatchRequest`: 76816 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -220,7 +220,7 @@ class StaticsBatchRequest(ctypes.Structure):
 
 
 class StaticsBatchResponse(ctypes.Structure):
-    """`vtt::StaticsBatchResponse`: 59408 bytes, aligned to 8."""
+    """`vtt::StaticsBatchResponse`: 102416 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),

@@ -23,8 +23,11 @@ class Robot:
     """The robot of a graph's `[robot]` section with the limits of its `[constraints]`."""
 
     def __init__(self, robot, constraints):
-        if robot.get("node_count", 6) != 6 or robot.get("members"):
-            raise ValueError("the Python robot model is the octahedron only (6 nodes, default members)")
+        named = robot.get("topology", "octahedron")
+        if named != "octahedron" or robot.get("node_count", 6) != 6 or robot.get("members"):
+            raise ValueError(
+                "the Python robot model is the octahedron only (6 nodes, default members); "
+                f"this graph's robot is {named!r}: use the Rust planners for other trusses")
         self.cfg, self.cons = robot, constraints
         self.l_nom = robot["l_nom"]
         # Node i is joined to every node but i itself and i + 3 (mod 6): 12 members.

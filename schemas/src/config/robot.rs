@@ -19,6 +19,10 @@ pub struct RobotConfig {
     pub member_diameter: f64,
     /// Gravity, m/s^2.
     pub gravity: f64,
+    /// A named topology: one of the eight convex deltahedra
+    /// ([`super::topology::NAMED`]); replaces `node_count` and `members`. Absent: those two.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub topology: Option<String>,
     /// Number of nodes of the truss.
     pub node_count: usize,
     /// Members as node index pairs; empty means the octahedron (every pair of the six nodes
@@ -35,6 +39,7 @@ impl Default for RobotConfig {
             member_com_fraction: 0.5,
             member_diameter: 0.1,
             gravity: 9.81,
+            topology: None,
             node_count: 6,
             members: Vec::new(),
         }

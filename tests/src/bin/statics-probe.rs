@@ -46,7 +46,7 @@ fn main() -> std::process::ExitCode {
     vtt_node::run(descriptor(), |ctx| {
         let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
         let client = StaticsClient::open(ctx, Duration::from_secs(5))?;
-        let flat = robot.nominal_octahedron()?;
+        let flat = robot.nominal_pose();
         let tilt = DQuat::from_rotation_x(30f64.to_radians());
         let steep: Vec<DVec3> = flat.iter().map(|p| tilt * *p).collect();
         let mut nan = flat.clone();

@@ -12,7 +12,7 @@ use vtt::launch::{launch, LaunchOptions};
 use vtt_mpt::mpt::{Checker, MptParams, MptResult, Trajectory};
 use vtt_mpt::plan_file::{PlanFile, PlanRefusal};
 use vtt_mpt::plugin::{not_refusable, refusal_list, replans_spent};
-use vtt_mpt::Primitive;
+use vtt_mpt::Primitives;
 use vtt_planner::expand::Expander;
 use vtt_planner::plugin::NodeParams;
 use vtt_planner::registry::{self, Hooks, Problem, Search};
@@ -240,7 +240,7 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     let mpt_params =
         vtt_mpt::plugin::NodeParams::from_params(&mpt_node.params).map_err(|e| e.to_string())?;
     let (pp, mp) = (mpt_params.primitive(), mpt_params.mpt());
-    let prim = Primitive::generate(&robot, cons, &pp).map_err(|e| e.to_string())?;
+    let prims = Primitives::generate(&robot, cons, &pp).map_err(|e| e.to_string())?;
     let mut checker = Checker {
         robot: &robot,
         cons,
@@ -263,7 +263,7 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
         mpt_s: 0.0,
     };
     let (seq, tree_size, result, refusals) =
-        looped.run(&mut ex, search.as_mut(), hooks, (&mut checker, &prim))?;
+        looped.run(&mut ex, search.as_mut(), hooks, (&mut checker, &prims))?;
     let mut plan = PlanFile::assemble(
         &robot,
         cons,
@@ -314,7 +314,7 @@ impl Loop<'_> {
         ex: &mut Expander,
         search: &mut dyn Search,
         hooks: &mut Hooks,
-        (checker, prim): (&mut Checker, &Primitive),
+        (checker, prims): (&mut Checker, &Primitives),
     ) -> Result<Looped, String> {
         let mut traj = Trajectory::default();
         let mut refusals: Vec<PlanRefusal> = Vec::new();
@@ -331,10 +331,10 @@ impl Loop<'_> {
             let seq: Vec<Polygon> = plan.sequence_polygons().into_iter().cloned().collect();
             let version = refusals.len() as u32 + 1;
             let t = Instant::now();
-            let made = traj.extend(checker, prim, &seq, self.mp, &mut |_| {}, &|| false);
+            let made = traj.extend(checker, prims, &seq, self.mp, &mut |_| {}, &|| false);
             self.mpt_s += t.elapsed().as_secs_f64();
             let Err(e) = made else {
-                return Ok((seq, plan.tree.len(), traj.result(checker, prim), refusals));
+                return Ok((seq, plan.tree.len(), traj.result(checker, prims), refusals));
             };
             let r = (e.refusal(&seq, version, self.mpt_s))
                 .ok_or_else(|| not_refusable(&e, &refusals))?;
