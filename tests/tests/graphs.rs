@@ -225,8 +225,10 @@ const REFUSED: [(&str, &str); 2] = [
     ("ditch", "the planner found no other sequence: exhausted"),
 ];
 
-/// The shipped graphs launched by other test files: the Python ones (`python.rs`).
-const LAUNCHED_ELSEWHERE: [&str; 2] = ["holes-python", "holes-listener-python"];
+/// The shipped graphs launched by other test files: the Python ones (`python.rs`), the
+/// icosahedron's (`topologies.rs`).
+const LAUNCHED_ELSEWHERE: [&str; 3] =
+    ["holes-python", "holes-listener-python", "holes-icosahedron"];
 
 #[test]
 fn every_shipped_graph_is_launched_by_the_suite() {
