@@ -101,10 +101,13 @@ fn the_trusses_that_cannot_roll_are_refused_before_any_search() {
         );
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{name} planned");
+        // The planner and MPT refuse it alike, whichever is first.
         assert!(
-            err.contains("node `mpt` (mpt-primitive) failed"),
+            err.contains("node `mpt` (mpt-primitive) failed")
+                || err.contains("node `planner` (planner-prt) failed"),
             "{name}: {err}"
         );
+        assert!(!err.contains("exhausted"), "{name}: {err}");
         assert!(err.contains(reason), "{name}: {err}");
         assert!(!out.join("plan.json").exists());
     }

@@ -10,6 +10,8 @@
 //! - [`shape`]: the nominal shape of any triangulated truss, and that shape standing on a face.
 //! - [`polygon`]: the support polygon (three feet and the nodes on them) and FindPose, its
 //!   nominal pose.
+//! - [`rolls`]: the rolls of a truss, their classes by symmetry, and whether it can roll at
+//!   all within Table I.
 //! - [`wire`]: poses and force answers on the wire, and the statics service as an oracle.
 //!
 //! Frames and units: world frame, z up, metres, kilograms, newtons, radians.
@@ -17,6 +19,7 @@
 pub mod constraints;
 pub mod kinematics;
 pub mod polygon;
+pub mod rolls;
 pub mod shape;
 pub mod wire;
 

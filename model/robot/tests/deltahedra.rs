@@ -187,3 +187,25 @@ fn a_topology_given_by_its_members_finds_the_same_shape_as_its_name() {
         assert_eq!(named.rest_face(), given.rest_face(), "{name}");
     }
 }
+
+#[test]
+fn only_the_tetrahedron_and_the_triangular_bipyramid_cannot_roll() {
+    let cons = ConstraintsConfig::default();
+    for name in NAMED {
+        let why = vtt_robot::rolls::refusal(&robot(name), &cons);
+        match name {
+            "tetrahedron" => {
+                let why = why.expect("the tetrahedron cannot roll");
+                assert!(why.contains("no free node is left"), "{why}");
+            }
+            "triangular-bipyramid" => {
+                let why = why.expect("the triangular bipyramid can but rock");
+                assert!(
+                    why.contains("cannot travel") && why.contains("length_max"),
+                    "{why}"
+                );
+            }
+            _ => assert_eq!(why, None, "{name}"),
+        }
+    }
+}

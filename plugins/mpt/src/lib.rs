@@ -17,5 +17,6 @@ pub mod primitive;
 pub mod rolls;
 pub mod transform;
 
-pub use primitive::{Frame, Primitive, PrimitiveParams, Roll};
+pub use primitive::{Frame, Primitive, PrimitiveParams};
 pub use rolls::Primitives;
+pub use vtt_robot::rolls::Roll;

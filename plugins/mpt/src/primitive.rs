@@ -25,6 +25,7 @@
 
 use glam::{DVec2, DVec3};
 use nalgebra::{DMatrix, DVector};
+use vtt_robot::rolls::Roll;
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_schemas::Phase;
 
@@ -79,29 +80,6 @@ pub struct Primitive {
     pub dt: f64,
     /// The roll it makes, in the robot's labels.
     pub roll: Roll,
-}
-
-/// A roll: standing on face `start` = [c, a, b] (counter-clockwise seen from above), over
-/// edge (a, b), onto face (a, `front`, b).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Roll {
-    /// Ground nodes at the start, counter-clockwise: [c, a, b].
-    pub start: [usize; 3],
-    /// The node that lands.
-    pub front: usize,
-}
-
-impl Roll {
-    /// Ground nodes at the end, counter-clockwise: [a, front, b].
-    pub fn end(&self) -> [usize; 3] {
-        [self.start[1], self.front, self.start[2]]
-    }
-
-    /// The four ground nodes of the transient phase: [c, a, b, front].
-    pub fn four(&self) -> [usize; 4] {
-        let [c, a, b] = self.start;
-        [c, a, b, self.front]
-    }
 }
 
 /// Signed distance of `c` from the line through `a`, `b`, positive on the side of `inside`.
@@ -350,25 +328,14 @@ fn phase_name(p: Phase) -> &'static str {
 }
 
 impl Primitive {
-    /// The roll the nominal pose starts ([`Robot::nominal_pose`] on its rest face (c, a, b)
-    /// over edge (a, b); for the octahedron (0, 1, 2) over (1, 2), node 3 landing).
-    pub fn first_roll(robot: &Robot) -> Option<Roll> {
-        let [c, a, b] = robot.rest_face();
-        let front = robot.topology.across(a, b, c)?;
-        Some(Roll {
-            start: [c, a, b],
-            front,
-        })
-    }
-
-    /// Generates the primitive of [`Self::first_roll`] for `robot` with the stability margin
+    /// Generates the primitive of [`Roll::first`] for `robot` with the stability margin
     /// of `cons`.
     pub fn generate(
         robot: &Robot,
         cons: &ConstraintsConfig,
         params: &PrimitiveParams,
     ) -> Result<Self, PrimitiveError> {
-        let roll = Self::first_roll(robot)
+        let roll = Roll::first(robot)
             .ok_or_else(|| PrimitiveError("the rest face has no neighbour to roll onto".into()))?;
         Self::generate_roll(robot, cons, params, roll, robot.nominal_pose())
     }

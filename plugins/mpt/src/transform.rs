@@ -18,9 +18,10 @@
 
 use glam::{DQuat, DVec3};
 
-use crate::primitive::{Frame, Primitive, Roll};
+use crate::primitive::{Frame, Primitive};
 use crate::rolls::Primitives;
 use vtt_robot::polygon::{procrustes, Polygon};
+use vtt_robot::rolls::Roll;
 
 /// Below this net displacement (metres) a node counts as not moving.
 const STILL: f64 = 1e-9;

@@ -1,8 +1,8 @@
 //! The primitives of every named topology: how their rolls fall into classes, MatchNode as a
 //! symmetry of the body, and the truss that cannot roll refused before any search.
 
-use vtt_mpt::rolls::{rolls, symmetry};
 use vtt_mpt::{PrimitiveParams, Primitives, Roll};
+use vtt_robot::rolls::{rolls, symmetry};
 use vtt_robot::topology::NAMED;
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 

@@ -134,6 +134,10 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let node = NodeParams::from_params(&ctx.spec().params)?;
     let client = StaticsClient::from_params(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
+    // A truss that cannot roll on any ground is refused before the search (MPT says the same).
+    if let Some(why) = vtt_robot::rolls::refusal(&robot, &cons) {
+        return Err(format!("{}: {why}", ctx.spec().plugin).into());
+    }
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
     let terrain = TerrainQuery::new(mesh)?;
