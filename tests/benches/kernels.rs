@@ -1,5 +1,6 @@
 //! The hot kernels of a plan: FindPose, one constraint check, one statics solve (both
-//! friction models; closed form and Clarabel) and one primitive transform.
+//! friction models; closed form and Clarabel) and one primitive transform; and one statics
+//! solve of each convex deltahedron on its rest face (4 to 12 nodes, 6 to 30 members).
 //! `cargo bench -p vtt-tests --bench kernels`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -96,5 +97,33 @@ fn kernels(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, kernels);
+/// Eq. (4) for each named truss standing on its rest face on flat ground, closed form and
+/// Clarabel: the cost of a statics question against the member count.
+fn statics_by_topology(c: &mut Criterion) {
+    let cons = ConstraintsConfig::default();
+    for name in vtt_robot::topology::NAMED {
+        let robot = Robot::new(&RobotConfig {
+            topology: Some(name.into()),
+            ..RobotConfig::default()
+        })
+        .unwrap();
+        let problem = StaticsProblem {
+            pose: robot.nominal_pose(),
+            ground: robot.rest_face().to_vec(),
+            normals: vec![DVec3::Z; 3],
+            mu: cons.mu,
+        };
+        let m = robot.topology.members.len();
+        let closed = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+        c.bench_function(&format!("statics_closed_form/{m}_members_{name}"), |b| {
+            b.iter(|| closed.solve(black_box(&problem)).unwrap())
+        });
+        let clarabel = closed.clone().with_closed_form(false);
+        c.bench_function(&format!("statics_clarabel/{m}_members_{name}"), |b| {
+            b.iter(|| clarabel.solve(black_box(&problem)).unwrap())
+        });
+    }
+}
+
+criterion_group!(benches, kernels, statics_by_topology);
 criterion_main!(benches);
