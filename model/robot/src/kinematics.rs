@@ -161,15 +161,15 @@ impl Robot {
     /// The first face whose standing pose has the largest centre-of-mass margin (to 1e-9 m),
     /// its nodes counter-clockwise seen from above in that pose.
     fn widest_stance(&self) -> [usize; 3] {
-        let margins: Vec<f64> = self
-            .topology
-            .faces
-            .iter()
-            .map(|&f| self.face_margin(&self.standing_on(f), f))
-            .collect();
+        let faces = &self.topology.faces;
+        let margins: Vec<f64> = faces.iter().map(|&f| self.nominal_margin(f)).collect();
         let best = margins.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let k = margins.iter().position(|&m| m >= best - 1e-9).unwrap_or(0);
-        let [a, b, c] = self.topology.faces[k];
+        self.counter_clockwise(faces[k])
+    }
+
+    /// `face` ordered counter-clockwise seen from above when the nominal shape stands on it.
+    pub fn counter_clockwise(&self, [a, b, c]: [usize; 3]) -> [usize; 3] {
         let p = self.standing_on([a, b, c]);
         if (p[b] - p[a]).truncate().perp_dot((p[c] - p[a]).truncate()) >= 0.0 {
             [a, b, c]

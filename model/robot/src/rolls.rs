@@ -79,7 +79,7 @@ pub fn rolls(robot: &Robot) -> Vec<Roll> {
     let mut faces = vec![rest];
     for &f in &robot.topology.faces {
         if f != sorted(rest) {
-            faces.push(counter_clockwise(robot, f));
+            faces.push(robot.counter_clockwise(f));
         }
     }
     let mut out = Vec::new();
@@ -115,7 +115,7 @@ pub fn classes(robot: &Robot) -> Vec<(Roll, usize)> {
 /// feet on flat ground.
 pub fn can_roll(robot: &Robot, cons: &ConstraintsConfig, roll: Roll) -> Result<(), String> {
     for (what, face) in [("start", roll.start), ("end", roll.end())] {
-        let margin = robot.face_margin(&robot.standing_on(face), face);
+        let margin = robot.nominal_margin(face);
         if margin < cons.stability_margin {
             return Err(format!(
                 "the {what} face {face:?} leaves the centre of mass {margin:.3} m from its \
@@ -222,16 +222,6 @@ pub fn travels(robot: &Robot, rollable: impl Fn(Roll) -> bool) -> bool {
 fn sorted(mut f: [usize; 3]) -> [usize; 3] {
     f.sort_unstable();
     f
-}
-
-/// `face` ordered counter-clockwise seen from above when the nominal shape stands on it.
-fn counter_clockwise(robot: &Robot, [a, b, c]: [usize; 3]) -> [usize; 3] {
-    let p = robot.standing_on([a, b, c]);
-    if (p[b] - p[a]).truncate().perp_dot((p[c] - p[a]).truncate()) >= 0.0 {
-        [a, b, c]
-    } else {
-        [a, c, b]
-    }
 }
 
 /// The symmetry of the nominal shape carrying roll `from` onto roll `to`, as `perm[j]` =
