@@ -3,7 +3,7 @@
 //! - [`TerrainConfig`] is the graph's `[terrain]` section (defined in the contract).
 //! - [`generate`] builds the paper's three environments (holes, spikes, hills) and `flat` and
 //!   `ramp` from a seed, [`suite`] ground like users bring (fBm landscapes, stairs, rubble, a
-//!   wall with a gap, a trench); [`load`] reads OBJ, STL, ESRI ASCII grids and 16-bit PNG heightmaps.
+//!   wall with a gap, a trench); [`load`] (the model library `vtt_maps`) reads the map files.
 //! - [`classify`] marks each triangle usable, excluded-steep or kept-near-base (paper
 //!   Sec. III-B, Fig. 4).
 //! - [`TerrainMesh`] holds the result and [`TerrainQuery`] answers questions about it; both
@@ -14,10 +14,10 @@
 
 pub mod classify;
 pub mod generate;
-pub mod load;
 pub mod plugin;
 mod rng;
 pub mod suite;
 
 pub use vtt_ground::{error, mesh, query, TerrainError, TerrainMesh, TerrainQuery};
+pub use vtt_maps::load;
 pub use vtt_schemas::config::TerrainConfig;

@@ -5,8 +5,8 @@
 use std::io::{BufRead, Read, Seek};
 use std::path::Path;
 
-use crate::mesh::{MAX_TRIANGLES, MAX_VERTICES};
-use crate::{TerrainError, TerrainMesh};
+use vtt_ground::mesh::{MAX_TRIANGLES, MAX_VERTICES};
+use vtt_ground::{TerrainError, TerrainMesh};
 
 /// Largest terrain file accepted, bytes.
 pub const MAX_FILE_BYTES: u64 = 1 << 30;

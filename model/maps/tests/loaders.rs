@@ -3,8 +3,8 @@
 
 use std::path::PathBuf;
 
-use vtt_terrain::load::load;
-use vtt_terrain::{TerrainError, TerrainQuery};
+use vtt_ground::{TerrainError, TerrainQuery};
+use vtt_maps::load::load;
 
 fn tmp(name: &str, bytes: &[u8]) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("vtt-loaders-{}", std::process::id()));

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use proptest::prelude::*;
-use vtt_terrain::load::load;
+use vtt_maps::load::load;
 
 static CASE: AtomicUsize = AtomicUsize::new(0);
 

@@ -1,0 +1,8 @@
+//! Maps people bring, read into the terrain mesh every stage uses ([`vtt_ground::TerrainMesh`]).
+//! No transport: the terrain plugin, `vtt check` and the tools call it in process.
+//!
+//! World frame, metres, z up, in the map's own coordinates.
+
+pub mod load;
+
+pub use load::load;
