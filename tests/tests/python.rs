@@ -294,7 +294,11 @@ fn python_plan_holds(bin: &str, graph: &std::path::Path, out: &std::path::Path) 
     let robot_cfg: RobotConfig = sections["robot"].clone().try_into().unwrap();
     let robot = Robot::new(&robot_cfg).unwrap();
     let cons: ConstraintsConfig = sections["constraints"].clone().try_into().unwrap();
-    let mesh = vtt_terrain::load::load(&out.join("terrain.obj"), 0.25, 1.0).unwrap();
+    let mesh = vtt_terrain::load::load(
+        &out.join("terrain.obj"),
+        &vtt_terrain::load::MapOptions::default(),
+    )
+    .unwrap();
     let terrain = vtt_terrain::TerrainQuery::new(mesh).unwrap();
     let statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
     let v3 = |v: &serde_json::Value| DVec3::from_slice(&f64s(v));

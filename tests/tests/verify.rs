@@ -390,7 +390,11 @@ fn another_valid_equilibrium_passes() {
         std::fs::copy(src.join(f), dir.join(f)).unwrap();
     }
     let mut plan = read_json(&dir.join("plan.json"));
-    let mesh = vtt_terrain::load::load(&dir.join("terrain.obj"), 1.0, 1.0).unwrap();
+    let mesh = vtt_terrain::load::load(
+        &dir.join("terrain.obj"),
+        &vtt_terrain::load::MapOptions::default(),
+    )
+    .unwrap();
     let ground = vtt_ground::TerrainQuery::new(mesh).unwrap();
     let robot = vtt_robot::Robot::new(&vtt_robot::RobotConfig::default()).unwrap();
     let pyramid = vtt_statics::StaticsSolver::new(

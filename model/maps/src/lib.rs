@@ -3,6 +3,10 @@
 //!
 //! World frame, metres, z up, in the map's own coordinates.
 
+pub mod geotiff;
+pub mod grid;
 pub mod load;
+pub mod points;
 
-pub use load::load;
+pub use grid::Grid;
+pub use load::{load, load_map, Map, MapOptions};

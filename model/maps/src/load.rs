@@ -1,19 +1,73 @@
-//! Terrain files: Wavefront OBJ and STL meshes, ESRI ASCII grids (`.asc`) and grayscale PNG
-//! heightmaps (16-bit preferred), chosen by extension. Every loader refuses oversized input
-//! before allocating for it and returns a [`TerrainError`] naming the file, never panics.
+//! Terrain files, chosen by extension: Wavefront OBJ and STL meshes, ESRI ASCII grids
+//! (`.asc`), grayscale PNG heightmaps (16-bit preferred), GeoTIFF elevation rasters
+//! (`.tif`, `.tiff`) and point clouds (`.las`, `.laz`, `.ply`). Every loader refuses
+//! oversized input before allocating for it and returns a [`TerrainError`] naming the file,
+//! never panics. Samples without data (ASC and GeoTIFF nodata, cells no point fell in) are
+//! not ground: no triangle touches them.
 
 use std::io::{BufRead, Read, Seek};
 use std::path::Path;
 
 use vtt_ground::mesh::{MAX_TRIANGLES, MAX_VERTICES};
 use vtt_ground::{TerrainError, TerrainMesh};
+use vtt_schemas::config::TerrainConfig;
+
+use crate::grid::Grid;
+use crate::points::{Binned, PointOptions};
 
 /// Largest terrain file accepted, bytes.
 pub const MAX_FILE_BYTES: u64 = 1 << 30;
 
-/// Loads a terrain file; `resolution` (metres per pixel) and `z_scale` (metres at full scale)
-/// apply to PNG heightmaps only.
-pub fn load(path: &Path, resolution: f64, z_scale: f64) -> Result<TerrainMesh, TerrainError> {
+/// What the loaders need besides the file: `[terrain]`'s `resolution` (PNG metres per pixel,
+/// point-cloud grid spacing), `z_scale` (PNG), `point_percentile` and `fill_distance`
+/// (point clouds).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapOptions {
+    /// Metres per PNG pixel; spacing of a point cloud's grid.
+    pub resolution: f64,
+    /// PNG: height of full scale, metres.
+    pub z_scale: f64,
+    /// Point clouds: how points become a sample's height ([`PointOptions`]).
+    pub point_percentile: f64,
+    /// Point clouds: gaps filled within this distance of seen ground, metres.
+    pub fill_distance: f64,
+}
+
+impl MapOptions {
+    /// The options of a graph's `[terrain]` section.
+    pub fn of(cfg: &TerrainConfig) -> Self {
+        Self {
+            resolution: cfg.resolution,
+            z_scale: cfg.z_scale,
+            point_percentile: cfg.point_percentile,
+            fill_distance: cfg.fill_distance,
+        }
+    }
+}
+
+impl Default for MapOptions {
+    /// `[terrain]`'s defaults.
+    fn default() -> Self {
+        Self::of(&TerrainConfig::default())
+    }
+}
+
+/// A loaded map: its mesh and one line on where it lies and what became of its samples.
+#[derive(Debug, Clone)]
+pub struct Map {
+    /// The ground, map frame (metres, z up).
+    pub mesh: TerrainMesh,
+    /// For the log and `vtt check`: format, extent, gaps.
+    pub about: String,
+}
+
+/// Loads a terrain file's mesh.
+pub fn load(path: &Path, opts: &MapOptions) -> Result<TerrainMesh, TerrainError> {
+    load_map(path, opts).map(|m| m.mesh)
+}
+
+/// Loads a terrain file, with a line about it.
+pub fn load_map(path: &Path, opts: &MapOptions) -> Result<Map, TerrainError> {
     let name = path.display().to_string();
     let meta = std::fs::metadata(path).map_err(|e| TerrainError::Io {
         path: name.clone(),
@@ -30,21 +84,81 @@ pub fn load(path: &Path, resolution: f64, z_scale: f64) -> Result<TerrainMesh, T
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
-    let mesh = match ext.as_str() {
-        "obj" => load_obj(path),
-        "stl" => load_stl(path),
-        "asc" => load_asc(path),
-        "png" => load_png(path, resolution, z_scale),
+    let loaded = match ext.as_str() {
+        "obj" => load_obj(path).map(|m| m.map(|m| (m, "OBJ mesh".to_string()))),
+        "stl" => load_stl(path).map(|m| m.map(|m| (m, "STL mesh".to_string()))),
+        "asc" => read_asc(path).and_then(|g| gridded("ESRI ASCII grid", g)),
+        "png" => load_png(path, opts.resolution, opts.z_scale)
+            .map(|m| m.map(|m| (m, "PNG heightmap".to_string()))),
+        "tif" | "tiff" => crate::geotiff::read(path).and_then(|g| gridded("GeoTIFF", g)),
+        "las" | "laz" => crate::points::read_las(path, &points(opts))
+            .and_then(|(g, b)| cloud(&ext.to_ascii_uppercase(), g, b, opts)),
+        "ply" => {
+            crate::points::read_ply(path, &points(opts)).and_then(|(g, b)| cloud("PLY", g, b, opts))
+        }
         _ => Err(format!(
-            "unknown terrain format {ext:?} (use .obj, .stl, .asc or .png)"
+            "unknown terrain format {ext:?} (use .obj, .stl, .asc, .png, .tif, .las, .laz or .ply)"
         )),
     };
-    match mesh {
-        Ok(Ok(m)) => Ok(m),
+    match loaded {
+        Ok(Ok((mesh, kind))) => {
+            let about = format!("{kind}; {}", extent(&mesh));
+            Ok(Map { mesh, about })
+        }
         Ok(Err(TerrainError::Mesh(reason))) => Err(format_err(&name, reason)),
         Ok(Err(e)) => Err(e),
         Err(reason) => Err(format_err(&name, reason)),
     }
+}
+
+fn points(opts: &MapOptions) -> PointOptions {
+    PointOptions {
+        resolution: opts.resolution,
+        percentile: opts.point_percentile,
+        fill_distance: opts.fill_distance,
+    }
+}
+
+/// A raster's mesh, described: samples, spacing, gaps.
+fn gridded(kind: &str, g: Grid) -> Result<Result<(TerrainMesh, String), TerrainError>, String> {
+    let about = format!(
+        "{kind} of {} x {} samples at {} x {} m, {} without data (not ground)",
+        g.nx,
+        g.ny,
+        g.dx,
+        g.dy,
+        g.gaps()
+    );
+    Ok(g.to_mesh().map(|m| (m, about)))
+}
+
+/// A point cloud's mesh, described: points, samples seen, filled and empty.
+fn cloud(
+    kind: &str,
+    g: Grid,
+    b: Binned,
+    opts: &MapOptions,
+) -> Result<Result<(TerrainMesh, String), TerrainError>, String> {
+    let about = format!(
+        "{kind} point cloud of {} points ({} left out as noise) on {} x {} samples at {} m, height the {}th percentile per sample: {} seen, {} filled within {} m, {} unseen (not ground)",
+        b.points, b.noise, g.nx, g.ny, g.dx, opts.point_percentile, b.seen, b.filled, opts.fill_distance, b.empty
+    );
+    Ok(g.to_mesh().map(|m| (m, about)))
+}
+
+/// Where a mesh lies: its bounds and size.
+fn extent(m: &TerrainMesh) -> String {
+    let (lo, hi) = m.bounds();
+    format!(
+        "x {:.3} .. {:.3}, y {:.3} .. {:.3}, z {:.3} .. {:.3} m; {} triangles",
+        lo[0],
+        hi[0],
+        lo[1],
+        hi[1],
+        lo[2],
+        hi[2],
+        m.triangles.len()
+    )
 }
 
 fn format_err(path: &str, reason: String) -> TerrainError {
@@ -142,10 +256,10 @@ fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> Result<usize, String> {
 
 /// ESRI ASCII grid: a header (`ncols`, `nrows`, `xllcorner`|`xllcenter`,
 /// `yllcorner`|`yllcenter`, `cellsize`, optional `nodata_value`) then `nrows` rows of heights,
-/// the first row northmost (largest y). Samples sit at cell centres.
-fn load_asc(path: &Path) -> Loaded {
-    let (header, values, (nc, nr)) = read_asc(path)?;
-    asc_mesh(&header, &values, nc, nr)
+/// the first row northmost (largest y). Samples sit at cell centres; nodata samples are gaps.
+fn read_asc(path: &Path) -> Result<Grid, String> {
+    let (header, values, (nc, nr)) = read_asc_samples(path)?;
+    asc_grid(&header, values, nc, nr)
 }
 
 /// An ASC grid's header keys (lower case) and values.
@@ -155,8 +269,8 @@ type AscHeader = std::collections::HashMap<String, f64>;
 /// size (columns, rows), checked against the header.
 type AscGrid = (AscHeader, Vec<f64>, (usize, usize));
 
-/// The grid of the ASC file at `path`.
-fn read_asc(path: &Path) -> Result<AscGrid, String> {
+/// The samples of the ASC file at `path`.
+fn read_asc_samples(path: &Path) -> Result<AscGrid, String> {
     let reader = std::io::BufReader::new(open(path)?);
     let mut header = std::collections::HashMap::new();
     let mut values: Vec<f64> = Vec::new();
@@ -230,8 +344,13 @@ fn asc_size(header: &AscHeader) -> Result<(usize, usize), String> {
     Ok((nc as usize, nr as usize))
 }
 
-/// The mesh of an ASC grid of `nc` x `nr` samples (file order) placed by its header.
-fn asc_mesh(header: &AscHeader, values: &[f64], nc: usize, nr: usize) -> Loaded {
+/// The grid of an ASC file's `nc` x `nr` samples (file order) placed by its header.
+fn asc_grid(
+    header: &AscHeader,
+    mut values: Vec<f64>,
+    nc: usize,
+    nr: usize,
+) -> Result<Grid, String> {
     let cell = header
         .get("cellsize")
         .copied()
@@ -248,27 +367,16 @@ fn asc_mesh(header: &AscHeader, values: &[f64], nc: usize, nr: usize) -> Loaded 
     };
     let x0 = centre_offset("xllcorner", "xllcenter")?;
     let y0 = centre_offset("yllcorner", "yllcenter")?;
-    if let Some(nodata) = header.get("nodata_value") {
-        if let Some(i) = values.iter().position(|v| v == nodata) {
-            return Err(format!(
-                "sample {} (row {}, column {}) is NODATA; fill the grid first",
-                i,
-                i / nc + 1,
-                i % nc + 1
-            ));
+    if let Some(&nodata) = header.get("nodata_value") {
+        for v in values.iter_mut().filter(|v| **v == nodata) {
+            *v = f64::NAN;
         }
     }
-    // File rows run north to south; the mesh wants row 0 at the smallest y.
-    let mut heights = Vec::with_capacity(values.len());
-    for r in (0..nr).rev() {
-        heights.extend_from_slice(&values[r * nc..(r + 1) * nc]);
-    }
-    Ok(TerrainMesh::from_heightmap(
-        nc,
-        nr,
-        cell,
-        [x0, y0],
-        &heights,
+    Ok(Grid::from_north_first(
+        (nc, nr),
+        (x0, y0),
+        (cell, cell),
+        &values,
     ))
 }
 

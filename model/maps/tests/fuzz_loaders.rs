@@ -6,9 +6,17 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use proptest::prelude::*;
-use vtt_maps::load::load;
+use vtt_maps::load::{load, MapOptions};
 
 static CASE: AtomicUsize = AtomicUsize::new(0);
+
+/// PNG heightmaps at 0.5 m per pixel, 2 m at full scale.
+const PNG: MapOptions = MapOptions {
+    resolution: 0.5,
+    z_scale: 2.0,
+    point_percentile: 95.0,
+    fill_distance: 0.0,
+};
 
 /// Writes `bytes` to a file of its own (tests run in parallel) with extension `ext`.
 fn write(ext: &str, bytes: &[u8]) -> PathBuf {
@@ -55,6 +63,42 @@ fn png() -> Vec<u8> {
     out
 }
 
+/// A small GeoTIFF (float64, a gap), written by the library's own writer.
+fn tif() -> Vec<u8> {
+    let grid = vtt_maps::Grid::from_north_first(
+        (3, 2),
+        (500.0, 900.0),
+        (0.5, 0.5),
+        &[0.0, 1.0, f64::NAN, 0.5, 0.25, 0.0],
+    );
+    let p = write("tif", b"");
+    vtt_maps::geotiff::write(&p, &grid).unwrap();
+    std::fs::read(&p).unwrap()
+}
+
+/// A small LAS (uncompressed, or LAZ) cloud of a 3 x 3 grid of points.
+fn las(compressed: bool) -> Vec<u8> {
+    let mut b = las::Builder::from((1, 4));
+    b.point_format.is_compressed = compressed;
+    let p = write(if compressed { "laz" } else { "las" }, b"");
+    let mut w = las::Writer::from_path(&p, b.into_header().unwrap()).unwrap();
+    for k in 0..9 {
+        let (x, y) = ((k % 3) as f64 * 0.5, (k / 3) as f64 * 0.5);
+        let point = las::Point {
+            x,
+            y,
+            z: 0.1 * x,
+            ..Default::default()
+        };
+        w.write_point(point).unwrap();
+    }
+    w.close().unwrap();
+    drop(w);
+    std::fs::read(&p).unwrap()
+}
+
+const PLY: &[u8] = b"ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n0.5 0 0\n0 0.5 0\n0.5 0.5 1\n";
+
 /// A valid file with bytes flipped, inserted, removed or cut off.
 fn mutated(seed: Vec<u8>) -> impl Strategy<Value = Vec<u8>> {
     let len = seed.len();
@@ -77,7 +121,7 @@ fn mutated(seed: Vec<u8>) -> impl Strategy<Value = Vec<u8>> {
 
 fn loads_or_refuses(ext: &str, bytes: &[u8]) -> Result<(), TestCaseError> {
     let p = write(ext, bytes);
-    if let Ok(m) = load(&p, 0.5, 2.0) {
+    if let Ok(m) = load(&p, &PNG) {
         prop_assert!(m.vertices.iter().flatten().all(|x| x.is_finite()));
         let n = m.vertices.len() as u32;
         prop_assert!(m.triangles.iter().flatten().all(|&i| i < n));
@@ -93,8 +137,12 @@ fn the_seeds_of_the_mutations_are_valid_files() {
         ("stl", stl()),
         ("asc", ASC.to_vec()),
         ("png", png()),
+        ("tif", tif()),
+        ("las", las(false)),
+        ("laz", las(true)),
+        ("ply", PLY.to_vec()),
     ] {
-        let m = load(&write(ext, &bytes), 0.5, 2.0).unwrap_or_else(|e| panic!("{ext}: {e}"));
+        let m = load(&write(ext, &bytes), &PNG).unwrap_or_else(|e| panic!("{ext}: {e}"));
         assert!(!m.triangles.is_empty(), "{ext}");
     }
 }
@@ -103,7 +151,8 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
     #[test]
-    fn arbitrary_bytes(ext in prop_oneof![Just("obj"), Just("stl"), Just("asc"), Just("png")],
+    fn arbitrary_bytes(ext in prop_oneof![Just("obj"), Just("stl"), Just("asc"), Just("png"),
+                                          Just("tif"), Just("las"), Just("laz"), Just("ply")],
                        bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
         loads_or_refuses(ext, &bytes)?;
     }
@@ -119,4 +168,16 @@ proptest! {
 
     #[test]
     fn mutated_png(bytes in mutated(png())) { loads_or_refuses("png", &bytes)?; }
+
+    #[test]
+    fn mutated_tif(bytes in mutated(tif())) { loads_or_refuses("tif", &bytes)?; }
+
+    #[test]
+    fn mutated_las(bytes in mutated(las(false))) { loads_or_refuses("las", &bytes)?; }
+
+    #[test]
+    fn mutated_laz(bytes in mutated(las(true))) { loads_or_refuses("laz", &bytes)?; }
+
+    #[test]
+    fn mutated_ply(bytes in mutated(PLY.to_vec())) { loads_or_refuses("ply", &bytes)?; }
 }

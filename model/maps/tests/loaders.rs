@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use vtt_ground::{TerrainError, TerrainQuery};
-use vtt_maps::load::load;
+use vtt_maps::load::{load, MapOptions};
 
 fn tmp(name: &str, bytes: &[u8]) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("vtt-loaders-{}", std::process::id()));
@@ -14,9 +14,17 @@ fn tmp(name: &str, bytes: &[u8]) -> PathBuf {
     p
 }
 
+/// PNG heightmaps at 0.5 m per pixel, 2 m at full scale.
+const PNG: MapOptions = MapOptions {
+    resolution: 0.5,
+    z_scale: 2.0,
+    point_percentile: 95.0,
+    fill_distance: 0.0,
+};
+
 fn err_of(name: &str, bytes: &[u8]) -> String {
     let p = tmp(name, bytes);
-    let e = load(&p, 1.0, 1.0).expect_err(name);
+    let e = load(&p, &MapOptions::default()).expect_err(name);
     let s = e.to_string();
     assert!(s.contains(name), "error must name the file: {s}");
     s
@@ -26,7 +34,7 @@ const OBJ: &str = "v 0 0 0\nv 2 0 0\nv 2 2 1\nv 0 2 1\nf 1 2 3\nf 1 3 4\n";
 
 #[test]
 fn obj_is_loaded_and_queried() {
-    let m = load(&tmp("ramp.obj", OBJ.as_bytes()), 1.0, 1.0).unwrap();
+    let m = load(&tmp("ramp.obj", OBJ.as_bytes()), &MapOptions::default()).unwrap();
     assert_eq!((m.vertices.len(), m.triangles.len()), (4, 2));
     let q = TerrainQuery::new(m).unwrap();
     let s = q.surface_at(1.0, 1.0).unwrap();
@@ -61,13 +69,13 @@ fn binary_stl(tris: &[[[f32; 3]; 3]], claim: u32) -> Vec<u8> {
 #[test]
 fn stl_ascii_and_binary_are_loaded() {
     let ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
-    let m = load(&tmp("a.stl", ascii.as_bytes()), 1.0, 1.0).unwrap();
+    let m = load(&tmp("a.stl", ascii.as_bytes()), &MapOptions::default()).unwrap();
     assert_eq!(m.triangles.len(), 1);
     let tris = [
         [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
         [[1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
     ];
-    let m = load(&tmp("b.stl", &binary_stl(&tris, 2)), 1.0, 1.0).unwrap();
+    let m = load(&tmp("b.stl", &binary_stl(&tris, 2)), &MapOptions::default()).unwrap();
     assert_eq!(m.triangles.len(), 2);
     assert_eq!(m.vertices.len(), 4, "shared vertices are merged");
 }
@@ -89,7 +97,7 @@ const ASC: &str = "ncols 3\nnrows 2\nxllcorner 10\nyllcorner 20\ncellsize 0.5\nN
 
 #[test]
 fn ascii_grid_is_loaded_north_row_first() {
-    let m = load(&tmp("g.asc", ASC.as_bytes()), 1.0, 1.0).unwrap();
+    let m = load(&tmp("g.asc", ASC.as_bytes()), &MapOptions::default()).unwrap();
     assert_eq!(m.vertices.len(), 6);
     let (lo, hi) = m.bounds();
     assert_eq!(lo, [10.25, 20.25, 0.0]);
@@ -108,7 +116,14 @@ fn broken_ascii_grids_are_refused() {
     assert!(
         err_of("short.asc", ASC.replace("0 0 0\n", "0 0\n").as_bytes()).contains("truncated grid")
     );
-    assert!(err_of("nodata.asc", ASC.replace("0 0 0", "0 -9999 0").as_bytes()).contains("NODATA"));
+    // NODATA is not ground: the three triangles that touch the gap go, the samples stay put.
+    let gap = ASC.replace("0 0 0", "0 -9999 0");
+    let m = load(&tmp("nodata.asc", gap.as_bytes()), &MapOptions::default()).unwrap();
+    assert_eq!(m.triangles.len(), 1);
+    assert!(m.vertices.iter().all(|v| v[2] != -9999.0));
+    let all_gaps =
+        "ncols 2\nnrows 2\nxllcorner 0\nyllcorner 0\ncellsize 1\nNODATA_value -1\n-1 -1\n-1 0\n";
+    assert!(err_of("allgap.asc", all_gaps.as_bytes()).contains("no ground"));
     assert!(err_of("word.asc", ASC.replace("0 0 0", "0 x 0").as_bytes()).contains("not a number"));
     let huge = "ncols 100000000\nnrows 100000000\nxllcorner 0\nyllcorner 0\ncellsize 1\n1 2\n";
     assert!(err_of("huge.asc", huge.as_bytes()).contains("exceeds the cap"));
@@ -136,7 +151,7 @@ fn png16(w: u32, h: u32, f: impl Fn(u32, u32) -> u16) -> Vec<u8> {
 #[test]
 fn png_heightmap_is_scaled() {
     let bytes = png16(4, 3, |x, _| (x * 20000) as u16);
-    let m = load(&tmp("h.png", &bytes), 0.5, 2.0).unwrap();
+    let m = load(&tmp("h.png", &bytes), &PNG).unwrap();
     assert_eq!(m.vertices.len(), 12);
     let (lo, hi) = m.bounds();
     assert_eq!((lo[0], hi[0], hi[1]), (0.0, 1.5, 1.0));
@@ -154,6 +169,10 @@ fn broken_pngs_are_refused() {
 #[test]
 fn unknown_extension_and_missing_file() {
     assert!(err_of("t.xyz", b"1").contains("unknown terrain format"));
-    let e = load(std::path::Path::new("/nonexistent/t.obj"), 1.0, 1.0).unwrap_err();
+    let e = load(
+        std::path::Path::new("/nonexistent/t.obj"),
+        &MapOptions::default(),
+    )
+    .unwrap_err();
     assert!(matches!(e, TerrainError::Io { .. }));
 }

@@ -53,10 +53,32 @@ pub fn build(
     plan: &PlanConfig,
     graph_dir: &Path,
 ) -> Result<TerrainMesh, TerrainError> {
+    build_map(cfg, plan, graph_dir).map(|m| m.mesh)
+}
+
+/// [`build`], with a line on where the terrain lies and where it came from.
+pub fn build_map(
+    cfg: &TerrainConfig,
+    plan: &PlanConfig,
+    graph_dir: &Path,
+) -> Result<load::Map, TerrainError> {
     cfg.validate().map_err(TerrainError::Config)?;
-    match &cfg.file {
-        Some(f) => load::load(&graph_dir.join(f), cfg.resolution, cfg.z_scale),
-        None => generate::generate(cfg, &[plan.start, plan.goal]),
+    match (&cfg.file, &cfg.generator) {
+        (Some(f), _) => load::load_map(&graph_dir.join(f), &load::MapOptions::of(cfg)),
+        (None, generator) => {
+            let mesh = generate::generate(cfg, &[plan.start, plan.goal])?;
+            let (lo, hi) = mesh.bounds();
+            let about = format!(
+                "generator {} (seed {}), x {:.3} .. {:.3}, y {:.3} .. {:.3} m",
+                generator.as_deref().unwrap_or("?"),
+                cfg.seed,
+                lo[0],
+                hi[0],
+                lo[1],
+                hi[1]
+            );
+            Ok(load::Map { mesh, about })
+        }
     }
 }
 
@@ -86,7 +108,9 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     let plan: PlanConfig = ctx.section("plan")?;
     let robot: RobotConfig = ctx.section("robot")?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
-    let mut mesh = build(&cfg, &plan, Path::new(&ctx.spec().graph_dir))?;
+    let map = build_map(&cfg, &plan, Path::new(&ctx.spec().graph_dir))?;
+    ctx.info(&format!("terrain: {}", map.about));
+    let mut mesh = map.mesh;
     if characterized {
         characterize(&mut mesh, &slope_rule(&ctx.spec().params, &robot, &cons)?);
     }

@@ -20,8 +20,8 @@ pub struct TerrainConfig {
     /// `holes`, `spikes`, `hills`, `flat`, `ramp`, `fbm`, `stairs`, `rubble`, `wall_gap` or
     /// `trench`; exclusive with `file`.
     pub generator: Option<String>,
-    /// Path of an `.obj`, `.stl`, `.asc` or `.png` terrain (relative to the graph file);
-    /// exclusive with `generator`.
+    /// Path of an `.obj`, `.stl`, `.asc`, `.png`, `.tif`/`.tiff` (GeoTIFF), `.las`, `.laz` or
+    /// `.ply` terrain (relative to the graph file); exclusive with `generator`.
     pub file: Option<String>,
     /// Seed of the generator.
     pub seed: u64,
@@ -29,7 +29,7 @@ pub struct TerrainConfig {
     pub size_x: f64,
     /// Extent along y, metres (generators).
     pub size_y: f64,
-    /// Grid spacing, metres (generators and PNG heightmaps).
+    /// Grid spacing, metres (generators, PNG heightmaps, point clouds).
     pub resolution: f64,
     /// Amplitude of the rough ground that fills every environment, metres.
     pub roughness: f64,
@@ -75,6 +75,12 @@ pub struct TerrainConfig {
     pub trench_width: f64,
     /// `trench`: depth, metres.
     pub trench_depth: f64,
+    /// Point clouds: percentile of a grid sample's point heights taken as its height, in
+    /// (0, 100] (100: the highest point; nearest rank).
+    pub point_percentile: f64,
+    /// Point clouds: samples no point fell near are filled from the nearest seen sample
+    /// within this distance, metres; 0 leaves them out (not ground).
+    pub fill_distance: f64,
 }
 
 impl Default for TerrainConfig {
@@ -108,6 +114,8 @@ impl Default for TerrainConfig {
             gap_y: 4.0,
             trench_width: 5.0,
             trench_depth: 3.0,
+            point_percentile: 95.0,
+            fill_distance: 0.0,
         }
     }
 }
@@ -159,6 +167,18 @@ impl TerrainConfig {
             if !(v.is_finite() && v >= 0.0) {
                 return Err(format!("`{name}` must be >= 0, got {v}"));
             }
+        }
+        if !(self.point_percentile > 0.0 && self.point_percentile <= 100.0) {
+            return Err(format!(
+                "`point_percentile` must be in (0, 100], got {}",
+                self.point_percentile
+            ));
+        }
+        if !(self.fill_distance.is_finite() && self.fill_distance >= 0.0) {
+            return Err(format!(
+                "`fill_distance` must be >= 0 metres, got {}",
+                self.fill_distance
+            ));
         }
         if !(0.0..=80.0).contains(&self.ramp_angle_deg) {
             return Err("`ramp_angle_deg` must be in [0, 80]".into());

@@ -168,7 +168,8 @@ mod tests {
         let built = judge.terrain.unwrap();
         let path = std::env::temp_dir().join(format!("vtt-judge-{}.obj", std::process::id()));
         std::fs::write(&path, built.to_obj()).unwrap();
-        let read = vtt_terrain::load::load(&path, 1.0, 1.0).unwrap();
+        let read =
+            vtt_terrain::load::load(&path, &vtt_terrain::load::MapOptions::default()).unwrap();
         std::fs::remove_file(&path).unwrap();
         assert!(same_mesh(&built, &read));
         let g = vtt::graph::Graph::load(

@@ -93,7 +93,8 @@ fn contains(feet: &[[f64; 3]], q: DVec2) -> bool {
 pub fn verify(dir: &Path, judge: &Judge) -> Result<VerifyReport, String> {
     let plan = PlanFile::read(&dir.join("plan.json"))?;
     let obj = dir.join("terrain.obj");
-    let mesh = vtt_terrain::load::load(&obj, 1.0, 1.0).map_err(|e| e.to_string())?;
+    let mesh = vtt_terrain::load::load(&obj, &vtt_terrain::load::MapOptions::default())
+        .map_err(|e| e.to_string())?;
     let mut r = VerifyReport {
         frames: plan.trajectory.frames.len(),
         ..Default::default()
