@@ -5,6 +5,7 @@
 
 pub mod geotiff;
 pub mod grid;
+pub mod ground;
 pub mod load;
 pub mod points;
 

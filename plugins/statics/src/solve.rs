@@ -37,9 +37,14 @@ use vtt_robot::{ConstraintsConfig, Robot};
 /// [`StaticsResult::solver_status`] of an answer taken from the closed form, no cone active.
 pub const CLOSED_FORM: &str = "ClosedForm";
 
-/// Largest coordinate accepted, metres: beyond it the program is too badly scaled to solve
-/// (found by fuzzing: a node 7e9 m away gave a "solution" out of equilibrium).
-pub const MAX_COORDINATE: f64 = 1e6;
+/// Largest coordinate accepted, metres: a projected map's own coordinates (UTM northings
+/// reach 1e7 m) keep about 1e-8 m of resolution in the member vectors the program uses.
+pub const MAX_COORDINATE: f64 = 1e8;
+
+/// Largest distance of a node from the pose's first node, metres: beyond it the program is
+/// too badly scaled to solve (found by fuzzing: a node 7e9 m away gave a "solution" out of
+/// equilibrium). The program uses member vectors only, so where the pose lies does not matter.
+pub const MAX_EXTENT: f64 = 1e6;
 
 /// Largest equilibrium residual accepted, as a fraction of (1 N + the robot's weight); a
 /// solution further out of balance is reported as a solver failure, not as standing.
@@ -284,6 +289,12 @@ impl StaticsSolver {
         {
             return Err(StaticsError::NonFinite(format!(
                 "node {i} at {} is beyond {MAX_COORDINATE} m",
+                p.pose[i]
+            )));
+        }
+        if let Some(i) = (p.pose.iter()).position(|q| q.distance(p.pose[0]) > MAX_EXTENT) {
+            return Err(StaticsError::NonFinite(format!(
+                "node {i} at {} is beyond {MAX_EXTENT} m of node 0",
                 p.pose[i]
             )));
         }

@@ -116,6 +116,8 @@ pub struct CheckedGraph {
     pub graph: Graph,
     /// Its nodes in file order.
     pub nodes: Vec<CheckedNode>,
+    /// Where the graph's map file lies and what it holds (`None` for a generator).
+    pub map: Option<String>,
 }
 
 impl CheckedGraph {
@@ -160,6 +162,7 @@ pub fn toml_to_json(v: &toml::Value) -> serde_json::Value {
 pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
     let mut errors = Vec::new();
     check_sections(&graph, &mut errors);
+    let map = check_map(&graph, &mut errors);
     let described = describe_nodes(&graph, &mut errors);
     let outputs = all_outputs(&graph, &described);
     let mut nodes = Vec::new();
@@ -182,7 +185,7 @@ pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
         });
     }
     if errors.is_empty() {
-        Ok(CheckedGraph { graph, nodes })
+        Ok(CheckedGraph { graph, nodes, map })
     } else {
         Err(errors)
     }
@@ -205,6 +208,31 @@ fn check_sections(graph: &Graph, errors: &mut Vec<GraphError>) {
     if f.node.is_empty() {
         errors.push(graph.error(&[Step::Key("node".into())], "the graph has no [[node]]"));
     }
+}
+
+/// The `[terrain] file`, read as the terrain node will read it: errors name the file, and a
+/// `[plan]` start or goal outside the map or over a gap (nodata, unseen ground) is refused.
+/// Returns the line on where the map lies.
+fn check_map(graph: &Graph, errors: &mut Vec<GraphError>) -> Option<String> {
+    let t = &graph.file.terrain;
+    let file = t.file.as_ref().filter(|_| t.validate().is_ok())?;
+    let opts = vtt_maps::MapOptions::of(t);
+    let map = match vtt_maps::load_map(&graph.dir().join(file), &opts) {
+        Ok(m) => m,
+        Err(e) => {
+            let steps = [Step::Key("terrain".into()), Step::Key("file".into())];
+            errors.push(graph.error(&steps, e.to_string()));
+            return None;
+        }
+    };
+    let plan = &graph.file.plan;
+    for (name, p) in [("start", plan.start), ("goal", plan.goal)] {
+        if let Some(why) = vtt_maps::ground::off_ground(&map.mesh, p) {
+            let steps = [Step::Key("plan".into()), Step::Key(name.into())];
+            errors.push(graph.error(&steps, format!("{p:?} is {why}")));
+        }
+    }
+    Some(map.about)
 }
 
 /// Each node's entry checked and its plugin found and described (`None` where it cannot be).

@@ -404,6 +404,12 @@ fn apply_override(table: &mut toml::Table, o: &str) -> Result<(String, String), 
         i += 1;
     }
     cur.insert(parts[parts.len() - 1].to_string(), value);
+    // A terrain source set from the command line replaces the file's other source.
+    match parts.as_slice() {
+        ["terrain", "file"] => cur.remove("generator"),
+        ["terrain", "generator"] => cur.remove("file"),
+        _ => None,
+    };
     Ok((key.to_string(), value_text.to_string()))
 }
 
@@ -480,6 +486,17 @@ params = { keep_band_fraction = 0.3 }
             g.file.node[0].params["keep_band_fraction"].as_float(),
             Some(0.5)
         );
+    }
+
+    #[test]
+    fn a_terrain_source_from_the_command_line_replaces_the_files() {
+        let g = parse(G, &["terrain.file=\"my.tif\""]).unwrap();
+        assert_eq!(g.file.terrain.file.as_deref(), Some("my.tif"));
+        assert_eq!(g.file.terrain.generator, None);
+        assert!(g.file.terrain.validate().is_ok());
+        let back = parse(G, &["terrain.file=a.asc", "terrain.generator=hills"]).unwrap();
+        assert_eq!(back.file.terrain.file, None);
+        assert_eq!(back.file.terrain.generator.as_deref(), Some("hills"));
     }
 
     #[test]

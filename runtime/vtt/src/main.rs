@@ -36,6 +36,11 @@ enum Cmd {
         /// Override a field: `key=value` (value as TOML), nodes by id: `node.<id>.<field>`.
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
+        /// A map file to plan on instead of the graph's terrain (OBJ, STL, ASC, PNG, GeoTIFF,
+        /// LAS, LAZ, PLY), relative to this directory: the same as `--set terrain.file=...`
+        /// with the path made absolute; start and goal stay in `[plan]`, in the map's coordinates.
+        #[arg(long, value_name = "FILE")]
+        terrain: Option<PathBuf>,
     },
     /// Check a graph, run it, and write its products and summary.json into --out.
     Launch {
@@ -57,6 +62,11 @@ enum Cmd {
         /// Record every topic message into <out>/messages.mcap (as `[record] enabled = true`).
         #[arg(long)]
         record: bool,
+        /// A map file to plan on instead of the graph's terrain (OBJ, STL, ASC, PNG, GeoTIFF,
+        /// LAS, LAZ, PLY), relative to this directory: the same as `--set terrain.file=...`
+        /// with the path made absolute; start and goal stay in `[plan]`, in the map's coordinates.
+        #[arg(long, value_name = "FILE")]
+        terrain: Option<PathBuf>,
     },
     /// Run a graph with the --live nodes (and every statics server) live and every other
     /// node's topics played back from a recording, in recorded order.
@@ -144,7 +154,14 @@ fn main() -> ExitCode {
     let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
     match cli.command {
         Cmd::Plugins { json } => plugins(json),
-        Cmd::Check { graph, set } => check_graph(&graph, &set),
+        Cmd::Check {
+            graph,
+            set,
+            terrain,
+        } => match with_terrain(set, terrain) {
+            Ok(set) => check_graph(&graph, &set),
+            Err(code) => code,
+        },
         Cmd::External(args) => external(&args),
         Cmd::Record {
             command: RecordCmd::Inspect { file, json },
@@ -173,8 +190,26 @@ fn main() -> ExitCode {
             quiet,
             viewer,
             record,
-        } => launch_graph(&graph, out, &set, quiet, viewer.as_deref(), record),
+            terrain,
+        } => match with_terrain(set, terrain) {
+            Ok(set) => launch_graph(&graph, out, &set, quiet, viewer.as_deref(), record),
+            Err(code) => code,
+        },
     }
+}
+
+/// The overrides with `--terrain FILE` as one more: `terrain.file` set to its absolute path.
+fn with_terrain(mut set: Vec<String>, terrain: Option<PathBuf>) -> Result<Vec<String>, ExitCode> {
+    let Some(path) = terrain else {
+        return Ok(set);
+    };
+    let abs = std::path::absolute(&path).map_err(|e| {
+        eprintln!("error: --terrain {}: {e}", path.display());
+        ExitCode::from(2)
+    })?;
+    let quoted = toml::Value::String(abs.to_string_lossy().into_owned()).to_string();
+    set.push(format!("terrain.file={quoted}"));
+    Ok(set)
 }
 
 /// `vtt plugins [--json]`.
@@ -226,6 +261,9 @@ fn check_graph(graph: &Path, set: &[String]) -> ExitCode {
                     .collect::<Vec<_>>()
                     .join(", ")
             );
+            if let Some(map) = &cg.map {
+                println!("terrain: {map}");
+            }
             ExitCode::SUCCESS
         }
         Err(code) => code,
