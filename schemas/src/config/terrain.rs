@@ -121,6 +121,23 @@ impl Default for TerrainConfig {
 }
 
 impl TerrainConfig {
+    /// The point-cloud fields: `point_percentile` in (0, 100], `fill_distance` >= 0 m.
+    fn validate_points(&self) -> Result<(), String> {
+        if !(self.point_percentile > 0.0 && self.point_percentile <= 100.0) {
+            return Err(format!(
+                "`point_percentile` must be in (0, 100], got {}",
+                self.point_percentile
+            ));
+        }
+        if !(self.fill_distance.is_finite() && self.fill_distance >= 0.0) {
+            return Err(format!(
+                "`fill_distance` must be >= 0 metres, got {}",
+                self.fill_distance
+            ));
+        }
+        Ok(())
+    }
+
     /// Checks the section for contradictions; the message names the field.
     pub fn validate(&self) -> Result<(), String> {
         match (&self.generator, &self.file) {
@@ -168,18 +185,7 @@ impl TerrainConfig {
                 return Err(format!("`{name}` must be >= 0, got {v}"));
             }
         }
-        if !(self.point_percentile > 0.0 && self.point_percentile <= 100.0) {
-            return Err(format!(
-                "`point_percentile` must be in (0, 100], got {}",
-                self.point_percentile
-            ));
-        }
-        if !(self.fill_distance.is_finite() && self.fill_distance >= 0.0) {
-            return Err(format!(
-                "`fill_distance` must be >= 0 metres, got {}",
-                self.fill_distance
-            ));
-        }
+        self.validate_points()?;
         if !(0.0..=80.0).contains(&self.ramp_angle_deg) {
             return Err("`ramp_angle_deg` must be in [0, 80]".into());
         }
