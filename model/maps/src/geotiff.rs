@@ -64,17 +64,20 @@ pub fn read(path: &Path) -> Result<Grid, String> {
             *v = f64::NAN;
         }
     }
-    if place.south_up {
-        // Rows already run south to north: reverse them so that row 0 is northmost.
-        let rows: Vec<f64> = samples.chunks(nx).rev().flatten().copied().collect();
-        samples = rows;
+    let (origin, spacing) = ((place.x0, place.y0), (place.dx, place.dy));
+    if !place.south_up {
+        return Ok(Grid::from_north_first((nx, ny), origin, spacing, &samples));
     }
-    Ok(Grid::from_north_first(
-        (nx, ny),
-        (place.x0, place.y0),
-        (place.dx, place.dy),
-        &samples,
-    ))
+    // Rows already run south to north, the grid's own order.
+    Ok(Grid {
+        nx,
+        ny,
+        x0: origin.0,
+        y0: origin.1,
+        dx: spacing.0,
+        dy: spacing.1,
+        z: samples,
+    })
 }
 
 /// Decoding limits sized to the grid cap (8-byte samples), so that no header can make the

@@ -428,19 +428,7 @@ fn load_png(path: &Path, resolution: f64, z_scale: f64) -> Loaded {
             samples.len()
         ));
     }
-    let mut heights = Vec::with_capacity(w * h);
-    for r in (0..h).rev() {
-        heights.extend(
-            samples[r * w..(r + 1) * w]
-                .iter()
-                .map(|v| v / max * z_scale),
-        );
-    }
-    Ok(TerrainMesh::from_heightmap(
-        w,
-        h,
-        resolution,
-        [0.0, 0.0],
-        &heights,
-    ))
+    let heights: Vec<f64> = samples.iter().map(|v| v / max * z_scale).collect();
+    let grid = Grid::from_north_first((w, h), (0.0, 0.0), (resolution, resolution), &heights);
+    Ok(grid.to_mesh())
 }
