@@ -106,11 +106,14 @@ layouts! {
     PlanRequest { schema_version, reserved, start, goal, seed }
     Pose { nodes }
     SupportPolygon { schema_version, id, parent_id, in_sequence, sequence_index, sequence_len,
-        feet, node_ids, tree_size, planner_s, pose, sequence_version, replans }
+        feet, node_ids, tree_size, planner_s, pose, sequence_version, replans, terrain_version,
+        online, stance_index, reserved }
     StepRefusal { schema_version, seq, sequence_version, step, from_id, to_id, from_feet,
         to_feet, frame, kind_count, kinds, margins, revisions, reserved, t }
     TrajectoryFrame { schema_version, step, phase, ground_mask, t, pose, lengths,
-        member_forces, last, sequence_version, max_friction_ratio }
+        member_forces, last, sequence_version, max_friction_ratio, terrain_version, reserved }
+    RobotState { schema_version, status, step, hold_index, sequence_version, terrain_version,
+        frame, reserved, t, wall_s, pose, lengths }
     StaticsRequest { schema_version, ground_mask, request_id, mu, pose, normals }
     StaticsResponse { schema_version, status, request_id, reason, worst_member, member_forces,
         reactions, friction_ratio, max_friction_ratio, residual, solve_time_s, text_len,
@@ -132,6 +135,7 @@ pub fn all_layouts() -> Vec<Layout> {
         SupportPolygon::layout(),
         StepRefusal::layout(),
         TrajectoryFrame::layout(),
+        RobotState::layout(),
         StaticsRequest::layout(),
         StaticsResponse::layout(),
         StaticsBatchRequest::layout(),

@@ -21,11 +21,13 @@ pub mod config;
 mod events;
 pub mod layout;
 mod plan;
+mod state;
 mod statics;
 mod terrain;
 
 pub use events::*;
 pub use plan::*;
+pub use state::*;
 pub use statics::*;
 pub use terrain::*;
 
@@ -34,8 +36,10 @@ pub use terrain::*;
 /// `StepRefusal`, `SupportPolygon::sequence_version` and `replans`,
 /// `TrajectoryFrame::sequence_version` (was reserved), and `NodeEvent` text of 1016 bytes (was
 /// 240: a failure naming its refused steps was cut); 4 room for 12 nodes and 30 members (was
-/// 6 and 12: the eight convex deltahedra up to the icosahedron).
-pub const SCHEMA_VERSION: u32 = 4;
+/// 6 and 12: the eight convex deltahedra up to the icosahedron); 5 `RobotState`,
+/// `SupportPolygon::terrain_version` and `stance_index`, `TrajectoryFrame::terrain_version`
+/// (the online run: an executor, terrain versions, replanning from the stance).
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// Name of the iceoryx2 service attribute that holds [`SCHEMA_VERSION`] (as decimal text).
 pub const SCHEMA_ATTRIBUTE: &str = "vtt.schema";
@@ -74,6 +78,7 @@ mod tests {
             wire_type_name::<StepRefusal>(),
             wire_type_name::<Pose>(),
             wire_type_name::<TrajectoryFrame>(),
+            wire_type_name::<RobotState>(),
             wire_type_name::<NodeEvent>(),
             wire_type_name::<StaticsRequest>(),
             wire_type_name::<StaticsResponse>(),

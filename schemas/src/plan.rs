@@ -64,6 +64,19 @@ pub struct SupportPolygon {
     /// 1 when the planner answers a [`StepRefusal`] of this sequence with a new version; 0
     /// when it does not (a refused step then ends the launch).
     pub replans: u32,
+    /// Version of the terrain mesh ([`crate::TerrainMeshHeader::mesh_id`]) this sequence was
+    /// checked against (sequence polygons): 1 for the first map, else the newest version the
+    /// planner had; 0 for tree polygons.
+    pub terrain_version: u32,
+    /// 1 when this version was sent after a terrain change: it replaces the steps from
+    /// polygon `stance_index` on (MPT keeps the frames before it and transforms the rest on
+    /// the new terrain). 0 for the first version and for one that answers a [`StepRefusal`].
+    pub online: u32,
+    /// With `online`, the index in S of the polygon the robot stands on when this version
+    /// takes over; else 0.
+    pub stance_index: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }
 
 /// Most constraint kinds a [`StepRefusal`] names.
@@ -271,4 +284,9 @@ pub struct TrajectoryFrame {
     /// Largest friction ratio ||f|| / (mu N) over the contacts (1 is the edge of the cone);
     /// NaN when statics was not solved for this frame.
     pub max_friction_ratio: f64,
+    /// Version of the terrain mesh this frame was checked against
+    /// ([`crate::TerrainMeshHeader::mesh_id`]).
+    pub terrain_version: u32,
+    /// Reserved, zero.
+    pub reserved: u32,
 }

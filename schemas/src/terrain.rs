@@ -4,7 +4,8 @@
 //! `vertices` (`[TerrainVertex]`) and `triangles` (`[TerrainTriangle]`), each with the same
 //! [`TerrainMeshHeader`] as iceoryx2 user header. A receiver pairs them by `mesh_id` and checks
 //! that the slice lengths equal the header counts. Both services keep the last mesh as history,
-//! so nodes that start late still receive it.
+//! so nodes that start late still receive it. A map that changes during the run is sent again
+//! whole, with the next `mesh_id`.
 
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
@@ -45,7 +46,9 @@ impl TriangleClass {
 pub struct TerrainMeshHeader {
     /// [`crate::SCHEMA_VERSION`] of the sender.
     pub schema_version: u32,
-    /// Identifier shared by the vertex and triangle slices of one mesh.
+    /// Identifier shared by the vertex and triangle slices of one mesh, and its version: 1 for
+    /// the first map, one more for each change published during the run
+    /// (`[[terrain.change]]`); a consumer takes the newest.
     pub mesh_id: u32,
     /// Number of vertices in the `vertices` slice.
     pub vertex_count: u32,

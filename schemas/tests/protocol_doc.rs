@@ -21,6 +21,7 @@ fn wire_types() -> Vec<(&'static str, usize, usize)> {
         row!(SupportPolygon),
         row!(StepRefusal),
         row!(TrajectoryFrame),
+        row!(RobotState),
         row!(StaticsRequest),
         row!(StaticsResponse),
         row!(StaticsBatchRequest),

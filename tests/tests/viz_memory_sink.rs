@@ -100,7 +100,7 @@ fn a_plan_logged_to_memory_reads_back_whole() {
         .frames
         .iter()
         .enumerate()
-        .map(|(k, f)| vtt_mpt::plugin::wire_frame(f, k + 1 == traj.frames.len(), 1))
+        .map(|(k, f)| vtt_mpt::plugin::wire_frame(f, k + 1 == traj.frames.len(), (1, 1)))
         .collect();
     for f in &frames {
         scene.frame(f).unwrap();

@@ -654,6 +654,14 @@ impl Trajectory {
         Ok(())
     }
 
+    /// Drops the steps from `step` on (a new sequence version takes over from polygon
+    /// `step`, where the robot will stand); the steps before it stay as they were made.
+    pub fn truncate(&mut self, step: usize) {
+        let step = step.min(self.steps);
+        self.frames.retain(|f| f.step < step);
+        self.steps = step;
+    }
+
     /// The finished trajectory.
     pub fn result(self, checker: &Checker, prims: &Primitives) -> MptResult {
         MptResult {

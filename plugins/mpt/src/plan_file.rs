@@ -136,9 +136,21 @@ pub struct PlanStats {
     /// Messages to the statics server those questions took (a batch is one; 0 in process).
     #[serde(default)]
     pub statics_round_trips: u64,
-    /// New sequences the planner sent after MPT refused a step (`refusals` lists them).
+    /// New sequences the planner sent after MPT refused a step (`refusals` lists them) or
+    /// after a terrain change (`online_replans` of them).
     #[serde(default)]
     pub replans: usize,
+    /// Of `replans`, the sequences sent after a terrain change (absent: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub online_replans: usize,
+    /// The terrain versions the trajectory's frames were made against, in order (absent: the
+    /// first map only, version 1).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub terrain_versions: Vec<u32>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// One entry of `refusals`: a step MPT could not make, in the sequence version it refused.
@@ -322,6 +334,8 @@ impl PlanFile {
                 statics_calls: result.statics_calls,
                 statics_round_trips: 0,
                 replans: 0,
+                online_replans: 0,
+                terrain_versions: Vec::new(),
             },
             refusals: Vec::new(),
             source: None,

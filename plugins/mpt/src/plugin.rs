@@ -128,6 +128,11 @@ pub struct Received {
     pub planner_s: f64,
     /// The planner answers a refusal with a new version.
     pub replans: bool,
+    /// After a terrain change: the polygon from which this version replaces the steps made
+    /// (`None`: it keeps them).
+    pub stance_index: Option<usize>,
+    /// The terrain version the planner checked it on.
+    pub terrain_version: u32,
 }
 
 /// Sequence polygons by version as they arrive: a new version may come while an older one is
@@ -176,6 +181,8 @@ impl Inbox {
             tree_size: last.tree_size as usize,
             planner_s: last.planner_s,
             replans: last.replans == 1,
+            stance_index: (last.online == 1).then_some(last.stance_index as usize),
+            terrain_version: last.terrain_version,
         })
     }
 
@@ -320,7 +327,9 @@ impl<'a> Feedback<'a> {
         refusals.push(refusal);
         self.ctx.set_count("refusals", refusals.len() as u64);
         let next = (self.inbox).receive(self.ctx, self.seq_in, self.n, seq.version + 1)?;
-        check_prefix(seq, &next, step)?;
+        if next.stance_index.is_none() {
+            check_prefix(seq, &next, step)?;
+        }
         Ok(next)
     }
 }
@@ -350,9 +359,9 @@ pub fn refusal_list(refusals: &[PlanRefusal]) -> String {
     vtt_schemas::describe_refusals(&wire)
 }
 
-/// The wire form of a trajectory frame of sequence `version`; `last` marks the final frame of
-/// the trajectory.
-pub fn wire_frame(f: &TrajFrame, last: bool, version: u32) -> TrajectoryFrame {
+/// The wire form of a trajectory frame of sequence `version` checked on terrain `terrain`;
+/// `last` marks the final frame of the trajectory.
+pub fn wire_frame(f: &TrajFrame, last: bool, (version, terrain): (u32, u32)) -> TrajectoryFrame {
     let pose = vtt_robot::wire::wire_pose(&f.nodes);
     let mut out = TrajectoryFrame {
         schema_version: SCHEMA_VERSION,
@@ -364,6 +373,7 @@ pub fn wire_frame(f: &TrajFrame, last: bool, version: u32) -> TrajectoryFrame {
         last: last as u32,
         sequence_version: version,
         max_friction_ratio: f.max_friction_ratio,
+        terrain_version: terrain,
         ..Default::default()
     };
     for (d, s) in out.lengths.iter_mut().zip(&f.lengths) {
@@ -397,8 +407,120 @@ fn rolls_summary(robot: &Robot, prims: &Primitives) -> String {
     )
 }
 
+/// The terrain MPT transforms on: its version and the mesh.
+type Ground = (u32, TerrainQuery);
+
+/// The newest whole mesh of `mesh_in` after version `after`, built, if one has come.
+fn newer_ground(
+    mesh_in: &MeshInputs,
+    after: u32,
+) -> Result<Option<Ground>, Box<dyn std::error::Error>> {
+    match mesh_in.poll_newer(after)? {
+        None => Ok(None),
+        Some(m) => Ok(Some((
+            m.version(),
+            TerrainQuery::new(m.build(TerrainMesh::from_wire)?)?,
+        ))),
+    }
+}
+
+/// What MPT has made, over every sequence version.
+#[derive(Default)]
+struct Made {
+    traj: Trajectory,
+    refusals: Vec<PlanRefusal>,
+    /// Sequence versions taken after a terrain change.
+    online_replans: usize,
+    /// The terrain versions frames were made against, in order.
+    terrain_versions: Vec<u32>,
+    statics_calls: u64,
+}
+
+/// One pass of the transformation: the robot, the primitives and the ports it uses.
+struct Pass<'a> {
+    ctx: &'a NodeContext,
+    robot: &'a Robot,
+    cons: &'a ConstraintsConfig,
+    prims: &'a Primitives,
+    params: MptParams,
+    traj_out: &'a Output<TrajectoryFrame>,
+}
+
+impl Pass<'_> {
+    /// Makes the steps of `seq` not yet made on `ground`, each sent as it is made; a refused
+    /// step goes back to the planner through `feedback`, and its answer is followed. Returns
+    /// the sequence the trajectory ends with.
+    fn transform(
+        &self,
+        made: &mut Made,
+        feedback: &mut Feedback,
+        (ground, statics): (&Ground, &mut dyn vtt_robot::constraints::StaticsOracle),
+        mut seq: Received,
+        clock: Instant,
+    ) -> Result<Received, Box<dyn std::error::Error>> {
+        let mut checker = Checker {
+            robot: self.robot,
+            cons: self.cons,
+            terrain: &ground.1,
+            statics,
+            statics_calls: 0,
+        };
+        let mut send_err = None;
+        // The sequence in force: its version and steps, for the frames sent.
+        let in_force = std::cell::Cell::new((seq.version, seq.polygons.len().saturating_sub(1)));
+        let mut on_step = |frames: &[TrajFrame]| {
+            let (version, steps) = in_force.get();
+            for f in frames {
+                let last =
+                    f.step + 1 == steps && std::ptr::eq(f, frames.last().expect("non-empty"));
+                if let Err(e) = self
+                    .traj_out
+                    .send(&wire_frame(f, last, (version, ground.0)))
+                {
+                    send_err.get_or_insert(e);
+                }
+            }
+        };
+        let stop = || self.ctx.stop_requested();
+        if made.terrain_versions.last() != Some(&ground.0) {
+            made.terrain_versions.push(ground.0);
+        }
+        let prims = self.prims;
+        loop {
+            let e = match made.traj.extend(
+                &mut checker,
+                prims,
+                &seq.polygons,
+                &self.params,
+                &mut on_step,
+                &stop,
+            ) {
+                Ok(()) => break,
+                Err(MptError::Stopped) => return Err(SdkError::StopRequested.into()),
+                Err(e) => e,
+            };
+            let t_s = clock.elapsed().as_secs_f64();
+            seq = feedback.refuse(&e, &seq, t_s, &mut made.refusals)?;
+            if let Some(stance) = seq.stance_index {
+                // A terrain change came before the planner's answer.
+                made.traj.truncate(stance);
+                made.online_replans += 1;
+            }
+            in_force.set((seq.version, seq.polygons.len() - 1));
+        }
+        made.statics_calls += checker.statics_calls;
+        if let Some(e) = send_err {
+            return Err(e.into());
+        }
+        Ok(seq)
+    }
+}
+
 /// The process body. Every port is opened first, so that connections are made while the
-/// terrain and the sequence are being made.
+/// terrain and the sequence are being made. After the first trajectory MPT stays in the
+/// loop: a sequence version sent after a terrain change (its `stance_index`) replaces the
+/// steps from that polygon on, transformed on the newest terrain, and `plan.json` is
+/// written again.
 pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let cons: ConstraintsConfig = ctx.section("constraints")?;
     let mesh_in = MeshInputs::open(ctx)?;
@@ -408,68 +530,115 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let node = NodeParams::from_params(&ctx.spec().params)?;
     let client = StaticsClient::from_params(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
-    let (pp, params) = (node.primitive(), node.mpt());
+    let pp = node.primitive();
     let prims = Primitives::generate(&robot, &cons, &pp)?;
     ctx.info(&rolls_summary(&robot, &prims));
-    let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
-    let terrain = TerrainQuery::new(mesh)?;
+    let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
+    let mut ground: Ground = (
+        mesh.version(),
+        TerrainQuery::new(mesh.build(TerrainMesh::from_wire)?)?,
+    );
+    drop(mesh);
     let mut inbox = Inbox::default();
     let mut seq = inbox.receive(ctx, &seq_in, robot.n(), 0)?;
     let ctx_ref: &NodeContext = ctx;
     let mut oracle =
         RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));
-    let mut checker = Checker {
+    let pass = Pass {
+        ctx: ctx_ref,
         robot: &robot,
         cons: &cons,
-        terrain: &terrain,
-        statics: &mut oracle,
-        statics_calls: 0,
+        prims: &prims,
+        params: node.mpt(),
+        traj_out: &traj_out,
     };
     let clock = Instant::now();
-    let mut send_err = None;
-    // The sequence in force: its version and steps, for the frames sent.
-    let in_force = std::cell::Cell::new((seq.version, seq.polygons.len().saturating_sub(1)));
-    let mut on_step = |frames: &[TrajFrame]| {
-        let (version, steps) = in_force.get();
-        for f in frames {
-            let last = f.step + 1 == steps && std::ptr::eq(f, frames.last().expect("non-empty"));
-            if let Err(e) = traj_out.send(&wire_frame(f, last, version)) {
-                send_err.get_or_insert(e);
-            }
-        }
-    };
-    let stop = || ctx_ref.stop_requested();
     let bounds = (robot.n(), node.max_replans);
     let mut feedback = Feedback::new(ctx_ref, inbox, (&seq_in, &refusal_out), bounds);
-    let mut traj = Trajectory::default();
-    let mut refusals: Vec<PlanRefusal> = Vec::new();
+    let mut made = Made::default();
     loop {
-        let e = match traj.extend(
-            &mut checker,
-            &prims,
-            &seq.polygons,
-            &params,
-            &mut on_step,
-            &stop,
-        ) {
-            Ok(()) => break,
-            Err(MptError::Stopped) => return Err(SdkError::StopRequested.into()),
-            Err(e) => e,
+        seq = pass.transform(&mut made, &mut feedback, (&ground, &mut oracle), seq, clock)?;
+        let mpt_s = clock.elapsed().as_secs_f64();
+        let result = MptResult {
+            frames: made.traj.frames.clone(),
+            dt: prims.dt,
+            revisions: made.traj.revisions,
+            statics_calls: made.statics_calls,
         };
-        let t_s = clock.elapsed().as_secs_f64();
-        seq = feedback.refuse(&e, &seq, t_s, &mut refusals)?;
-        in_force.set((seq.version, seq.polygons.len() - 1));
+        let mut plan = assemble(ctx_ref, (&robot, &cons), &seq, &result, mpt_s)?;
+        plan.stats.statics_round_trips = client.round_trips();
+        plan.stats.replans = made.refusals.len() + made.online_replans;
+        plan.stats.online_replans = made.online_replans;
+        if made.terrain_versions != [1] {
+            plan.stats.terrain_versions = made.terrain_versions.clone();
+        }
+        plan.refusals = made.refusals.clone();
+        write_plan(ctx_ref, plan, &result)?;
+        ctx_ref.report_done();
+        let (next, newer) = next_online(&mut feedback, &mesh_in, seq.version, ground.0)?;
+        if let Some(g) = newer {
+            ground = g;
+        }
+        let Some(stance) = next.stance_index else {
+            return Err(bad(format!(
+                "sequence {} came unasked, not after a terrain change",
+                next.version
+            ))
+            .into());
+        };
+        made.traj.truncate(stance);
+        made.online_replans += 1;
+        ctx_ref.info(&format!(
+            "mpt-primitive: sequence {} from polygon {stance} of S on terrain version {}",
+            next.version, ground.0
+        ));
+        seq = next;
     }
-    let result = traj.result(&checker, &prims);
-    let mpt_s = clock.elapsed().as_secs_f64();
-    if let Some(e) = send_err {
-        return Err(e.into());
+}
+
+/// Waits for a sequence version after `version` sent after a terrain change (MPT has made
+/// every step of `version`), taking the newest terrain after `terrain` that came meanwhile;
+/// `Err` on stop.
+fn next_online(
+    feedback: &mut Feedback,
+    mesh_in: &MeshInputs,
+    version: u32,
+    terrain: u32,
+) -> Result<(Received, Option<Ground>), Box<dyn std::error::Error>> {
+    let [v, t] = mesh_in.wakeables();
+    let wake: [&dyn vtt_node::Wakeable; 3] = [feedback.seq_in, v, t];
+    let mut newest: Option<Ground> = None;
+    let mut found = None;
+    let n = feedback.n;
+    feedback.ctx.events(
+        &wake,
+        None,
+        |event| -> Result<Flow, Box<dyn std::error::Error>> {
+            if event == Event::Stop {
+                return Err(SdkError::StopRequested.into());
+            }
+            let after = newest.as_ref().map_or(terrain, |g| g.0);
+            if let Some(g) = newer_ground(mesh_in, after)? {
+                newest = Some(g);
+            }
+            while let Some(m) = feedback.seq_in.try_recv()? {
+                feedback.inbox.file(&m, n)?;
+            }
+            found = feedback.inbox.complete(version + 1);
+            Ok(if found.is_some() {
+                Flow::Break
+            } else {
+                Flow::Continue
+            })
+        },
+    )?;
+    let next = found.ok_or(SdkError::StopRequested)?;
+    // The newest terrain the planner checked this version on may have come just now.
+    let after = newest.as_ref().map_or(terrain, |g| g.0);
+    if let Some(g) = newer_ground(mesh_in, after)? {
+        newest = Some(g);
     }
-    let mut plan = assemble(ctx_ref, (&robot, &cons), &seq, &result, mpt_s)?;
-    plan.stats.statics_round_trips = client.round_trips();
-    plan.stats.replans = refusals.len();
-    plan.refusals = refusals;
-    write_plan(ctx_ref, plan, &result)
+    Ok((next, newest))
 }
 
 /// `plan.json` of the trajectory `result` along `seq`, made in `mpt_s` seconds, for the

@@ -113,6 +113,11 @@ pub struct Expander<'a> {
     pub refusals: Refusals,
     /// Algorithm 1 as the paper writes it ([`Self::as_paper`]).
     pub paper: bool,
+    /// The polygon the search starts from instead of one around the start point: where the
+    /// robot stands when it replans after a terrain change ([`Self::start`] takes it).
+    pub root: Option<Polygon>,
+    /// The search started from [`Self::root`].
+    pub(crate) from_stance: bool,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
     /// The cell of each polygon recorded, in order.
     recorded: Vec<(i64, i64)>,
@@ -136,6 +141,8 @@ impl<'a> Expander<'a> {
             widened: false,
             refusals: Refusals::default(),
             paper: false,
+            root: None,
+            from_stance: false,
             cells: HashMap::new(),
             recorded: Vec::new(),
             started: Instant::now(),
@@ -203,7 +210,7 @@ impl<'a> Expander<'a> {
     /// The end of a search that did not reach `goal`: exhausted (every successor tried) or
     /// its budget spent ([`PlanError::unreached`]).
     pub fn unreached(&self, exhausted: bool, tree: &[Polygon], goal: DVec2, it: u64) -> PlanError {
-        let from = match self.refusals.is_empty() {
+        let from = match self.refusals.is_empty() && !self.from_stance {
             true => "the start",
             false => "where the robot stands",
         };
@@ -451,6 +458,15 @@ impl<'a> Expander<'a> {
             return Ok(Err(Rejection::Constraint));
         }
         Ok(Ok(s.polygon(parent, edge, id)))
+    }
+
+    /// ConsViolation of polygon `p` as it is (its feet and pose) on this terrain: the violated
+    /// margins, none when it still stands.
+    pub fn violations_of(&mut self, p: &Polygon) -> Result<Vec<Margin>, PlanError> {
+        match self.validity.geometry(&p.pose, &p.nodes) {
+            Err(bad) => Ok(bad),
+            Ok(normals) => self.force_violations(&p.pose, &p.nodes, &normals),
+        }
     }
 
     /// The statics half of ConsViolation for `pose` on `ground` (normals `normals` under it),

@@ -23,6 +23,7 @@ pub mod polygon;
 pub mod prt;
 pub mod refusals;
 pub mod registry;
+pub mod session;
 pub mod stand;
 pub mod validity;
 

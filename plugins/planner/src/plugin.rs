@@ -19,8 +19,9 @@ use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
 use vtt_schemas::{StepRefusal, SupportPolygon, NO_ID, SCHEMA_VERSION};
 
 use crate::expand::{Adapt, Expander};
-use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
-use crate::{Plan, PlanError, Polygon, Validity};
+use crate::registry::{self, Planner, Problem, SearchParams};
+use crate::session::{origin_after, Ground, Next, Origin, Shared};
+use crate::{Polygon, Validity};
 
 vtt_node::params! {
     /// The params of the planner process itself, the same for every planner.
@@ -89,7 +90,7 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
         inputs: vtt_node::mesh::ports()
             .into_iter()
             .chain(statics::ports())
-            .chain([topics::REFUSAL.decl()])
+            .chain([topics::REFUSAL.decl(), topics::STATE.decl().optional()])
             .collect(),
         outputs: vec![topics::TREE.decl(), topics::SEQUENCE.decl()],
         params,
@@ -120,6 +121,10 @@ pub fn to_wire(p: &Polygon, sequence: Option<InSequence>) -> SupportPolygon {
         pose,
         sequence_version: sequence.map_or(0, |s| s.4),
         replans: 1,
+        terrain_version: 0,
+        online: 0,
+        stance_index: 0,
+        reserved: 0,
     }
 }
 
@@ -131,6 +136,7 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let tree_out = ctx.open_output(&topics::TREE)?;
     let seq_out = ctx.open_output(&topics::SEQUENCE)?;
     let refusal_in = ctx.open_input(&topics::REFUSAL)?;
+    let state_in = ctx.open_optional_input(&topics::STATE)?;
     let node = NodeParams::from_params(&ctx.spec().params)?;
     let client = StaticsClient::from_params(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
@@ -139,156 +145,78 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         return Err(format!("{}: {why}", ctx.spec().plugin).into());
     }
     let plan_cfg: PlanConfig = ctx.section("plan")?;
-    let mesh = mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire)?;
-    let terrain = TerrainQuery::new(mesh)?;
+    let terrain_cfg: vtt_schemas::config::TerrainConfig = ctx.section("terrain")?;
+    let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
+    let mut ground: Ground = (
+        mesh.version(),
+        TerrainQuery::new(mesh.build(TerrainMesh::from_wire)?)?,
+    );
+    drop(mesh);
     let ctx_ref: &NodeContext = ctx;
     let mut oracle =
         RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));
-    let mut ex = node.expander(&robot, &cons, &terrain, &mut oracle);
-    let problem = Problem {
-        start: DVec2::from_array(plan_cfg.start),
-        goal: DVec2::from_array(plan_cfg.goal),
-        seed: plan_cfg.seed,
+    let round_trips = || client.round_trips();
+    let mut shared = Shared {
+        ctx: ctx_ref,
+        planner,
+        node: &node,
+        problem: Problem {
+            start: DVec2::from_array(plan_cfg.start),
+            goal: DVec2::from_array(plan_cfg.goal),
+            seed: plan_cfg.seed,
+        },
+        tree_out: &tree_out,
+        seq_out: &seq_out,
+        refusal_in: &refusal_in,
+        mesh_in: &mesh_in,
+        state_in: state_in.as_ref(),
+        refused: Vec::new(),
+        early: Vec::new(),
+        sent: (Vec::new(), 0),
+        next_id: 0,
+        seconds: 0.0,
+        round_trips: &round_trips,
     };
-    let send_error = std::cell::Cell::new(None);
-    let mut on_add = |p: &Polygon| {
-        if let Err(e) = tree_out.send(&to_wire(p, None)) {
-            let first = send_error.take().unwrap_or(e);
-            send_error.set(Some(first));
-        }
-    };
-    let stop = || ctx_ref.stop_requested();
-    let mut hooks = Hooks {
-        on_add: &mut on_add,
-        stop: &stop,
-    };
-    let name = &ctx_ref.spec().plugin;
-    let mut t = std::time::Instant::now();
-    let params = &ctx_ref.spec().params;
-    let mut search = planner
-        .search(&mut ex, &problem, params, &mut hooks)
-        .map_err(|e| failure(name, &[], e))?;
-    let mut refused: Vec<StepRefusal> = Vec::new();
-    let mut early = Vec::new();
-    // Seconds of search, the waits for MPT left out.
-    let mut seconds = 0.0;
+    let mut origin = Origin::default();
     loop {
-        let result = search.next(&mut ex, &mut hooks);
-        seconds += t.elapsed().as_secs_f64();
-        if let Some(e) = send_error.take() {
-            return Err(e.into());
-        }
-        let plan = result.map_err(|e| failure(name, &refused, e))?;
-        let version = refused.len() as u32 + 1;
-        ctx_ref.set_count("replans", refused.len() as u64);
-        publish(ctx_ref, &seq_out, &plan, (version, seconds), &refused)?;
-        write_sequence(ctx_ref, &plan, seconds, client.round_trips(), &refused)?;
-        let r = next_refusal(ctx_ref, &refusal_in, version, &mut early)?;
-        t = std::time::Instant::now();
-        let step = refused_step(&plan, &r).map_err(|e| failure(name, &refused, e))?;
-        (ex.refuse(search.tree(), &plan.sequence, step)).map_err(|e| failure(name, &refused, e))?;
-        refused.push(r);
-    }
-}
-
-/// Why the planner ends: the search's error, after the refusals that led to it.
-fn failure(name: &str, refused: &[StepRefusal], e: PlanError) -> Box<dyn std::error::Error> {
-    match e {
-        PlanError::Stopped => vtt_node::SdkError::StopRequested.into(),
-        e if refused.is_empty() => format!("{name}: {e}").into(),
-        e => {
-            let list = vtt_schemas::describe_refusals(refused);
-            format!("{list}; the planner found no other sequence: {e}").into()
+        let next = shared.session(&ground, &origin, &mut oracle)?;
+        let change = match &next {
+            Next::Changed(c) => Some((c.0 .0, change_time(&terrain_cfg, c.0 .0, c.1.t))),
+            Next::KeptRefused(_) => origin.change,
+        };
+        origin = origin_after(&next, &shared.sent.0, change);
+        if let Next::Changed(c) = next {
+            let (g, state) = *c;
+            ctx_ref.info(&format!(
+                "{}: terrain version {} at t = {:.2} s; the robot will stand on polygon {} of S",
+                planner.name(),
+                g.0,
+                state.t,
+                state.hold_index
+            ));
+            ground = g;
         }
     }
 }
 
-/// Sends `plan`'s sequence as version `version` (`seconds` of search) and logs it.
-fn publish(
+/// The robot time of the change that made terrain version `version` (`[[terrain.change]]`
+/// k is version k + 2), else `seen`: when the robot learnt of it.
+fn change_time(cfg: &vtt_schemas::config::TerrainConfig, version: u32, seen: f64) -> f64 {
+    let k = (version as usize).checked_sub(2);
+    k.and_then(|k| cfg.change.get(k)).map_or(seen, |c| c.at_s)
+}
+
+/// `sequence.json` of sequence `version` (wire ids); `counts`: tree size, iterations,
+/// statics calls and the messages to the statics server.
+pub fn write_sequence(
     ctx: &NodeContext,
-    out: &vtt_node::Output<SupportPolygon>,
-    plan: &Plan,
-    (version, seconds): (u32, f64),
-    refused: &[StepRefusal],
-) -> Result<(), vtt_node::SdkError> {
-    let seq = plan.sequence_polygons();
-    for (i, p) in seq.iter().enumerate() {
-        out.send(&to_wire(
-            p,
-            Some((i, seq.len(), plan.tree.len(), seconds, version)),
-        ))?;
-    }
-    ctx.info(&format!(
-        "{}: sequence {version} of {} polygons ({} refusals before it), tree of {}, {} iterations, {} statics calls, {seconds:.3} s",
-        ctx.spec().plugin,
-        seq.len(),
-        refused.len(),
-        plan.tree.len(),
-        plan.iterations,
-        plan.statics_calls
-    ));
-    Ok(())
-}
-
-/// Reports the node done, then waits for MPT's refusal of sequence `version`, keeping in
-/// `early` the ones of later versions that came first (a replay plays them all at once: with
-/// one of this version already here the node is not done); `Err` on stop.
-fn next_refusal(
-    ctx: &NodeContext,
-    input: &vtt_node::Input<StepRefusal>,
-    version: u32,
-    early: &mut Vec<StepRefusal>,
-) -> Result<StepRefusal, vtt_node::SdkError> {
-    // Done unless a refusal of this version is already here (a replay plays them early).
-    while let Some(r) = input.try_recv()? {
-        early.push(r);
-    }
-    if !early.iter().any(|r| r.sequence_version == version) {
-        ctx.report_done();
-    }
-    let mut found = None;
-    ctx.events(&[input], None, |event| {
-        if event == vtt_node::Event::Stop {
-            return Err(vtt_node::SdkError::StopRequested);
-        }
-        while let Some(r) = input.try_recv()? {
-            early.push(r);
-        }
-        early.retain(|r| r.sequence_version >= version);
-        found = (early.iter().position(|r| r.sequence_version == version)).map(|k| early.remove(k));
-        Ok(if found.is_some() {
-            vtt_node::Flow::Break
-        } else {
-            vtt_node::Flow::Continue
-        })
-    })?;
-    found.ok_or(vtt_node::SdkError::StopRequested)
-}
-
-/// The step of `plan`'s sequence that `r` refuses, when `r` names it by its polygons as they
-/// are in the sequence.
-fn refused_step(plan: &Plan, r: &StepRefusal) -> Result<usize, PlanError> {
-    let k = r.step as usize;
-    let s = &plan.sequence;
-    if s.get(k) == Some(&r.from_id) && s.get(k + 1) == Some(&r.to_id) {
-        return Ok(k);
-    }
-    Err(PlanError::Refusal(format!(
-        "MPT refused step {k} ({} -> {}), which is not a step of sequence {}",
-        r.from_id, r.to_id, r.sequence_version
-    )))
-}
-
-/// `sequence.json`; `round_trips`: messages to the statics server.
-fn write_sequence(
-    ctx: &NodeContext,
-    plan: &Plan,
+    seq: &[Polygon],
+    (tree, iterations, statics_calls, round_trips): (usize, u64, u64, u64),
     seconds: f64,
-    round_trips: u64,
     refused: &[StepRefusal],
+    version: u32,
 ) -> std::io::Result<()> {
-    let sequence: Vec<serde_json::Value> = plan
-        .sequence_polygons()
+    let sequence: Vec<serde_json::Value> = seq
         .iter()
         .map(|p| {
             serde_json::json!({
@@ -302,11 +230,11 @@ fn write_sequence(
     let doc = serde_json::json!({
         "planner": ctx.spec().plugin,
         "planner_s": seconds,
-        "tree_size": plan.tree.len(),
-        "iterations": plan.iterations,
-        "statics_calls": plan.statics_calls,
+        "tree_size": tree,
+        "iterations": iterations,
+        "statics_calls": statics_calls,
         "statics_round_trips": round_trips,
-        "sequence_version": refused.len() + 1,
+        "sequence_version": version,
         "refusals": refused.iter().map(StepRefusal::describe).collect::<Vec<_>>(),
         "sequence": sequence,
     });

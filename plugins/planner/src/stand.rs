@@ -43,9 +43,15 @@ impl Expander<'_> {
         }
         let toward = goal - start;
         let heading = toward.y.atan2(toward.x);
-        let (feet, nodes, pose) = self
-            .stand_around(start, heading)?
-            .map_err(PlanError::StartInfeasible)?;
+        let (feet, nodes, pose) = match self.root.take() {
+            Some(root) => {
+                self.from_stance = true;
+                self.still_standing(root)?
+            }
+            None => self
+                .stand_around(start, heading)?
+                .map_err(PlanError::StartInfeasible)?,
+        };
         // Algorithm 1 does not check the goal before it searches.
         let goal_stand = match self.paper {
             true => Ok(()),
@@ -71,6 +77,18 @@ impl Expander<'_> {
         };
         self.record(&p);
         Ok(p)
+    }
+
+    /// The robot's own polygon `root` as a start, when it still holds the robot.
+    fn still_standing(&mut self, root: Polygon) -> Result<Stand, PlanError> {
+        let v = self.violations_of(&root)?;
+        if !v.is_empty() {
+            return Err(PlanError::StartInfeasible(format!(
+                "the polygon the robot stands on no longer holds it: {}",
+                describe(&v)
+            )));
+        }
+        Ok((root.feet, root.nodes, root.pose))
     }
 
     /// The first polygon containing `point` whose pose stands, searched from the nominal face

@@ -44,6 +44,16 @@ impl SlopeRule {
 
 /// Marks every triangle of `mesh` usable, excluded-steep or kept-near-base.
 pub fn characterize(mesh: &mut TerrainMesh, rule: &SlopeRule) {
+    characterize_where(mesh, rule, &|_| true);
+}
+
+/// [`characterize`] for the triangles whose centroid `pick` takes (the others keep their
+/// class); returns how many were classified.
+pub fn characterize_where(
+    mesh: &mut TerrainMesh,
+    rule: &SlopeRule,
+    pick: &dyn Fn([f64; 3]) -> bool,
+) -> usize {
     // A hair of tolerance so a surface exactly at atan(mu) counts as usable.
     let limit = rule.max_incline() + 1e-9;
     let n = mesh.triangles.len();
@@ -60,26 +70,33 @@ pub fn characterize(mesh: &mut TerrainMesh, rule: &SlopeRule) {
     };
     let usable: Vec<[f64; 3]> = (0..n).filter(|&t| !steep[t]).map(centroid).collect();
     let grid = Buckets::new(&usable, radius);
-    let mut classes = Vec::with_capacity(n);
+    let mut classes = mesh.classes.clone();
+    classes.resize(n, TriangleClass::Usable);
+    let mut picked = 0;
     for (t, &is_steep) in steep.iter().enumerate() {
-        if !is_steep {
-            classes.push(TriangleClass::Usable);
+        let c = centroid(t);
+        if !pick(c) {
             continue;
         }
-        let c = centroid(t);
+        picked += 1;
+        if !is_steep {
+            classes[t] = TriangleClass::Usable;
+            continue;
+        }
         let z = mesh.corners(t).map(|v| v[2]);
         let top = z.iter().copied().fold(f64::MIN, f64::max);
         let bottom = z.iter().copied().fold(f64::MAX, f64::min);
         let kept = grid
             .highest_below(&usable, [c[0], c[1], bottom], radius)
             .is_some_and(|base| top - base <= band);
-        classes.push(if kept {
+        classes[t] = if kept {
             TriangleClass::KeptNearBase
         } else {
             TriangleClass::ExcludedSteep
-        });
+        };
     }
     mesh.classes = classes;
+    picked
 }
 
 /// Points bucketed on a square grid of cell `cell` for radius queries.

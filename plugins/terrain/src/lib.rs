@@ -8,10 +8,12 @@
 //!   Sec. III-B, Fig. 4).
 //! - [`TerrainMesh`] holds the result and [`TerrainQuery`] answers questions about it; both
 //!   are the shared library `vtt_ground`, re-exported here.
+//! - [`change`] applies `[[terrain.change]]` to the mesh during a run.
 //! - [`plugin`] is the process body shared by `terrain-slope` and `terrain-none`.
 //!
 //! World frame, metres, z up, everywhere.
 
+pub mod change;
 pub mod classify;
 pub mod generate;
 pub mod plugin;

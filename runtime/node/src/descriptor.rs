@@ -23,6 +23,9 @@ pub struct PortDecl {
     pub pattern: String,
     /// One line on what flows through the port.
     pub doc: String,
+    /// An input the node works without: left unconnected when the graph has no producer.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub optional: bool,
 }
 
 impl PortDecl {
@@ -33,6 +36,15 @@ impl PortDecl {
             message: message.into(),
             pattern: "publish-subscribe".into(),
             doc: doc.into(),
+            optional: false,
+        }
+    }
+
+    /// This input, left unconnected when the graph has no producer of it.
+    pub fn optional(self) -> Self {
+        Self {
+            optional: true,
+            ..self
         }
     }
 
@@ -43,6 +55,7 @@ impl PortDecl {
             message: message.into(),
             pattern: "request-response".into(),
             doc: doc.into(),
+            optional: false,
         }
     }
 }

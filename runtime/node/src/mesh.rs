@@ -2,6 +2,7 @@
 //! triangles, each a slice with a [`TerrainMeshHeader`], history 1) and [`MeshInputs`], the
 //! consumer side that waits for both halves of one mesh.
 
+use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
 use vtt_schemas::{wire_type_name, TerrainMeshHeader, TerrainTriangle, TerrainVertex};
@@ -45,7 +46,15 @@ pub struct WireMesh {
 pub struct MeshInputs {
     vertices: SliceInput<TerrainVertex, TerrainMeshHeader>,
     triangles: SliceInput<TerrainTriangle, TerrainMeshHeader>,
+    /// Halves read by [`Self::poll_newer`] whose other half had not come yet.
+    pending: RefCell<Halves>,
 }
+
+/// The newest vertex and triangle halves read, not yet paired.
+type Halves = (
+    Option<SliceSample<TerrainVertex, TerrainMeshHeader>>,
+    Option<SliceSample<TerrainTriangle, TerrainMeshHeader>>,
+);
 
 impl MeshInputs {
     /// Opens both inputs of `ctx`.
@@ -53,7 +62,40 @@ impl MeshInputs {
         Ok(Self {
             vertices: ctx.slice_input(VERTICES_PORT, Qos::LATEST)?,
             triangles: ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?,
+            pending: RefCell::new((None, None)),
         })
+    }
+
+    /// The two inputs, to wait on with other ports (a new terrain version wakes them).
+    pub fn wakeables(&self) -> [&dyn Wakeable; 2] {
+        [&self.vertices, &self.triangles]
+    }
+
+    /// The newest whole mesh with a version (`mesh_id`) above `after` that has arrived, without
+    /// waiting; a half whose other half is still to come is kept for the next call.
+    pub fn poll_newer(&self, after: u32) -> Result<Option<WireMesh>, SdkError> {
+        let mut pending = self.pending.borrow_mut();
+        while let Some(v) = self.vertices.try_borrow()? {
+            pending.0 = Some(v);
+        }
+        while let Some(t) = self.triangles.try_borrow()? {
+            pending.1 = Some(t);
+        }
+        let id = |h: &TerrainMeshHeader| h.mesh_id;
+        let paired = match &*pending {
+            (Some(v), Some(t)) => id(v.header()) == id(t.header()) && id(v.header()) > after,
+            _ => false,
+        };
+        if !paired {
+            return Ok(None);
+        }
+        let (vertices, triangles) = std::mem::take(&mut *pending);
+        Ok(vertices
+            .zip(triangles)
+            .map(|(vertices, triangles)| WireMesh {
+                vertices,
+                triangles,
+            }))
     }
 
     /// Waits up to `timeout` for both halves of one mesh (the newest of each).
@@ -104,8 +146,27 @@ impl MeshInputs {
         timeout: Duration,
         build: impl FnOnce(&TerrainMeshHeader, &[TerrainVertex], &[TerrainTriangle]) -> Result<T, E>,
     ) -> Result<T, SdkError> {
-        let m = self.receive(ctx, timeout)?;
-        let (header, verts, tris) = (m.vertices.header(), m.vertices.items(), m.triangles.items());
+        self.receive(ctx, timeout)?.build(build)
+    }
+}
+
+impl WireMesh {
+    /// Its version ([`TerrainMeshHeader::mesh_id`]).
+    pub fn version(&self) -> u32 {
+        self.vertices.header().mesh_id
+    }
+
+    /// The mesh rebuilt in place by `build` (a ground model's `from_wire`); a mesh `build`
+    /// refuses is [`SdkError::BadMessage`] with its reason.
+    pub fn build<T, E: std::fmt::Display>(
+        &self,
+        build: impl FnOnce(&TerrainMeshHeader, &[TerrainVertex], &[TerrainTriangle]) -> Result<T, E>,
+    ) -> Result<T, SdkError> {
+        let (header, verts, tris) = (
+            self.vertices.header(),
+            self.vertices.items(),
+            self.triangles.items(),
+        );
         build(header, verts, tris).map_err(|e| SdkError::BadMessage {
             port: format!("{VERTICES_PORT}/{TRIANGLES_PORT}"),
             reason: e.to_string(),

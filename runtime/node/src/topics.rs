@@ -8,7 +8,7 @@ use std::fmt::Debug;
 use std::marker::PhantomData;
 
 use iceoryx2::prelude::ZeroCopySend;
-use vtt_schemas::{wire_type_name, StepRefusal, SupportPolygon, TrajectoryFrame};
+use vtt_schemas::{wire_type_name, RobotState, StepRefusal, SupportPolygon, TrajectoryFrame};
 
 use crate::{Input, NodeContext, Output, PortDecl, Qos, SdkError};
 
@@ -56,6 +56,16 @@ pub const REFUSAL: Topic<StepRefusal> = Topic::new(
 pub const TRAJECTORY: Topic<TrajectoryFrame> =
     Topic::new("trajectory", Qos::STREAM, "trajectory frames, step by step");
 
+/// The executed robot, from the executor ([`RobotState`]).
+pub const STATE: Topic<RobotState> = Topic::new(
+    "state",
+    Qos {
+        history: 1,
+        buffer: 64,
+    },
+    "the robot as executed: step, stance, terrain version, pose",
+);
+
 impl NodeContext {
     /// Opens the writer of `topic`.
     pub fn open_output<T: Debug + ZeroCopySend + Copy + 'static>(
@@ -71,5 +81,17 @@ impl NodeContext {
         topic: &Topic<T>,
     ) -> Result<Input<T>, SdkError> {
         self.input(topic.name, topic.qos)
+    }
+
+    /// Opens a reader of `topic` when the graph connects that input ([`PortDecl::optional`]),
+    /// `None` when it does not.
+    pub fn open_optional_input<T: Debug + ZeroCopySend + Copy + 'static>(
+        &self,
+        topic: &Topic<T>,
+    ) -> Result<Option<Input<T>>, SdkError> {
+        match self.spec().inputs.contains_key(topic.name) {
+            true => self.open_input(topic).map(Some),
+            false => Ok(None),
+        }
     }
 }

@@ -6,7 +6,7 @@ meanings are documented there); do not edit.
 
 import ctypes
 
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 SCHEMA_ATTRIBUTE = "vtt.schema"
 MAX_NODES = 12
 MAX_MEMBERS = 30
@@ -91,7 +91,7 @@ class Pose(ctypes.Structure):
 
 
 class SupportPolygon(ctypes.Structure):
-    """`vtt::SupportPolygon`: 416 bytes, aligned to 8."""
+    """`vtt::SupportPolygon`: 432 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -107,6 +107,10 @@ class SupportPolygon(ctypes.Structure):
         ("pose", Pose),
         ("sequence_version", ctypes.c_uint32),
         ("replans", ctypes.c_uint32),
+        ("terrain_version", ctypes.c_uint32),
+        ("online", ctypes.c_uint32),
+        ("stance_index", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
     ]
 
     @staticmethod
@@ -141,7 +145,7 @@ class StepRefusal(ctypes.Structure):
 
 
 class TrajectoryFrame(ctypes.Structure):
-    """`vtt::TrajectoryFrame`: 808 bytes, aligned to 8."""
+    """`vtt::TrajectoryFrame`: 816 bytes, aligned to 8."""
 
     _fields_ = [
         ("schema_version", ctypes.c_uint32),
@@ -155,11 +159,36 @@ class TrajectoryFrame(ctypes.Structure):
         ("last", ctypes.c_uint32),
         ("sequence_version", ctypes.c_uint32),
         ("max_friction_ratio", ctypes.c_double),
+        ("terrain_version", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
     ]
 
     @staticmethod
     def type_name() -> str:
         return "vtt::TrajectoryFrame"
+
+
+class RobotState(ctypes.Structure):
+    """`vtt::RobotState`: 576 bytes, aligned to 8."""
+
+    _fields_ = [
+        ("schema_version", ctypes.c_uint32),
+        ("status", ctypes.c_uint32),
+        ("step", ctypes.c_uint32),
+        ("hold_index", ctypes.c_uint32),
+        ("sequence_version", ctypes.c_uint32),
+        ("terrain_version", ctypes.c_uint32),
+        ("frame", ctypes.c_uint32),
+        ("reserved", ctypes.c_uint32),
+        ("t", ctypes.c_double),
+        ("wall_s", ctypes.c_double),
+        ("pose", Pose),
+        ("lengths", (ctypes.c_double * 30)),
+    ]
+
+    @staticmethod
+    def type_name() -> str:
+        return "vtt::RobotState"
 
 
 class StaticsRequest(ctypes.Structure):

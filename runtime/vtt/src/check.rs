@@ -368,6 +368,7 @@ fn wire_inputs(
                 inputs.insert(p.name.clone(), one.service.clone());
                 continue;
             }
+            [] if p.optional => continue,
             [] => format!(
                 "input `{}` of node `{}` ({}) has no producer in the graph",
                 p.name, n.id, p.message

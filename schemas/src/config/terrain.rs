@@ -81,6 +81,10 @@ pub struct TerrainConfig {
     /// Point clouds: samples no point fell near are filled from the nearest seen sample
     /// within this distance, metres; 0 leaves them out (not ground).
     pub fill_distance: f64,
+    /// `[[terrain.change]]`: changes published as new terrain versions during the run, in
+    /// order of `at_s` (they need an executor, whose `state` times them).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub change: Vec<super::TerrainChange>,
 }
 
 impl Default for TerrainConfig {
@@ -116,6 +120,7 @@ impl Default for TerrainConfig {
             trench_depth: 3.0,
             point_percentile: 95.0,
             fill_distance: 0.0,
+            change: Vec::new(),
         }
     }
 }
@@ -186,6 +191,7 @@ impl TerrainConfig {
             }
         }
         self.validate_points()?;
+        super::change::validate_changes(&self.change)?;
         if !(0.0..=80.0).contains(&self.ramp_angle_deg) {
             return Err("`ramp_angle_deg` must be in [0, 80]".into());
         }

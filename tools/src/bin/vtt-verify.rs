@@ -21,22 +21,40 @@ struct Args {
     /// Print the counts as JSON.
     #[arg(long)]
     json: bool,
+    /// Judge what the executor did (executed.json, executed.csv), each frame on the terrain
+    /// version in force when it ran, instead of the plan.
+    #[arg(long)]
+    executed: bool,
 }
 
 fn main() -> ExitCode {
-    let Args { dir, graph, json } = Args::parse();
-    verify(&dir, graph.as_deref(), json)
+    let Args {
+        dir,
+        graph,
+        json,
+        executed,
+    } = Args::parse();
+    verify(&dir, graph.as_deref(), json, executed)
 }
 
 /// `vtt verify`: exit 0 when clean, 1 with violations, 2 when the plan cannot be judged.
-fn verify(dir: &std::path::Path, graph: Option<&std::path::Path>, json: bool) -> ExitCode {
+fn verify(
+    dir: &std::path::Path,
+    graph: Option<&std::path::Path>,
+    json: bool,
+    executed: bool,
+) -> ExitCode {
     let judge = match graph {
         None => Ok(Judge::table_one()),
         Some(g) => vtt::graph::Graph::load(g, &[])
             .map_err(|e| e.to_string())
             .and_then(|g| Judge::from_graph(&g)),
     };
-    let r = match judge.and_then(|j| judge::verify(dir, &j)) {
+    let judged = judge.and_then(|j| match executed {
+        true => judge::verify_executed(dir, &j),
+        false => judge::verify(dir, &j),
+    });
+    let r = match judged {
         Ok(r) => r,
         Err(e) => {
             eprintln!("vtt verify: {e}");

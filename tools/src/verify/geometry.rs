@@ -119,6 +119,32 @@ impl Surface {
         ))
     }
 
+    /// The unit normals (up) of every triangle of the top surface through (x, y): one inside a
+    /// triangle, two or more on an edge or a vertex, where a point foot touches each face and
+    /// may take its reaction in the cone of any of them. Empty outside the terrain.
+    pub fn top_normals(&self, x: f64, y: f64) -> Vec<DVec3> {
+        let Some((z, first)) = self.top(x, y) else {
+            return Vec::new();
+        };
+        const ON: f64 = 1e-9;
+        let lo = Vector::new(x - ON, y - ON, z - ON);
+        let hi = Vector::new(x + ON, y + ON, z + ON);
+        let aabb = Aabb::new(lo, hi);
+        let mut out = vec![first];
+        for t in self.mesh.bvh().intersect_aabb(&aabb) {
+            let tri = self.mesh.triangle(t);
+            let Some(n) = tri.normal() else { continue };
+            let n = DVec3::new(n.x, n.y, n.z);
+            let n = if n.z < 0.0 { -n } else { n };
+            let p = Vector::new(x, y, z);
+            let touches = tri.distance_to_local_point(p, true) <= ON;
+            if touches && n.z > 1e-12 && out.iter().all(|m| m.distance(n) > 1e-12) {
+                out.push(n);
+            }
+        }
+        out
+    }
+
     /// How far `q` is under the surface (to the nearest surface point), metres; 0 when it is
     /// on or above it. `None` outside the terrain.
     fn depth(&self, q: DVec3) -> Option<f64> {

@@ -13,9 +13,11 @@
 //! valid answer passes, whichever statics plugin gave it); ground nodes
 //! stay fixed while in contact, no node moves more than `max_frame_step` between frames, and
 //! the lengths written (plan.json, lengths.csv: one row per frame) are those of the node
-//! positions. With a graph, `terrain.obj` must be the graph's terrain rebuilt.
+//! positions. With a graph, `terrain.obj` must be the graph's terrain rebuilt. With
+//! `--executed`, the same checks judge what the executor did ([`executed`]).
 
 pub mod chain;
+pub mod executed;
 pub mod geometry;
 pub mod judge;
 pub mod statics;
@@ -31,6 +33,7 @@ use vtt_statics::{Formulation, FrictionModel, StaticsSolver};
 
 use geometry::{Model, Surface};
 
+pub use executed::verify_executed;
 pub use judge::Judge;
 
 /// Largest force imbalance accepted at a free node with the plan's member forces, newtons, as a
@@ -318,10 +321,10 @@ impl Frames<'_> {
                 add("member_compression", self.cons.f_comp + force);
             }
         }
-        let Some(normals) = statics::normals(self.surface, nodes, &f.ground_nodes) else {
+        let Some(choices) = statics::normal_choices(self.surface, nodes, &f.ground_nodes) else {
             return; // ground_node_off_terrain, found by the judge's own solve
         };
-        let ratios = statics::friction_ratios(&w.reactions, &normals, self.cons.mu);
+        let ratios = statics::best_friction_ratios(&w.reactions, &choices, self.cons.mu);
         let worst_ratio = ratios.iter().copied().fold(0.0, f64::max);
         if friction && (worst_ratio > 1.0 + FRICTION_RATIO_TOLERANCE || worst_ratio.is_nan()) {
             add("friction", 1.0 - worst_ratio);

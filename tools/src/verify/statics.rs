@@ -207,11 +207,44 @@ pub fn friction_ratios(reactions: &[DVec3], normals: &[DVec3], mu: f64) -> Vec<f
         .collect()
 }
 
-/// The terrain's unit normal under each ground node of `p`; `None` when one is off the terrain.
-pub fn normals(surface: &Surface, p: &[DVec3], ground: &[usize]) -> Option<Vec<DVec3>> {
-    ground
+/// Most normal combinations tried for feet on edges ([`normal_choices`]).
+pub const MAX_NORMAL_CHOICES: usize = 8;
+
+/// The normals under the ground nodes of `p`, one set per way of choosing a face for each
+/// foot on an edge or a vertex ([`Surface::top_normals`]), the ray's own choice first, at most
+/// [`MAX_NORMAL_CHOICES`]; `None` when a node is off the terrain.
+pub fn normal_choices(surface: &Surface, p: &[DVec3], ground: &[usize]) -> Option<Vec<Vec<DVec3>>> {
+    let each: Vec<Vec<DVec3>> = ground
         .iter()
-        .map(|&g| surface.top(p[g].x, p[g].y).map(|(_, n)| n))
+        .map(|&g| surface.top_normals(p[g].x, p[g].y))
+        .collect();
+    if each.iter().any(Vec::is_empty) {
+        return None;
+    }
+    let mut sets: Vec<Vec<DVec3>> = vec![Vec::new()];
+    for options in &each {
+        let grown = sets.len() * options.len();
+        let options = if grown > MAX_NORMAL_CHOICES {
+            &options[..1]
+        } else {
+            &options[..]
+        };
+        sets = (sets.iter())
+            .flat_map(|s| options.iter().map(move |n| [s.as_slice(), &[*n]].concat()))
+            .collect();
+    }
+    Some(sets)
+}
+
+/// The friction ratio of each reaction on the face of its foot that holds it best (an edge
+/// foot may use either face; [`normal_choices`] lists them): per foot the least ratio.
+pub fn best_friction_ratios(reactions: &[DVec3], choices: &[Vec<DVec3>], mu: f64) -> Vec<f64> {
+    let ratios: Vec<Vec<f64>> = choices
+        .iter()
+        .map(|n| friction_ratios(reactions, n, mu))
+        .collect();
+    (0..reactions.len())
+        .map(|i| ratios.iter().map(|r| r[i]).fold(f64::INFINITY, f64::min))
         .collect()
 }
 
@@ -229,7 +262,27 @@ pub fn solve(
     p: &[DVec3],
     ground: &[usize],
 ) -> Result<(Vec<f64>, Vec<f64>), &'static str> {
-    let normals = normals(surface, p, ground).ok_or("ground_node_off_terrain")?;
+    let choices = normal_choices(surface, p, ground).ok_or("ground_node_off_terrain")?;
+    let mut first = None;
+    for normals in choices {
+        match solve_on(model, mu, cones, (p, ground), normals) {
+            Ok(solved) => return Ok(solved),
+            Err(e) => {
+                first.get_or_insert(e);
+            }
+        }
+    }
+    Err(first.unwrap_or("ground_node_off_terrain"))
+}
+
+/// [`solve`] with the feet on faces of unit normals `normals`.
+fn solve_on(
+    model: &Model,
+    mu: f64,
+    cones: &mut StaticsSolver,
+    (p, ground): (&[DVec3], &[usize]),
+    normals: Vec<DVec3>,
+) -> Result<(Vec<f64>, Vec<f64>), &'static str> {
     let exact = least_norm(model, p, ground)
         .filter(|e| e.residual <= 1e-9 * (1.0 + model.weight()))
         .map(|e| {
@@ -251,5 +304,55 @@ pub fn solve(
         (Some(Infeasibility::Friction), _) => Err("friction"),
         (Some(Infeasibility::Solver), _) | (_, None) => Err("statics_infeasible"),
         (_, Some(forces)) => Ok((forces, r.friction_ratio)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use vtt_terrain::TerrainMesh;
+
+    /// A ridge along y = 0: two faces rising towards it from both sides at slope 0.5.
+    fn ridge() -> Surface {
+        let v = vec![
+            [-1.0, -1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [-1.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [-1.0, 1.0, 0.0],
+            [1.0, 1.0, 0.0],
+        ];
+        let t = vec![[0, 1, 3], [0, 3, 2], [2, 3, 5], [2, 5, 4]];
+        Surface::new(&TerrainMesh::new(v, t).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_foot_on_an_edge_may_use_the_cone_of_either_face() {
+        let s = ridge();
+        let inside = s.top_normals(0.3, -0.5);
+        assert_eq!(inside.len(), 1);
+        let on_edge = s.top_normals(0.3, 0.0);
+        assert_eq!(on_edge.len(), 2, "{on_edge:?}");
+        let expect = |sign: f64| DVec3::new(0.0, -sign * 0.5, 1.0).normalize();
+        for sign in [1.0, -1.0] {
+            assert!(
+                on_edge.iter().any(|n| n.distance(expect(sign)) < 1e-12),
+                "{on_edge:?}"
+            );
+        }
+        // A reaction leaning towards +y: within mu = 0.5 of the face whose normal leans the
+        // same way, far outside the other face's cone.
+        let r = [expect(-1.0) * 10.0 + DVec3::new(0.0, 0.5, 0.0)];
+        let choices: Vec<Vec<DVec3>> = on_edge.iter().map(|n| vec![*n]).collect();
+        let best = best_friction_ratios(&r, &choices, 0.5)[0];
+        let worst = choices
+            .iter()
+            .map(|c| friction_ratios(&r, c, 0.5)[0])
+            .fold(0.0, f64::max);
+        assert!(best < 0.2 && worst > 0.5, "best {best}, worst {worst}");
+        let p = [DVec3::new(0.3, 0.0, 0.5), DVec3::new(0.3, -0.5, 0.25)];
+        let sets = normal_choices(&s, &p, &[0, 1]).unwrap();
+        assert_eq!(sets.len(), 2);
+        assert!(sets.iter().all(|set| set.len() == 2 && set[1] == inside[0]));
     }
 }

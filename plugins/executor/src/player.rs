@@ -1,0 +1,313 @@
+//! The robot played in time. It stands on a polygon until it holds the whole next step,
+//! checked against the newest terrain version it knows, then rolls through the step's frames
+//! at their times (`speed` times faster than real time) and stands again. A new sequence
+//! version is therefore taken only at a step boundary, and a step once started is finished.
+
+use vtt_schemas::{RobotState, RobotStatus, TrajectoryFrame, MAX_MEMBERS, SCHEMA_VERSION};
+
+use crate::timeline::{StepFrames, Timeline};
+
+/// One frame as executed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Executed {
+    /// Wall seconds since the executor started when it was commanded.
+    pub wall_s: f64,
+    /// The frame (its sequence and terrain versions, step, time, pose and lengths).
+    pub frame: TrajectoryFrame,
+    /// The newest terrain version known when it was commanded (in force).
+    pub terrain_in_force: u32,
+}
+
+/// A change of sequence version, at the start of step `step`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Switch {
+    /// The step the new version's frames start with.
+    pub step: usize,
+    /// Version executed before.
+    pub from: u32,
+    /// Version executed from this step on.
+    pub to: u32,
+    /// Wall seconds since the executor started.
+    pub wall_s: f64,
+    /// Robot time, seconds.
+    pub t: f64,
+}
+
+/// Why the robot cannot go on.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Halt(pub String);
+
+/// The player: where the robot is and what it has done.
+#[derive(Debug, Clone)]
+pub struct Player {
+    /// Every step received.
+    pub timeline: Timeline,
+    /// Robot seconds per wall second (1 real time).
+    pub speed: f64,
+    /// Largest node move between frames, metres: a step's first frame must be this close to
+    /// where the robot stands.
+    pub max_frame_step: f64,
+    /// Newest terrain version known.
+    pub terrain: u32,
+    /// What the robot is doing.
+    pub status: RobotStatus,
+    /// Step executing, or next.
+    pub step: usize,
+    /// The step being rolled and the index of its next frame.
+    rolling: Option<(StepFrames, usize)>,
+    /// Wall time at which the step being rolled started, and its robot time then.
+    start: (f64, f64),
+    /// Wall time the last frame was due.
+    last_due: f64,
+    /// True when the robot has stood waiting for the step it is to start.
+    waited: bool,
+    /// Every frame executed, in order.
+    pub executed: Vec<Executed>,
+    /// Every change of sequence version.
+    pub switches: Vec<Switch>,
+}
+
+impl Player {
+    /// A robot standing before step 0, playing at `speed`.
+    pub fn new(speed: f64, max_frame_step: f64) -> Self {
+        Self {
+            timeline: Timeline::default(),
+            speed,
+            max_frame_step,
+            terrain: 1,
+            status: RobotStatus::Standing,
+            step: 0,
+            rolling: None,
+            start: (0.0, 0.0),
+            last_due: 0.0,
+            waited: false,
+            executed: Vec::new(),
+            switches: Vec::new(),
+        }
+    }
+
+    /// The last frame executed.
+    pub fn pose(&self) -> Option<&TrajectoryFrame> {
+        self.executed.last().map(|e| &e.frame)
+    }
+
+    /// Index in S of the polygon the robot stands on when its current step ends.
+    pub fn hold_index(&self) -> usize {
+        match self.status {
+            RobotStatus::Rolling => self.step + 1,
+            _ => self.step,
+        }
+    }
+
+    /// Plays everything due by wall time `wall` (seconds since the executor started).
+    pub fn advance(&mut self, wall: f64) -> Result<(), Halt> {
+        loop {
+            match self.status {
+                RobotStatus::Standing => {
+                    if !self.begin_step(wall)? {
+                        return Ok(());
+                    }
+                }
+                RobotStatus::Rolling => {
+                    if !self.roll(wall) {
+                        return Ok(());
+                    }
+                }
+                RobotStatus::Arrived | RobotStatus::Stopped => return Ok(()),
+            }
+        }
+    }
+
+    /// Starts the next step when it is whole and checked against the newest terrain; false
+    /// while the robot must stand.
+    fn begin_step(&mut self, wall: f64) -> Result<bool, Halt> {
+        let step = self.timeline.ready(self.step);
+        let Some(step) = step.filter(|s| s.terrain_version >= self.terrain) else {
+            self.waited = true;
+            return Ok(false);
+        };
+        let first = &step.frames[0];
+        if let Some(at) = self.pose() {
+            let moved = max_node_move(at, first);
+            if moved > self.max_frame_step + 1e-9 {
+                return Err(Halt(format!(
+                    "the frames of step {} (sequence {}) start {moved:.3} m from where the robot stands",
+                    self.step, step.version
+                )));
+            }
+            if at.sequence_version != step.version {
+                self.switches.push(Switch {
+                    step: self.step,
+                    from: at.sequence_version,
+                    to: step.version,
+                    wall_s: wall,
+                    t: at.t,
+                });
+            }
+        }
+        // A step ready when the last one ended starts then; one waited for starts now.
+        let begin = if self.waited { wall } else { self.last_due };
+        self.waited = false;
+        let t0 = self.pose().map_or(first.t, |p| p.t);
+        self.start = (begin, t0);
+        self.rolling = Some((step.clone(), 0));
+        self.status = RobotStatus::Rolling;
+        Ok(true)
+    }
+
+    /// Commands the frames of the rolling step due by `wall`; true when the step ended.
+    fn roll(&mut self, wall: f64) -> bool {
+        let Some((step, next)) = &mut self.rolling else {
+            return false;
+        };
+        while let Some(f) = step.frames.get(*next) {
+            let due = self.start.0 + (f.t - self.start.1) / self.speed;
+            if due > wall {
+                return false;
+            }
+            self.executed.push(Executed {
+                wall_s: due,
+                frame: *f,
+                terrain_in_force: self.terrain,
+            });
+            self.last_due = due;
+            *next += 1;
+        }
+        self.status = match step.ends {
+            true => RobotStatus::Arrived,
+            false => RobotStatus::Standing,
+        };
+        if !step.ends {
+            self.step += 1;
+        }
+        self.rolling = None;
+        true
+    }
+
+    /// Stops for good where the robot stands (it must not be rolling).
+    pub fn stop(&mut self) {
+        if self.status != RobotStatus::Arrived {
+            self.status = RobotStatus::Stopped;
+        }
+    }
+
+    /// The state message at wall time `wall`, for a robot of `members` members.
+    pub fn state(&self, wall: f64, members: usize) -> RobotState {
+        let mut s = RobotState {
+            schema_version: SCHEMA_VERSION,
+            status: self.status as u32,
+            step: self.step as u32,
+            hold_index: self.hold_index() as u32,
+            terrain_version: self.terrain,
+            frame: self.executed.len() as u32,
+            wall_s: wall,
+            ..Default::default()
+        };
+        if let Some(f) = self.pose() {
+            s.sequence_version = f.sequence_version;
+            s.t = f.t;
+            s.pose = f.pose;
+            let m = members.min(MAX_MEMBERS);
+            s.lengths[..m].copy_from_slice(&f.lengths[..m]);
+        }
+        s
+    }
+}
+
+/// Largest distance a node moves from frame `a` to frame `b`, metres.
+pub fn max_node_move(a: &TrajectoryFrame, b: &TrajectoryFrame) -> f64 {
+    (a.pose.nodes.iter().zip(&b.pose.nodes))
+        .map(|(p, q)| (0..3).map(|k| (p[k] - q[k]).powi(2)).sum::<f64>().sqrt())
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::timeline::tests::frame;
+
+    /// Steps `from..to` of `version` on terrain `terrain`, two frames a step 0.1 s apart (the
+    /// trajectory's frames at t = 0.1 k), the last one marked when `ends`.
+    fn steps(p: &mut Player, (from, to): (u32, u32), version: u32, terrain: u32, ends: bool) {
+        for s in from..to {
+            for k in 0..2 {
+                let i = 2 * s + k;
+                let last = ends && s + 1 == to && k == 1;
+                p.timeline
+                    .file(&frame(s, version, terrain, 0.1 * i as f64, last))
+                    .unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn frames_play_at_their_times_scaled_by_speed() {
+        let mut p = Player::new(10.0, 1.0);
+        steps(&mut p, (0, 3), 1, 1, true);
+        p.advance(0.0).unwrap();
+        assert_eq!(p.executed.len(), 1, "the start pose at once");
+        p.advance(0.015).unwrap();
+        assert_eq!(p.executed.len(), 2);
+        assert_eq!(
+            (p.status, p.step),
+            (RobotStatus::Rolling, 1),
+            "step 1 began as step 0 ended"
+        );
+        p.advance(1.0).unwrap();
+        assert_eq!(p.executed.len(), 6);
+        assert_eq!(p.status, RobotStatus::Arrived);
+        let walls: Vec<f64> = p.executed.iter().map(|e| e.wall_s).collect();
+        for (k, w) in walls.iter().enumerate() {
+            assert!((w - 0.01 * k as f64).abs() < 1e-12, "{walls:?}");
+        }
+    }
+
+    #[test]
+    fn it_waits_for_a_whole_step_and_for_frames_checked_on_the_newest_terrain() {
+        let mut p = Player::new(1000.0, 1.0);
+        steps(&mut p, (0, 2), 1, 1, false);
+        p.advance(10.0).unwrap();
+        assert_eq!(
+            (p.status, p.step),
+            (RobotStatus::Standing, 1),
+            "step 1 is not whole"
+        );
+        p.terrain = 2;
+        steps(&mut p, (2, 4), 1, 1, true);
+        p.advance(20.0).unwrap();
+        assert_eq!(
+            (p.status, p.step),
+            (RobotStatus::Standing, 1),
+            "checked on terrain 1 only"
+        );
+        assert_eq!(p.state(20.0, 12).hold_index, 1);
+        steps(&mut p, (1, 4), 2, 2, true);
+        p.advance(30.0).unwrap();
+        assert_eq!(
+            p.status,
+            RobotStatus::Rolling,
+            "a step waited for starts when it comes"
+        );
+        p.advance(31.0).unwrap();
+        assert_eq!(p.status, RobotStatus::Arrived);
+        assert_eq!(p.switches.len(), 1);
+        assert_eq!(
+            (p.switches[0].step, p.switches[0].from, p.switches[0].to),
+            (1, 1, 2)
+        );
+        assert!(p.executed[2..]
+            .iter()
+            .all(|e| e.frame.sequence_version == 2));
+    }
+
+    #[test]
+    fn a_step_that_does_not_start_where_the_robot_stands_halts_it() {
+        let mut p = Player::new(1000.0, 0.05);
+        steps(&mut p, (0, 1), 1, 1, false);
+        let mut far = frame(1, 1, 1, 5.0, true);
+        far.pose.nodes[0] = [9.0, 0.0, 0.0];
+        p.timeline.file(&far).unwrap();
+        let e = p.advance(10.0).unwrap_err();
+        assert!(e.0.contains("step 1 (sequence 1) start"), "{e:?}");
+    }
+}

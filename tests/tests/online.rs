@@ -1,0 +1,225 @@
+//! The robot rolling while the map changes, through real processes: an executor plays the
+//! trajectory, the terrain node publishes a new version on the robot's clock, the planner
+//! checks the rest of S on it and replans from where the robot will stand, MPT transforms the
+//! new suffix, and the executor switches at a step boundary. Every executed frame is judged on
+//! the terrain version in force when it ran.
+
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+use vtt_tests::*;
+
+/// `graphs/holes.toml` with an executor at `speed` and `changes` (TOML of
+/// `[[terrain.change]]` tables), written into `dir`.
+fn online_graph(dir: &Path, speed: f64, changes: &str) -> PathBuf {
+    let base = std::fs::read_to_string(workspace().join("graphs/holes.toml")).unwrap();
+    let text = format!(
+        "{base}\n[[node]]\nid = \"robot\"\nplugin = \"executor-sim\"\nparams = {{ speed = {speed} }}\n{changes}"
+    );
+    let path = dir.join("graph.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+/// The node positions of every frame of a `frames` array.
+fn poses(frames: &Value) -> Vec<Value> {
+    let frames = frames.as_array().expect("frames");
+    frames.iter().map(|f| f["nodes"].clone()).collect()
+}
+
+fn verify_executed(out: &Path) -> (bool, String) {
+    let v = run_vtt(&["verify", "--executed", out.to_str().unwrap(), "--json"]);
+    (
+        v.status.success(),
+        String::from_utf8_lossy(&v.stdout).into_owned(),
+    )
+}
+
+/// Holes with a box dropped on the path ahead at t = 2 s (`graphs/holes-online.toml`): one
+/// replan from the robot's stance, the executor switches at a step boundary, and what it
+/// executed is the final plan, verified frame by frame on both terrain versions.
+#[test]
+fn a_box_dropped_ahead_is_planned_around_from_where_the_robot_stands() {
+    let out = scratch("online_box").join("out");
+    let o = launch(
+        Path::new("graphs/holes-online.toml"),
+        &out,
+        &["--set", "node.robot.params.speed=200"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan = read_json(&out.join("plan.json"));
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "arrived", "{}", run["reason"]);
+    assert!(
+        plan["stats"]["online_replans"].as_u64() >= Some(1),
+        "{}",
+        plan["stats"]
+    );
+    assert_eq!(plan["stats"]["terrain_versions"], serde_json::json!([1, 2]));
+    assert_eq!(run["sequence_versions"], serde_json::json!([1, 2]));
+    let switches = run["switches"].as_array().unwrap();
+    assert_eq!(switches.len(), 1, "{switches:?}");
+    // The switch is at a step boundary: the frame before it ends step k - 1, the frame at it
+    // begins step k of the new version.
+    let frames = run["frames"].as_array().unwrap();
+    let k = switches[0]["step"].as_u64().unwrap();
+    let first_new = frames
+        .iter()
+        .position(|f| f["sequence_version"] == 2)
+        .unwrap();
+    assert_eq!(frames[first_new]["step"].as_u64(), Some(k));
+    assert_eq!(frames[first_new - 1]["step"].as_u64(), Some(k - 1));
+    assert!(frames[first_new..]
+        .iter()
+        .all(|f| f["terrain_version"] == 2));
+    // The box came while step 0 rolled: the robot held polygon 1, and waited for no frame
+    // longer than the step took.
+    let v2 = &run["terrain_versions"][1];
+    assert_eq!(v2["hold_index"].as_u64(), Some(k));
+    let latency =
+        v2["checked_step_at_wall_s"].as_f64().unwrap() - v2["known_at_wall_s"].as_f64().unwrap();
+    assert!(latency > 0.0, "{v2}");
+    // Replanning took less wall time than one rolling step takes the robot at real time.
+    let pf = plan["trajectory"]["frames"].as_array().unwrap();
+    let step0: Vec<f64> = pf
+        .iter()
+        .filter(|f| f["step"] == 0)
+        .map(|f| f["t"].as_f64().unwrap())
+        .collect();
+    let step_s = step0.last().unwrap() - step0[0];
+    assert!(
+        latency < step_s,
+        "replanned in {latency:.3} s, a step takes {step_s:.1} s"
+    );
+    // Executed is planned, bit for bit; and it verifies on the terrain in force.
+    assert_eq!(poses(&run["frames"]), poses(&plan["trajectory"]["frames"]));
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
+}
+
+/// The judge is not blind: the first plan (through the box) played on the changed terrain
+/// fails `vtt verify --executed`.
+#[test]
+fn the_old_plan_executed_on_the_changed_terrain_is_refused_by_the_judge() {
+    let dir = scratch("online_judge");
+    let out = dir.join("out");
+    let graph = online_graph(&dir, 1000.0, BOX);
+    let o = launch(&graph, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    // The same record with every frame of version 1 said to run on version 2.
+    let mut run = read_json(&out.join("executed.json"));
+    let offline = dir.join("offline");
+    let o = launch(Path::new("graphs/holes.toml"), &offline, &[]);
+    assert!(o.status.success());
+    let plan = read_json(&offline.join("plan.json"));
+    let mut frames = plan["trajectory"]["frames"].as_array().unwrap().clone();
+    for f in &mut frames {
+        f["terrain_version"] = 1.into();
+        f["terrain_in_force"] = 2.into();
+    }
+    run["frames"] = frames.into();
+    std::fs::write(out.join("executed.json"), run.to_string()).unwrap();
+    std::fs::copy(offline.join("lengths.csv"), out.join("executed.csv")).unwrap();
+    let (ok, report) = verify_executed(&out);
+    assert!(!ok, "the box is in the old path: {report}");
+    let v: Value = serde_json::from_str(&report).unwrap();
+    assert!(
+        v["violations"]["step_started_on_old_terrain"].as_u64() >= Some(1),
+        "{report}"
+    );
+    let geometric = [
+        "ground_contact",
+        "member_clearance",
+        "node_clearance",
+        "ground_node_off_terrain",
+    ];
+    assert!(
+        geometric
+            .iter()
+            .any(|k| v["violations"][k].as_u64() > Some(0)),
+        "{report}"
+    );
+}
+
+const BOX: &str = r#"
+[[terrain.change]]
+at_s = 2.0
+kind = "box"
+center = [9.0, 10.0]
+size = [1.5, 3.0]
+height = 0.8
+"#;
+
+/// With an executor and no change, the executed trajectory is the plan, and the plan is the
+/// one made without an executor, bit for bit.
+#[test]
+fn with_no_change_the_executed_trajectory_is_the_plan() {
+    let dir = scratch("online_still");
+    let out = dir.join("out");
+    let graph = online_graph(&dir, 1000.0, "");
+    let o = launch(&graph, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let offline = dir.join("offline");
+    assert!(launch(Path::new("graphs/holes.toml"), &offline, &[])
+        .status
+        .success());
+    let plan = read_json(&out.join("plan.json"));
+    let alone = read_json(&offline.join("plan.json"));
+    assert_eq!(plan["sequence"], alone["sequence"]);
+    assert_eq!(plan["trajectory"], alone["trajectory"]);
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "arrived");
+    assert_eq!(run["switches"], serde_json::json!([]));
+    assert_eq!(poses(&run["frames"]), poses(&plan["trajectory"]["frames"]));
+    let lengths = std::fs::read_to_string(offline.join("lengths.csv")).unwrap();
+    let executed = std::fs::read_to_string(out.join("executed.csv")).unwrap();
+    let drop_step = |l: &str| {
+        let mut v: Vec<&str> = l.split(',').collect();
+        v.remove(1);
+        v.join(",")
+    };
+    let executed: Vec<String> = executed.lines().skip(1).map(drop_step).collect();
+    assert_eq!(executed, lengths.lines().skip(1).collect::<Vec<_>>());
+    assert_clean(&out);
+}
+
+/// A pit opened across the whole field ahead of the robot: no way to the goal is left; the
+/// robot stops on its polygon and the launch says where and why, with executed.json written
+/// and verified.
+#[test]
+fn a_change_that_cuts_every_path_stops_the_robot_with_the_reason() {
+    let dir = scratch("online_cut");
+    let out = dir.join("out");
+    let pit = "[[terrain.change]]\nat_s = 2.0\nkind = \"pit\"\ncenter = [14.0, 10.0]\nsize = [8.0, 24.0]\nheight = 3.0\n";
+    let graph = online_graph(&dir, 200.0, pit);
+    let o = launch(
+        &graph,
+        &out,
+        &["--set", "node.planner.params.max_seconds=15"],
+    );
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    let at = err
+        .find("stopped at step ")
+        .unwrap_or_else(|| panic!("{err}"));
+    let k: u64 = err[at + 16..].split(' ').next().unwrap().parse().unwrap();
+    assert!(
+        err.contains("goal unreachable after the change at t=2."),
+        "{err}"
+    );
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "stopped", "{run:?}");
+    // It stands on polygon k: every step before it made, none after.
+    let frames = run["frames"].as_array().unwrap();
+    assert_eq!(
+        frames.last().unwrap()["step"].as_u64(),
+        Some(k - 1),
+        "{err}"
+    );
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
+}
