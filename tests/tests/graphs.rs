@@ -226,9 +226,13 @@ const REFUSED: [(&str, &str); 2] = [
 ];
 
 /// The shipped graphs launched by other test files: the Python ones (`python.rs`), the
-/// icosahedron's (`topologies.rs`).
-const LAUNCHED_ELSEWHERE: [&str; 3] =
-    ["holes-python", "holes-listener-python", "holes-icosahedron"];
+/// icosahedron's (`topologies.rs`), the online one (`online.rs`).
+const LAUNCHED_ELSEWHERE: [&str; 4] = [
+    "holes-python",
+    "holes-listener-python",
+    "holes-icosahedron",
+    "holes-online",
+];
 
 #[test]
 fn every_shipped_graph_is_launched_by_the_suite() {

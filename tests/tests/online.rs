@@ -223,3 +223,45 @@ fn a_change_that_cuts_every_path_stops_the_robot_with_the_reason() {
     assert!(ok, "{report}");
     assert_clean(&out);
 }
+
+/// A planner that does not read `state` (the Python example) never answers a terrain change:
+/// the robot stands at its hold polygon for `wait_s`, then stops, saying why, its record
+/// written and verified.
+#[test]
+fn a_robot_left_without_a_checked_step_stops_and_says_why() {
+    let Some(bin) = python_with(&["iceoryx2", "numpy"]) else {
+        return;
+    };
+    let dir = scratch("online_python");
+    let text = std::fs::read_to_string(workspace().join("graphs/holes-python.toml")).unwrap();
+    let mut graph: toml::Table = toml::from_str(&text).unwrap();
+    let plugins = graph["plugins"].as_table().unwrap().clone();
+    for (name, path) in plugins {
+        let path = workspace().join("graphs").join(path.as_str().unwrap());
+        graph["plugins"][&name] = toml::Value::String(path.display().to_string());
+    }
+    let extra = format!(
+        "[[node]]\nid = \"robot\"\nplugin = \"executor-sim\"\nparams = {{ speed = 200.0, wait_s = 2.0 }}\n{BOX}"
+    );
+    let path = dir.join("graph.toml");
+    std::fs::write(
+        &path,
+        format!("{}\n{extra}", toml::to_string(&graph).unwrap()),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = with_python(launch_command(&path, &out, &[]), &bin)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no step checked on terrain version 2 came (does the planner read `state`?)"),
+        "{err}"
+    );
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "stopped");
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
+}

@@ -56,7 +56,7 @@ fn python_ctypes_lay_every_message_out_as_rust_does() {
         }
     }
     assert_eq!(python, rust);
-    assert_eq!(rust.as_array().unwrap().len(), 13, "every wire type");
+    assert_eq!(rust.as_array().unwrap().len(), 14, "every wire type");
 }
 
 /// The directory of a Python that runs the Python nodes (iceoryx2's bindings), or `None`

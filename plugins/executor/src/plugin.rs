@@ -26,6 +26,8 @@ vtt_node::params! {
         pub rate_hz: f64 = 50.0, range(0.1, 1000.0);
         /// wall seconds a stop request waits for the rolling step to end, s
         pub stop_grace_s: f64 = 1.0, range(0.0, 60.0);
+        /// wall seconds the robot stands after a terrain change for a step checked on it before it stops for good, s
+        pub wait_s: f64 = 120.0, range(0.1, 86_400.0);
     }
 }
 
@@ -57,6 +59,8 @@ struct Run<'a> {
     /// Robot nodes and members.
     sizes: (usize, usize),
     period: f64,
+    /// Longest wall wait for a step checked on a new terrain version, s.
+    wait_s: f64,
     /// Wall time, status, step and terrain of the last state sent.
     sent: Option<(f64, u32, u32, u32)>,
 }
@@ -134,6 +138,23 @@ impl Run<'_> {
             .advance(wall)
             .map_err(|Halt(why)| format!("executor-sim: {why}"))?;
         self.publish()?;
+        self.check_wait(wall)
+    }
+
+    /// Fails when the robot has stood longer than `wait_s` since a terrain version came with
+    /// no step checked on it (a planner that does not read `state` never sends one).
+    fn check_wait(&self, wall: f64) -> Result<(), Box<dyn std::error::Error>> {
+        let Some(k) = self.known.last().filter(|k| k.checked_wall_s.is_none()) else {
+            return Ok(());
+        };
+        let standing = self.player.status == RobotStatus::Standing;
+        if k.version > 1 && standing && wall - k.wall_s > self.wait_s {
+            return Err(format!(
+                "executor-sim: standing on polygon {} for {:.0} s: no step checked on terrain version {} came (does the planner read `state`?)",
+                self.player.step, self.wait_s, k.version
+            )
+            .into());
+        }
         Ok(())
     }
 
@@ -213,6 +234,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         clock: Instant::now(),
         sizes: (robot.n(), robot.topology.members.len()),
         period: 1.0 / p.rate_hz,
+        wait_s: p.wait_s,
         sent: None,
     };
     run.player.terrain = first;
