@@ -265,3 +265,128 @@ fn a_robot_left_without_a_checked_step_stops_and_says_why() {
     assert!(ok, "{report}");
     assert_clean(&out);
 }
+
+/// An ESRI ASCII grid of a gently rough 30 m x 20 m field at 0.25 m, with a 0.8 m box at
+/// (9, 10) when `with_box`.
+fn field_asc(with_box: bool) -> String {
+    let (nx, ny, cell) = (121, 81, 0.25);
+    let mut text = format!("ncols {nx}\nnrows {ny}\nxllcorner 0\nyllcorner 0\ncellsize {cell}\n");
+    for row in 0..ny {
+        let y = (ny - 1 - row) as f64 * cell;
+        let line: Vec<String> = (0..nx)
+            .map(|c| {
+                let x = c as f64 * cell;
+                let on_box = with_box && (x - 9.0).abs() <= 0.75 && (y - 10.0).abs() <= 1.5;
+                let z = if on_box {
+                    0.8
+                } else {
+                    0.03 * (1.3 * x).sin() * (0.9 * y).cos()
+                };
+                format!("{z:.4}")
+            })
+            .collect();
+        text.push_str(&line.join(" "));
+        text.push('\n');
+    }
+    text
+}
+
+/// The map file replaced on disk while the robot rolls (`watch = true`): the new file is the
+/// next terrain version, planned around from where the robot stands, every executed frame
+/// verified on the map in force.
+#[test]
+fn a_map_file_replaced_during_the_run_is_planned_around() {
+    let dir = scratch("online_watch");
+    let map = dir.join("field.asc");
+    std::fs::write(&map, field_asc(false)).unwrap();
+    let base = std::fs::read_to_string(workspace().join("graphs/holes.toml")).unwrap();
+    let terrain = format!("file = {:?}\nwatch = true", map.display().to_string());
+    let base = base.replace("generator = \"holes\"", &terrain);
+    let graph = dir.join("graph.toml");
+    let node = "[[node]]\nid = \"robot\"\nplugin = \"executor-sim\"\nparams = { speed = 50.0 }\n";
+    std::fs::write(&graph, format!("{base}\n{node}")).unwrap();
+    let out = dir.join("out");
+    let mut child = launch_command(&graph, &out, &[]).spawn().unwrap();
+    let planner_log = out.join("logs/planner.log");
+    let started = std::time::Instant::now();
+    while !std::fs::read_to_string(&planner_log).is_ok_and(|l| l.contains("sequence 1 ")) {
+        assert!(started.elapsed().as_secs() < 60, "no first sequence");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let staged = dir.join("field.asc.new");
+    std::fs::write(&staged, field_asc(true)).unwrap();
+    std::fs::rename(&staged, &map).unwrap();
+    assert!(child.wait().unwrap().success());
+    let terrain_log = std::fs::read_to_string(out.join("logs/terrain.log")).unwrap();
+    assert!(
+        terrain_log.contains("replaced, read again"),
+        "{terrain_log}"
+    );
+    let plan = read_json(&out.join("plan.json"));
+    assert!(
+        plan["stats"]["online_replans"].as_u64() >= Some(1),
+        "{}",
+        plan["stats"]
+    );
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "arrived");
+    assert_eq!(run["terrain_versions"].as_array().unwrap().len(), 2);
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
+}
+
+/// Kills node `id` of `graphs/holes-online.toml` (robot at speed 50) once `ready` holds for
+/// the out dir; returns the launch's stderr and the out dir. The launch must fail.
+fn kill_during_online(name: &str, id: &str, ready: &dyn Fn(&Path) -> bool) -> (String, PathBuf) {
+    let out = scratch(name).join("out");
+    let graph = Path::new("graphs/holes-online.toml");
+    let child = launch_command(graph, &out, &["--set", "node.robot.params.speed=50"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let launcher = child.id();
+    let t = std::time::Instant::now();
+    while !ready(&out) {
+        assert!(t.elapsed().as_secs() < 60, "{name}: never ready");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    let pid = node_pid(launcher, id).expect("the node runs");
+    unsafe { libc::kill(pid as i32, libc::SIGKILL) };
+    let o = child.wait_with_output().unwrap();
+    assert!(!o.status.success());
+    (String::from_utf8_lossy(&o.stderr).into_owned(), out)
+}
+
+/// The planner killed as the box comes (terrain version 2 published, the replan under way or
+/// just sent): the launch names the planner, and the robot stops on a stable stance (a step
+/// boundary), its record written and verified.
+#[test]
+fn a_planner_killed_during_a_replan_leaves_the_robot_standing() {
+    let changed = |out: &Path| {
+        let log = std::fs::read_to_string(out.join("logs/terrain.log")).unwrap_or_default();
+        log.contains("version 2")
+    };
+    let (err, out) = kill_during_online("online_kill_planner", "planner", &changed);
+    assert!(err.contains("node `planner` (planner-prt) failed"), "{err}");
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "stopped", "{}", run["reason"]);
+    let reason = run["reason"].as_str().unwrap();
+    assert!(reason.contains("standing before step"), "{reason}");
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
+}
+
+/// The executor killed while it rolls: named like any node, nothing left behind.
+#[test]
+fn a_killed_executor_is_named() {
+    let rolling = |out: &Path| {
+        let log = std::fs::read_to_string(out.join("logs/mpt.log")).unwrap_or_default();
+        log.contains("steps,")
+    };
+    let (err, out) = kill_during_online("online_kill_robot", "robot", &rolling);
+    assert!(err.contains("node `robot` (executor-sim) failed"), "{err}");
+    assert_clean(&out);
+}

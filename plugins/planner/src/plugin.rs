@@ -200,9 +200,9 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
 }
 
 /// The robot time of the change that made terrain version `version` (`[[terrain.change]]`
-/// k is version k + 2), else `seen`: when the robot learnt of it.
+/// k is version k + 2 when no file is watched), else `seen`: when the robot learnt of it.
 fn change_time(cfg: &vtt_schemas::config::TerrainConfig, version: u32, seen: f64) -> f64 {
-    let k = (version as usize).checked_sub(2);
+    let k = (version as usize).checked_sub(2).filter(|_| !cfg.watch);
     k.and_then(|k| cfg.change.get(k)).map_or(seen, |c| c.at_s)
 }
 

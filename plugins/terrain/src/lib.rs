@@ -8,7 +8,8 @@
 //!   Sec. III-B, Fig. 4).
 //! - [`TerrainMesh`] holds the result and [`TerrainQuery`] answers questions about it; both
 //!   are the shared library `vtt_ground`, re-exported here.
-//! - [`change`] applies `[[terrain.change]]` to the mesh during a run.
+//! - [`change`] applies `[[terrain.change]]` to the mesh; [`versions`] publishes each change,
+//!   and a watched map file read again, as the next mesh version during a run.
 //! - [`plugin`] is the process body shared by `terrain-slope` and `terrain-none`.
 //!
 //! World frame, metres, z up, everywhere.
@@ -19,6 +20,7 @@ pub mod generate;
 pub mod plugin;
 mod rng;
 pub mod suite;
+pub mod versions;
 
 pub use vtt_ground::{error, mesh, query, TerrainError, TerrainMesh, TerrainQuery};
 pub use vtt_maps::load;

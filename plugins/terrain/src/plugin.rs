@@ -4,13 +4,12 @@
 use std::path::Path;
 
 use vtt_node::mesh::{self, TRIANGLES_PORT, VERTICES_PORT};
-use vtt_node::{
-    topics, Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, Qos, SdkError,
-};
+use vtt_node::{topics, Lifetime, NodeContext, PluginDescriptor, Qos, SdkError};
 use vtt_robot::{ConstraintsConfig, PlanConfig, RobotConfig};
-use vtt_schemas::{RobotState, TerrainMeshHeader, TerrainTriangle, TerrainVertex};
+use vtt_schemas::{TerrainMeshHeader, TerrainTriangle, TerrainVertex};
 
 use crate::classify::{characterize, SlopeRule};
+use crate::versions::{write_obj, Versions, Watch};
 use crate::{generate, load, TerrainConfig, TerrainError, TerrainMesh};
 
 vtt_node::params! {
@@ -134,106 +133,25 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
         mesh.triangles.len()
     ));
     write_obj(ctx, &mesh, 1)?;
-    if !cfg.change.is_empty() {
-        let Some(state_in) = state_in else {
-            return Err("[[terrain.change]] is timed by the robot's clock, but the graph has no executor (no node outputs `state`)".into());
-        };
-        let changes = Changes {
-            list: &cfg.change,
-            rule: rule.as_ref(),
-            publish: &publish,
-            outputs: [&v_out, &t_out],
-        };
-        changes.play(ctx, &state_in, mesh)?;
+    if !cfg.change.is_empty() && state_in.is_none() {
+        return Err("[[terrain.change]] is timed by the robot's clock, but the graph has no executor (no node outputs `state`)".into());
+    }
+    let graph_dir = Path::new(&ctx.spec().graph_dir);
+    let reload = || build_map(&cfg, &plan, graph_dir).map(|m| m.mesh);
+    let versions = Versions {
+        changes: &cfg.change,
+        rule: rule.as_ref(),
+        publish: &publish,
+        outputs: [&v_out, &t_out],
+        watch: (cfg.watch).then(|| Watch {
+            path: graph_dir.join(cfg.file.as_deref().unwrap_or_default()),
+            reload: &reload,
+        }),
+    };
+    if versions.watch.is_some() || !cfg.change.is_empty() {
+        versions.play(ctx, state_in.as_ref(), mesh)?;
     }
     // History holds the mesh for late joiners only while the publishers live.
     ctx.serve_history(&[&v_out, &t_out])?;
     Ok(())
-}
-
-/// Writes version `version` of the mesh as `terrain.obj` (version 1) or
-/// `terrain-v<version>.obj` into the out dir.
-fn write_obj(ctx: &NodeContext, mesh: &TerrainMesh, version: u32) -> Result<(), String> {
-    let name = match version {
-        1 => "terrain.obj".to_string(),
-        v => format!("terrain-v{v}.obj"),
-    };
-    let obj = ctx.out_dir().join(name);
-    vtt_node::files::write_atomic(&obj, mesh.to_obj().as_bytes())
-        .map_err(|e| format!("{}: {e}", obj.display()))
-}
-
-/// The graph's changes, each published as the next version once the robot's clock reaches it.
-struct Changes<'a> {
-    list: &'a [vtt_schemas::config::TerrainChange],
-    rule: Option<&'a SlopeRule>,
-    publish: &'a dyn Fn(&TerrainMesh, u32) -> Result<(), SdkError>,
-    /// The mesh writers, refreshed for readers that join late.
-    outputs: [&'a dyn vtt_node::Refresh; 2],
-}
-
-impl Changes<'_> {
-    /// Plays every change on `mesh` as `state` reaches its `at_s`; returns when all are
-    /// published (or on stop).
-    fn play(
-        &self,
-        ctx: &NodeContext,
-        state_in: &Input<RobotState>,
-        mut mesh: TerrainMesh,
-    ) -> Result<(), Box<dyn std::error::Error>> {
-        ctx.ready();
-        let mut next = 0;
-        let mut failed: Option<Box<dyn std::error::Error>> = None;
-        let [v, t] = self.outputs;
-        let wake: [&dyn vtt_node::Wakeable; 3] = [state_in, v.as_wakeable(), t.as_wakeable()];
-        let result = ctx.events(&wake, None, |event| {
-            if event == Event::Stop {
-                return Err(SdkError::StopRequested);
-            }
-            self.outputs.iter().for_each(|o| o.refresh());
-            let mut t = f64::NEG_INFINITY;
-            while let Some(s) = state_in.try_recv()? {
-                t = t.max(s.t);
-            }
-            while next < self.list.len() && self.list[next].at_s <= t {
-                if let Err(e) = self.one(ctx, &mut mesh, next, t) {
-                    failed = Some(e);
-                    return Ok(Flow::Break);
-                }
-                next += 1;
-            }
-            Ok(match next == self.list.len() {
-                true => Flow::Break,
-                false => Flow::Continue,
-            })
-        });
-        match (failed, result) {
-            (Some(e), _) => Err(e),
-            (None, Err(SdkError::StopRequested)) => Ok(()),
-            (None, r) => Ok(r?),
-        }
-    }
-
-    /// Applies change `k` at robot time `t` and publishes it as version `k + 2`.
-    fn one(
-        &self,
-        ctx: &NodeContext,
-        mesh: &mut TerrainMesh,
-        k: usize,
-        t: f64,
-    ) -> Result<(), Box<dyn std::error::Error>> {
-        let c = &self.list[k];
-        let version = k as u32 + 2;
-        let clock = std::time::Instant::now();
-        let applied = crate::change::apply(mesh, c, self.rule)
-            .map_err(|e| format!("[[terrain.change]] {k}: {e}"))?;
-        (self.publish)(mesh, version)?;
-        ctx.info(&format!(
-            "terrain: version {version} at t = {t:.2} s: {:?} of {:.2} m at ({:.2}, {:.2}), {:.2} x {:.2} m: {} vertices moved, {} triangles characterized again, {:.3} s",
-            c.kind, c.height, c.center[0], c.center[1], c.size[0], c.size[1],
-            applied.moved, applied.reclassified, clock.elapsed().as_secs_f64()
-        ));
-        write_obj(ctx, mesh, version)?;
-        Ok(())
-    }
 }

@@ -85,6 +85,10 @@ pub struct TerrainConfig {
     /// order of `at_s` (they need an executor, whose `state` times them).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub change: Vec<super::TerrainChange>,
+    /// With `file`: the file is read again whenever it is replaced during the run, and each
+    /// reading is published as the next terrain version.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub watch: bool,
 }
 
 impl Default for TerrainConfig {
@@ -121,6 +125,7 @@ impl Default for TerrainConfig {
             point_percentile: 95.0,
             fill_distance: 0.0,
             change: Vec::new(),
+            watch: false,
         }
     }
 }
@@ -192,6 +197,9 @@ impl TerrainConfig {
         }
         self.validate_points()?;
         super::change::validate_changes(&self.change)?;
+        if self.watch && self.file.is_none() {
+            return Err("`watch` needs a `file` to watch".into());
+        }
         if !(0.0..=80.0).contains(&self.ramp_angle_deg) {
             return Err("`ramp_angle_deg` must be in [0, 80]".into());
         }
