@@ -95,6 +95,16 @@ fn a_box_dropped_ahead_is_planned_around_from_where_the_robot_stands() {
     assert_eq!(poses(&run["frames"]), poses(&plan["trajectory"]["frames"]));
     let (ok, report) = verify_executed(&out);
     assert!(ok, "{report}");
+    // The recording shows the executed robot until it arrived, the new terrain version, and
+    // the planned robot along both sequences.
+    let r = vtt_viz::inspect::Recording::read_rrd(&out.join("recording.rrd")).unwrap();
+    assert!(r.rows("executed/members") >= 2, "{:?}", r.entities());
+    assert_eq!(r.rows("terrain/versions"), 1);
+    let mpt_log = std::fs::read_to_string(out.join("logs/mpt.log")).unwrap();
+    let first: usize = (mpt_log.split(" frames,").next().unwrap().rsplit(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("{mpt_log}"));
+    assert_eq!(r.rows("robot/members"), first + frames.len() - first_new);
     assert_clean(&out);
 }
 

@@ -12,6 +12,9 @@
 //! | `robot/nodes` | Points3D | `plan_time` | ground nodes larger and dark |
 //! | `robot/com`, `robot/com_ground` | Points3D | `plan_time` | centre of mass and its projection |
 //! | `robot/support` | LineStrips3D | `plan_time` | the support polygon (hull of ground nodes) |
+//! | `executed/members`, `executed/nodes` | LineStrips3D, Points3D | `plan_time` (robot time) | with an executor: the robot as commanded, cyan |
+//! | `executed/status` | TextLog | `plan_time` | its step, status, sequence and terrain versions |
+//! | `terrain/versions` | TextLog | `plan_time` | each later terrain version as it came (`terrain` is replaced by it) |
 //! | `plots/member_force/<m>` | Scalars | `plan_time` | axial force, N, tension positive |
 //! | `plots/member_length/<m>` | Scalars | `plan_time` | length, m |
 //! | `plots/friction_ratio` | Scalars | `plan_time` | largest ||f||/(mu N), 1 = cone edge |

@@ -8,7 +8,9 @@ use vtt_node::mesh::MeshInputs;
 use vtt_node::topics;
 use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkError, Wakeable};
 use vtt_robot::{ConstraintsConfig, PlanConfig, Robot, RobotConfig};
-use vtt_schemas::{StepRefusal, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION};
+use vtt_schemas::{
+    RobotState, RobotStatus, StepRefusal, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION,
+};
 
 use crate::scene::Scene;
 use crate::sink::{Mode, Server};
@@ -58,6 +60,7 @@ pub fn descriptor() -> PluginDescriptor {
                 topics::SEQUENCE.decl(),
                 topics::TRAJECTORY.decl(),
                 topics::REFUSAL.decl(),
+                topics::STATE.decl().optional(),
             ])
             .collect(),
         outputs: vec![],
@@ -150,6 +153,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let seq_in = ctx.open_input(&topics::SEQUENCE)?;
     let tree_in = ctx.open_input(&topics::TREE)?;
     let refusal_in = ctx.open_input(&topics::REFUSAL)?;
+    let state_in = ctx.open_optional_input(&topics::STATE)?;
     let p = VizParams::from_params(&ctx.spec().params)?;
     let mode = Mode::from_params(
         &p.mode,
@@ -193,6 +197,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         seq: &seq_in,
         traj: &traj_in,
         refusal: &refusal_in,
+        state: state_in.as_ref(),
     };
     let result = listen(ctx, &scene, &plan, &mesh_in, &inputs);
     let flush = Duration::from_secs_f64(p.flush_timeout_s);
@@ -268,6 +273,7 @@ fn listen(
         seq: seq_in,
         traj: traj_in,
         refusal: refusal_in,
+        state: state_in,
     } = *inputs;
     let mesh = match mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire) {
         Ok(mesh) => Some(mesh),
@@ -281,6 +287,8 @@ fn listen(
         counts: Counts::default(),
         seq: Vec::new(),
         expected_tree: None,
+        online: state_in.is_some(),
+        robot_t: 0.0,
     };
     // On a stop, even one before the terrain came (a graph that failed early), what did arrive
     // is still logged, or refused where it is malformed, before the viewer stops.
@@ -302,18 +310,25 @@ fn listen(
             .map_or([xy[0], xy[1], 0.0], |s| s.p)
     };
     scene.plan_ends(on_ground(plan.start), on_ground(plan.goal))?;
-    let inputs: [&dyn Wakeable; 4] = [tree_in, seq_in, refusal_in, traj_in];
+    let mut inputs: Vec<&dyn Wakeable> = vec![tree_in, seq_in, refusal_in, traj_in];
+    if let Some(s) = state_in {
+        inputs.push(s);
+        inputs.extend(mesh_in.wakeables());
+    }
+    let mut version = 1;
     ctx.events(
         &inputs,
         None,
         |event| -> Result<Flow, Box<dyn std::error::Error>> {
-            match event {
-                Event::Data(0) => logger.tree(tree_in)?,
-                Event::Data(1) => logger.sequence(seq_in)?,
-                Event::Data(2) => logger.refusals(refusal_in)?,
-                Event::Data(_) => return logger.trajectory(traj_in),
-                Event::Timeout => {}
-                Event::Stop => {
+            match (event, state_in) {
+                (Event::Data(0), _) => logger.tree(tree_in)?,
+                (Event::Data(1), _) => logger.sequence(seq_in)?,
+                (Event::Data(2), _) => logger.refusals(refusal_in)?,
+                (Event::Data(3), _) => return logger.trajectory(traj_in),
+                (Event::Data(4), Some(s)) => return logger.states(s),
+                (Event::Data(_), _) => logger.mesh(mesh_in, &mut version)?,
+                (Event::Timeout, _) => {}
+                (Event::Stop, _) => {
                     drain(&mut logger)?;
                     return Ok(Flow::Break);
                 }
@@ -331,6 +346,8 @@ struct Inputs<'a> {
     seq: &'a Input<SupportPolygon>,
     traj: &'a Input<TrajectoryFrame>,
     refusal: &'a Input<StepRefusal>,
+    /// The executed robot, when the graph has an executor.
+    state: Option<&'a Input<RobotState>>,
 }
 
 /// What `listen` logs to the scene and counts, message by message.
@@ -344,6 +361,11 @@ struct Logger<'a> {
     seq: Vec<Option<SupportPolygon>>,
     /// Tree size the planner reported with S.
     expected_tree: Option<usize>,
+    /// The graph has an executor: the run ends when the robot does, not with the first
+    /// trajectory's last frame, and the map may change.
+    online: bool,
+    /// Robot time of the last state, seconds.
+    robot_t: f64,
 }
 
 type LogResult<T> = Result<T, Box<dyn std::error::Error>>;
@@ -417,7 +439,7 @@ impl Logger<'_> {
             }
             self.scene.frame(&f)?;
             self.counts.frames += 1;
-            if f.last == 1 {
+            if f.last == 1 && !self.online {
                 let tree = self.counts.tree;
                 if let Some(t) = self.expected_tree.filter(|&t| t != tree) {
                     let text = format!("viz: the tree has {t} polygons, {tree} were received");
@@ -427,5 +449,34 @@ impl Logger<'_> {
             }
         }
         Ok(Flow::Continue)
+    }
+
+    /// Logs the executed robot; [`Flow::Break`] once it has arrived or stopped.
+    fn states(&mut self, input: &Input<RobotState>) -> LogResult<Flow> {
+        while let Some(s) = input.try_recv()? {
+            if s.schema_version != SCHEMA_VERSION || !finite(&s.pose.nodes[..self.n]) {
+                self.refuse(format!("state at t = {} is malformed", s.t));
+                continue;
+            }
+            self.scene.executed(&s)?;
+            self.robot_t = s.t;
+            if matches!(
+                RobotStatus::from_u32(s.status),
+                Some(RobotStatus::Arrived | RobotStatus::Stopped)
+            ) {
+                return Ok(Flow::Break);
+            }
+        }
+        Ok(Flow::Continue)
+    }
+
+    /// Logs a terrain version newer than `version`, if one came.
+    fn mesh(&mut self, mesh_in: &MeshInputs, version: &mut u32) -> LogResult<()> {
+        if let Some(m) = mesh_in.poll_newer(*version)? {
+            let mesh = m.build(TerrainMesh::from_wire)?;
+            *version = m.version();
+            self.scene.terrain_version(&mesh, *version, self.robot_t)?;
+        }
+        Ok(())
     }
 }

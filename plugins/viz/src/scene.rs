@@ -7,7 +7,9 @@ use rerun::{Color, LineStrips3D, Mesh3D, Points3D, RecordingStream, Scalars};
 use vtt_ground::TerrainMesh;
 use vtt_robot::constraints::{convex_hull, stability_distance};
 use vtt_robot::{ConstraintsConfig, Robot};
-use vtt_schemas::{StepRefusal, SupportPolygon, TrajectoryFrame, TriangleClass};
+use vtt_schemas::{
+    RobotState, RobotStatus, StepRefusal, SupportPolygon, TrajectoryFrame, TriangleClass,
+};
 
 /// Timeline of the search: the polygon id, i.e. the order of addition to the tree.
 pub const PRT_TIMELINE: &str = "prt_iteration";
@@ -22,6 +24,7 @@ const SEQUENCE: [u8; 4] = [40, 190, 70, 255];
 const REFUSED: [u8; 4] = [230, 40, 40, 255];
 const NODE: [u8; 4] = [240, 240, 240, 255];
 const GROUND_NODE: [u8; 4] = [30, 30, 30, 255];
+const EXECUTED: [u8; 4] = [40, 200, 230, 255];
 
 fn f32s(p: [f64; 3]) -> [f32; 3] {
     DVec3::from_array(p).as_vec3().to_array()
@@ -263,5 +266,52 @@ impl Scene {
             rec.log("plots/stability_margin", &Scalars::single(d))?;
         }
         Ok(())
+    }
+
+    /// `executed/members` and `executed/nodes` at `plan_time` = the robot time of `s`: the
+    /// robot as the executor commands it, beside the planned one under `robot/`.
+    pub fn executed(&self, s: &RobotState) -> rerun::RecordingStreamResult<()> {
+        let rec = &self.rec;
+        rec.disable_timeline(PRT_TIMELINE);
+        rec.set_duration_secs(PLAN_TIMELINE, s.t);
+        let p = vtt_robot::wire::pose_nodes(&s.pose, self.robot.n());
+        let members = &self.robot.topology.members;
+        rec.log(
+            "executed/members",
+            &LineStrips3D::new(
+                members
+                    .iter()
+                    .map(|&[a, b]| [p[a].as_vec3().to_array(), p[b].as_vec3().to_array()]),
+            )
+            .with_colors([EXECUTED])
+            .with_radii([0.025]),
+        )?;
+        rec.log(
+            "executed/nodes",
+            &Points3D::new(p.iter().map(|q| q.as_vec3().to_array()))
+                .with_colors([EXECUTED])
+                .with_radii([0.06]),
+        )?;
+        let status = RobotStatus::from_u32(s.status).map_or("unknown", RobotStatus::name);
+        let text = format!(
+            "step {} ({status}), sequence {}, terrain {}",
+            s.step, s.sequence_version, s.terrain_version
+        );
+        rec.log("executed/status", &rerun::TextLog::new(text))
+    }
+
+    /// A later terrain version: `terrain` replaced by it (the view shows the newest map),
+    /// and a line on `terrain/versions` at `plan_time` = the robot time it came, `t`.
+    pub fn terrain_version(
+        &self,
+        mesh: &TerrainMesh,
+        version: u32,
+        t: f64,
+    ) -> rerun::RecordingStreamResult<()> {
+        self.terrain(mesh)?;
+        self.rec.disable_timeline(PRT_TIMELINE);
+        self.rec.set_duration_secs(PLAN_TIMELINE, t);
+        let text = format!("terrain version {version} at t = {t:.2} s");
+        self.rec.log("terrain/versions", &rerun::TextLog::new(text))
     }
 }
