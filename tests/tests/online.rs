@@ -400,3 +400,53 @@ fn a_killed_executor_is_named() {
     assert!(err.contains("node `robot` (executor-sim) failed"), "{err}");
     assert_clean(&out);
 }
+
+/// A pit opened under a foot of the polygon after next while the robot is in the middle of a
+/// step: the step is finished, the robot replans from where it lands, and no foot is ever set
+/// in the pit.
+#[test]
+fn a_pit_opened_ahead_mid_step_is_never_stepped_into() {
+    let dir = scratch("online_pit");
+    let offline = dir.join("offline");
+    assert!(launch(Path::new("graphs/holes.toml"), &offline, &[])
+        .status
+        .success());
+    let seq = read_json(&offline.join("sequence.json"));
+    let feet = |i: usize| -> Vec<[f64; 3]> {
+        serde_json::from_value(seq["sequence"][i]["feet"].clone()).unwrap()
+    };
+    // The foot S_3 lands on, which S_2 does not stand on.
+    let (before, ahead) = (feet(2), feet(3));
+    let new_foot = ahead.iter().find(|f| !before.contains(f)).unwrap();
+    let c = [new_foot[0], new_foot[1]];
+    // Step 1 rolls from t = 11.6 s to 23.2 s: the pit opens half way through it.
+    let pit = format!(
+        "[[terrain.change]]\nat_s = 17.0\nkind = \"pit\"\ncenter = [{}, {}]\nsize = [1.5, 1.5]\nheight = 1.0\n",
+        c[0], c[1]
+    );
+    let graph = online_graph(&dir, 100.0, &pit);
+    let out = dir.join("out");
+    let o = launch(&graph, &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "arrived");
+    assert_eq!(run["terrain_versions"][1]["hold_index"].as_u64(), Some(2));
+    let planner = std::fs::read_to_string(out.join("logs/planner.log")).unwrap();
+    assert!(
+        planner.contains("polygon 3 of S") && planner.contains("no longer holds"),
+        "{planner}"
+    );
+    let in_pit = |p: &Value| {
+        (p[0].as_f64().unwrap() - c[0]).abs() <= 0.75
+            && (p[1].as_f64().unwrap() - c[1]).abs() <= 0.75
+    };
+    for f in run["frames"].as_array().unwrap() {
+        for g in f["ground_nodes"].as_array().unwrap() {
+            let node = &f["nodes"][g.as_u64().unwrap() as usize];
+            assert!(!in_pit(node), "a foot in the pit at t = {}: {node}", f["t"]);
+        }
+    }
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
+}

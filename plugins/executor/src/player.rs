@@ -184,6 +184,15 @@ impl Player {
         true
     }
 
+    /// Plays what is due by `wall` of the step being rolled, and no further step; true once
+    /// the robot stands (what a stop request lets it do).
+    pub fn finish_step(&mut self, wall: f64) -> bool {
+        if self.status == RobotStatus::Rolling {
+            self.roll(wall);
+        }
+        self.status != RobotStatus::Rolling
+    }
+
     /// Stops for good where the robot stands (it must not be rolling).
     pub fn stop(&mut self) {
         if self.status != RobotStatus::Arrived {
@@ -298,6 +307,23 @@ mod tests {
         assert!(p.executed[2..]
             .iter()
             .all(|e| e.frame.sequence_version == 2));
+    }
+
+    #[test]
+    fn a_stop_lets_the_rolling_step_end_and_starts_no_other() {
+        let mut p = Player::new(10.0, 1.0);
+        steps(&mut p, (0, 3), 1, 1, true);
+        p.advance(0.005).unwrap();
+        assert_eq!(p.status, RobotStatus::Rolling);
+        assert!(!p.finish_step(0.005));
+        assert!(p.finish_step(5.0), "step 0 ends");
+        assert_eq!(
+            (p.status, p.step, p.executed.len()),
+            (RobotStatus::Standing, 1, 2)
+        );
+        p.stop();
+        p.advance(10.0).unwrap();
+        assert_eq!((p.status, p.executed.len()), (RobotStatus::Stopped, 2));
     }
 
     #[test]

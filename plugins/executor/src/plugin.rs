@@ -189,9 +189,8 @@ impl Run<'_> {
     /// After a stop request: lets the rolling step end (up to `grace` seconds), then stands.
     fn finish_step(&mut self, grace: f64) -> Option<String> {
         let until = self.wall() + grace;
-        while self.player.status == RobotStatus::Rolling && self.wall() < until {
+        while !self.player.finish_step(self.wall()) && self.wall() < until {
             std::thread::sleep(Duration::from_millis(2));
-            let _ = self.player.advance(self.wall());
         }
         let mid_step = self.player.status == RobotStatus::Rolling;
         self.player.stop();

@@ -633,10 +633,23 @@ fn next_online(
         },
     )?;
     let next = found.ok_or(SdkError::StopRequested)?;
-    // The newest terrain the planner checked this version on may have come just now.
-    let after = newest.as_ref().map_or(terrain, |g| g.0);
-    if let Some(g) = newer_ground(mesh_in, after)? {
-        newest = Some(g);
+    // The terrain the planner checked this version on, if it has not come yet.
+    let [v, t] = mesh_in.wakeables();
+    let version = |newest: &Option<Ground>| newest.as_ref().map_or(terrain, |g| g.0);
+    let needed = next.terrain_version;
+    let timeout = Some(Duration::from_secs(10));
+    if version(&newest) < needed {
+        feedback.ctx.events(&[v, t], timeout, |event| -> Result<Flow, Box<dyn std::error::Error>> {
+            if let Some(g) = newer_ground(mesh_in, version(&newest))? {
+                newest = Some(g);
+            }
+            match (event, version(&newest) >= needed) {
+                (_, true) => Ok(Flow::Break),
+                (Event::Stop, false) => Err(SdkError::StopRequested.into()),
+                (Event::Timeout, false) => Err(format!("mpt-primitive: sequence {} was checked on terrain version {needed}, which did not come within 10 s", next.version).into()),
+                (Event::Data(_), false) => Ok(Flow::Continue),
+            }
+        })?;
     }
     Ok((next, newest))
 }

@@ -188,9 +188,10 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         if let Next::Changed(c) = next {
             let (g, state) = *c;
             ctx_ref.info(&format!(
-                "{}: terrain version {} at t = {:.2} s; the robot will stand on polygon {} of S",
+                "{}: terrain version {} (the change at t = {:.2} s) came with the robot at t = {:.2} s; it will stand on polygon {} of S",
                 planner.name(),
                 g.0,
+                change.map_or(state.t, |c| c.1),
                 state.t,
                 state.hold_index
             ));
