@@ -44,9 +44,28 @@ fn a_box_dropped_ahead_is_planned_around_from_where_the_robot_stands() {
     let o = launch(
         Path::new("graphs/holes-online.toml"),
         &out,
-        &["--set", "node.robot.params.speed=200"],
+        &["--set", "node.robot.params.speed=200", "--record"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The recording holds the robot's state and both terrain versions.
+    let mcap = out.join("messages.mcap");
+    let inspect = run_vtt(&["record", "inspect", mcap.to_str().unwrap()]);
+    let listing = String::from_utf8_lossy(&inspect.stdout);
+    let channel = |name: &str| {
+        listing
+            .lines()
+            .find(|l| l.starts_with(name))
+            .unwrap_or_default()
+            .to_string()
+    };
+    assert!(
+        channel("robot/state").contains("vtt::RobotState"),
+        "{listing}"
+    );
+    assert!(
+        channel("terrain/vertices").split_whitespace().nth(3) == Some("2"),
+        "{listing}"
+    );
     let plan = read_json(&out.join("plan.json"));
     let run = read_json(&out.join("executed.json"));
     assert_eq!(run["status"], "arrived", "{}", run["reason"]);

@@ -115,10 +115,11 @@ macro_rules! open_tap {
 
 /// The wire types a tap reads and a plug writes (a slice topic by its item type): the
 /// graph's standard topics.
-pub fn tapped_types() -> [&'static str; 6] {
+pub fn tapped_types() -> [&'static str; 7] {
     [
         wire_type_name::<SupportPolygon>(),
         wire_type_name::<StepRefusal>(),
+        wire_type_name::<RobotState>(),
         wire_type_name::<TrajectoryFrame>(),
         wire_type_name::<PlanRequest>(),
         wire_type_name::<TerrainVertex>(),
@@ -170,6 +171,7 @@ impl Tap {
                 one(open_tap!(node, service, TrajectoryFrame))
             }
             m if m == wire_type_name::<StepRefusal>() => one(open_tap!(node, service, StepRefusal)),
+            m if m == wire_type_name::<RobotState>() => one(open_tap!(node, service, RobotState)),
             m if m == wire_type_name::<PlanRequest>() => one(open_tap!(node, service, PlanRequest)),
             m if m == wire_type_name::<TerrainVertex>() => {
                 mesh(open_tap!(node, service, [TerrainVertex], TerrainMeshHeader))
@@ -294,6 +296,7 @@ impl Plug {
             m if m == wire_type_name::<SupportPolygon>() => out!(SupportPolygon),
             m if m == wire_type_name::<TrajectoryFrame>() => out!(TrajectoryFrame),
             m if m == wire_type_name::<StepRefusal>() => out!(StepRefusal),
+            m if m == wire_type_name::<RobotState>() => out!(RobotState),
             m if m == wire_type_name::<PlanRequest>() => out!(PlanRequest),
             m if m == wire_type_name::<TerrainVertex>() => mesh!(TerrainVertex),
             m if m == wire_type_name::<TerrainTriangle>() => mesh!(TerrainTriangle),
