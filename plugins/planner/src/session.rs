@@ -5,8 +5,9 @@
 //! terrain; it is sent again when every polygon of it still holds, else a new search starts
 //! from the robot's stance, and MPT's refusals of either are answered the same way.
 //!
-//! Ids on the wire are unique over the run: a session's tree polygon `i > 0` is sent as
-//! `id_base + i`, its root (the stance polygon) with the id it had.
+//! Ids on the wire are unique over the run: the first session's ids are its tree's; a later
+//! session's root (the stance polygon) keeps the id it had, and its tree polygon `i > 0` is
+//! sent as `base + i - 1`, `base` the first id no session has used.
 
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
@@ -31,11 +32,11 @@ pub struct Shared<'a> {
     pub node: &'a NodeParams,
     /// The graph's problem.
     pub problem: Problem,
-    /// Ports.
+    /// Where every tree polygon goes.
     pub tree_out: &'a Output<SupportPolygon>,
-    /// Ports.
+    /// Where each sequence version goes.
     pub seq_out: &'a Output<SupportPolygon>,
-    /// Ports.
+    /// MPT's refusals.
     pub refusal_in: &'a Input<StepRefusal>,
     /// The mesh, watched for newer versions when the graph has an executor.
     pub mesh_in: &'a MeshInputs,
