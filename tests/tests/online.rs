@@ -469,3 +469,42 @@ fn a_pit_opened_ahead_mid_step_is_never_stepped_into() {
     assert!(ok, "{report}");
     assert_clean(&out);
 }
+
+/// Every Rust planner replans from the stance through the same session: the best-first
+/// baseline and the template planner as well as PRT.
+#[test]
+fn the_other_planners_replan_from_the_stance_too() {
+    for planner in ["planner-astar", "planner-greedy"] {
+        let out = scratch(&format!("online_{planner}")).join("out");
+        let set = format!("node.planner.plugin={planner}");
+        let speed = "node.robot.params.speed=200";
+        let o = launch(
+            Path::new("graphs/holes-online.toml"),
+            &out,
+            &["--set", &set, "--set", speed],
+        );
+        assert!(
+            o.status.success(),
+            "{planner}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let plan = read_json(&out.join("plan.json"));
+        assert_eq!(
+            plan["stats"]["terrain_versions"],
+            serde_json::json!([1, 2]),
+            "{planner}"
+        );
+        let run = read_json(&out.join("executed.json"));
+        assert_eq!(
+            (
+                run["status"].as_str(),
+                run["switches"].as_array().map(Vec::len)
+            ),
+            (Some("arrived"), Some(1)),
+            "{planner}"
+        );
+        let (ok, report) = verify_executed(&out);
+        assert!(ok, "{planner}: {report}");
+        assert_clean(&out);
+    }
+}
