@@ -606,53 +606,54 @@ fn next_online(
     terrain: u32,
 ) -> Result<(Received, Option<Ground>), Box<dyn std::error::Error>> {
     let [v, t] = mesh_in.wakeables();
-    let wake: [&dyn vtt_node::Wakeable; 3] = [feedback.seq_in, v, t];
     let mut newest: Option<Ground> = None;
-    let mut found = None;
-    let n = feedback.n;
-    feedback.ctx.events(
-        &wake,
+    let newest_version = |g: &Option<Ground>| g.as_ref().map_or(terrain, |g| g.0);
+    let (ctx, seq_in, n) = (feedback.ctx, feedback.seq_in, feedback.n);
+    let inbox = &mut feedback.inbox;
+    let next = ctx.wait_for(
+        &[seq_in, v, t],
         None,
-        |event| -> Result<Flow, Box<dyn std::error::Error>> {
+        |event| -> Result<_, Box<dyn std::error::Error>> {
             if event == Event::Stop {
                 return Err(SdkError::StopRequested.into());
             }
-            let after = newest.as_ref().map_or(terrain, |g| g.0);
-            if let Some(g) = newer_ground(mesh_in, after)? {
+            if let Some(g) = newer_ground(mesh_in, newest_version(&newest))? {
                 newest = Some(g);
             }
-            while let Some(m) = feedback.seq_in.try_recv()? {
-                feedback.inbox.file(&m, n)?;
+            while let Some(m) = seq_in.try_recv()? {
+                inbox.file(&m, n)?;
             }
-            found = feedback.inbox.complete(version + 1);
-            Ok(if found.is_some() {
-                Flow::Break
-            } else {
-                Flow::Continue
-            })
+            Ok(inbox.complete(version + 1))
         },
     )?;
-    let next = found.ok_or(SdkError::StopRequested)?;
     // The terrain the planner checked this version on, if it has not come yet.
-    let [v, t] = mesh_in.wakeables();
-    let version = |newest: &Option<Ground>| newest.as_ref().map_or(terrain, |g| g.0);
     let needed = next.terrain_version;
-    let timeout = Some(Duration::from_secs(10));
-    if version(&newest) < needed {
-        feedback.ctx.events(&[v, t], timeout, |event| -> Result<Flow, Box<dyn std::error::Error>> {
-            if let Some(g) = newer_ground(mesh_in, version(&newest))? {
-                newest = Some(g);
-            }
-            match (event, version(&newest) >= needed) {
-                (_, true) => Ok(Flow::Break),
-                (Event::Stop, false) => Err(SdkError::StopRequested.into()),
-                (Event::Timeout, false) => Err(format!("mpt-primitive: sequence {} was checked on terrain version {needed}, which did not come within 10 s", next.version).into()),
-                (Event::Data(_), false) => Ok(Flow::Continue),
-            }
-        })?;
+    if newest_version(&newest) < needed {
+        let late = format!(
+            "mpt-primitive: sequence {} was checked on terrain version {needed}, which did not come within {MESH_WAIT:?}",
+            next.version
+        );
+        ctx.wait_for(
+            &[v, t],
+            Some(MESH_WAIT),
+            |event| -> Result<_, Box<dyn std::error::Error>> {
+                if let Some(g) = newer_ground(mesh_in, newest_version(&newest))? {
+                    newest = Some(g);
+                }
+                match (event, newest_version(&newest) >= needed) {
+                    (_, true) => Ok(Some(())),
+                    (Event::Stop, false) => Err(SdkError::StopRequested.into()),
+                    (Event::Timeout, false) => Err(late.clone().into()),
+                    (Event::Data(_), false) => Ok(None),
+                }
+            },
+        )?;
     }
     Ok((next, newest))
 }
+
+/// How long MPT waits for the terrain version a sequence was checked on.
+const MESH_WAIT: Duration = Duration::from_secs(10);
 
 /// `plan.json` of the trajectory `result` along `seq`, made in `mpt_s` seconds, for the
 /// graph's start and goal.

@@ -11,7 +11,7 @@
 
 use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
-use vtt_node::{Event, Flow, Input, NodeContext, Output, SdkError};
+use vtt_node::{Event, Input, NodeContext, Output, SdkError};
 use vtt_robot::constraints::describe;
 use vtt_schemas::{RobotState, StepRefusal, SupportPolygon};
 
@@ -278,12 +278,11 @@ impl Shared<'_> {
         if self.state_in.is_some() {
             wake.extend([v, t]);
         }
-        let mut woke = None;
         let (early, mesh_in, watch) = (&mut self.early, self.mesh_in, self.state_in.is_some());
-        self.ctx.events(
+        self.ctx.wait_for(
             &wake,
             None,
-            |event| -> Result<Flow, Box<dyn std::error::Error>> {
+            |event| -> Result<Option<Woke>, Box<dyn std::error::Error>> {
                 if event == Event::Stop {
                     return Err(SdkError::StopRequested.into());
                 }
@@ -292,26 +291,19 @@ impl Shared<'_> {
                 }
                 early.retain(|r| r.sequence_version >= version);
                 if let Some(k) = early.iter().position(|r| r.sequence_version == version) {
-                    woke = Some(Woke::Refusal(Box::new(early.remove(k))));
-                } else if let Some(m) = watch
+                    return Ok(Some(Woke::Refusal(Box::new(early.remove(k)))));
+                }
+                let Some(m) = watch
                     .then(|| mesh_in.poll_newer(terrain))
                     .transpose()?
                     .flatten()
-                {
-                    let mesh = m.build(TerrainMesh::from_wire)?;
-                    woke = Some(Woke::Mesh(Box::new((
-                        m.version(),
-                        TerrainQuery::new(mesh)?,
-                    ))));
-                }
-                Ok(if woke.is_some() {
-                    Flow::Break
-                } else {
-                    Flow::Continue
-                })
+                else {
+                    return Ok(None);
+                };
+                let mesh = TerrainQuery::new(m.build(TerrainMesh::from_wire)?)?;
+                Ok(Some(Woke::Mesh(Box::new((m.version(), mesh)))))
             },
-        )?;
-        woke.ok_or_else(|| SdkError::StopRequested.into())
+        )
     }
 
     /// Waits for the executor's state that knows terrain version `ground.0`: where the robot
@@ -323,27 +315,18 @@ impl Shared<'_> {
         let input = self
             .state_in
             .expect("a terrain change is watched only with an executor");
-        let mut found = None;
-        self.ctx.events(
-            &[input],
-            None,
-            |event| -> Result<Flow, Box<dyn std::error::Error>> {
-                if event == Event::Stop {
-                    return Err(SdkError::StopRequested.into());
+        let state = self.ctx.wait_for(&[input], None, |event| {
+            if event == Event::Stop {
+                return Err(SdkError::StopRequested);
+            }
+            let mut found = None;
+            while let Some(s) = input.try_recv()? {
+                if s.terrain_version >= ground.0 {
+                    found = Some(s);
                 }
-                while let Some(s) = input.try_recv()? {
-                    if s.terrain_version >= ground.0 {
-                        found = Some(s);
-                    }
-                }
-                Ok(if found.is_some() {
-                    Flow::Break
-                } else {
-                    Flow::Continue
-                })
-            },
-        )?;
-        let state = found.ok_or(SdkError::StopRequested)?;
+            }
+            Ok(found)
+        })?;
         Ok((ground, state))
     }
 

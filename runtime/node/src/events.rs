@@ -99,4 +99,24 @@ impl NodeContext {
             }
         }
     }
+
+    /// Runs `poll` on every event on `inputs` (as [`Self::events`]) until it gives a value,
+    /// and returns that value; a stop before then is [`SdkError::StopRequested`], and `poll`
+    /// sees [`Event::Stop`] first (to keep what came).
+    pub fn wait_for<T, E: From<SdkError>>(
+        &self,
+        inputs: &[&dyn Wakeable],
+        timeout: Option<Duration>,
+        mut poll: impl FnMut(Event) -> Result<Option<T>, E>,
+    ) -> Result<T, E> {
+        let mut found = None;
+        self.events(inputs, timeout, |event| {
+            found = poll(event)?;
+            Ok::<Flow, E>(match found.is_some() {
+                true => Flow::Break,
+                false => Flow::Continue,
+            })
+        })?;
+        found.ok_or_else(|| SdkError::StopRequested.into())
+    }
 }
