@@ -119,7 +119,7 @@ fn a_box_dropped_ahead_is_planned_around_from_where_the_robot_stands() {
     let r = vtt_viz::inspect::Recording::read_rrd(&out.join("recording.rrd")).unwrap();
     assert!(r.rows("executed/members") >= 2, "{:?}", r.entities());
     assert_eq!(r.rows("terrain/versions"), 1);
-    let mpt_log = std::fs::read_to_string(out.join("logs/mpt.log")).unwrap();
+    let mpt_log = node_log(&out, "mpt");
     let first: usize = (mpt_log.split(" frames,").next().unwrap().rsplit(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("{mpt_log}"));
@@ -336,9 +336,8 @@ fn a_map_file_replaced_during_the_run_is_planned_around() {
     std::fs::write(&graph, format!("{base}\n{node}")).unwrap();
     let out = dir.join("out");
     let mut child = launch_command(&graph, &out, &[]).spawn().unwrap();
-    let planner_log = out.join("logs/planner.log");
     let started = std::time::Instant::now();
-    while !std::fs::read_to_string(&planner_log).is_ok_and(|l| l.contains("sequence 1 ")) {
+    while !node_log(&out, "planner").contains("sequence 1 ") {
         assert!(started.elapsed().as_secs() < 60, "no first sequence");
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
@@ -346,7 +345,7 @@ fn a_map_file_replaced_during_the_run_is_planned_around() {
     std::fs::write(&staged, field_asc(true)).unwrap();
     std::fs::rename(&staged, &map).unwrap();
     assert!(child.wait().unwrap().success());
-    let terrain_log = std::fs::read_to_string(out.join("logs/terrain.log")).unwrap();
+    let terrain_log = node_log(&out, "terrain");
     assert!(
         terrain_log.contains("replaced, read again"),
         "{terrain_log}"
@@ -365,9 +364,14 @@ fn a_map_file_replaced_during_the_run_is_planned_around() {
     assert_clean(&out);
 }
 
-/// Kills node `id` of `graphs/holes-online.toml` (robot at speed 50) once `ready` holds for
-/// the out dir; returns the launch's stderr and the out dir. The launch must fail.
-fn kill_during_online(name: &str, id: &str, ready: &dyn Fn(&Path) -> bool) -> (String, PathBuf) {
+/// The log of node `node` in `out` so far (empty before it exists).
+fn node_log(out: &Path, node: &str) -> String {
+    std::fs::read_to_string(out.join("logs").join(format!("{node}.log"))).unwrap_or_default()
+}
+
+/// Kills node `id` of `graphs/holes-online.toml` (robot at speed 50) once node `node`'s log
+/// holds `text`; returns the launch's stderr and the out dir. The launch must fail.
+fn kill_during_online(name: &str, id: &str, (node, text): (&str, &str)) -> (String, PathBuf) {
     let out = scratch(name).join("out");
     let graph = Path::new("graphs/holes-online.toml");
     let child = launch_command(graph, &out, &["--set", "node.robot.params.speed=50"])
@@ -377,7 +381,7 @@ fn kill_during_online(name: &str, id: &str, ready: &dyn Fn(&Path) -> bool) -> (S
         .unwrap();
     let launcher = child.id();
     let t = std::time::Instant::now();
-    while !ready(&out) {
+    while !node_log(&out, node).contains(text) {
         assert!(t.elapsed().as_secs() < 60, "{name}: never ready");
         std::thread::sleep(std::time::Duration::from_millis(2));
     }
@@ -393,11 +397,8 @@ fn kill_during_online(name: &str, id: &str, ready: &dyn Fn(&Path) -> bool) -> (S
 /// boundary), its record written and verified.
 #[test]
 fn a_planner_killed_during_a_replan_leaves_the_robot_standing() {
-    let changed = |out: &Path| {
-        let log = std::fs::read_to_string(out.join("logs/terrain.log")).unwrap_or_default();
-        log.contains("version 2")
-    };
-    let (err, out) = kill_during_online("online_kill_planner", "planner", &changed);
+    let changed = ("terrain", "version 2");
+    let (err, out) = kill_during_online("online_kill_planner", "planner", changed);
     assert!(err.contains("node `planner` (planner-prt) failed"), "{err}");
     let run = read_json(&out.join("executed.json"));
     assert_eq!(run["status"], "stopped", "{}", run["reason"]);
@@ -411,11 +412,8 @@ fn a_planner_killed_during_a_replan_leaves_the_robot_standing() {
 /// The executor killed while it rolls: named like any node, nothing left behind.
 #[test]
 fn a_killed_executor_is_named() {
-    let rolling = |out: &Path| {
-        let log = std::fs::read_to_string(out.join("logs/mpt.log")).unwrap_or_default();
-        log.contains("steps,")
-    };
-    let (err, out) = kill_during_online("online_kill_robot", "robot", &rolling);
+    let rolling = ("mpt", "steps,");
+    let (err, out) = kill_during_online("online_kill_robot", "robot", rolling);
     assert!(err.contains("node `robot` (executor-sim) failed"), "{err}");
     assert_clean(&out);
 }
@@ -450,7 +448,7 @@ fn a_pit_opened_ahead_mid_step_is_never_stepped_into() {
     let run = read_json(&out.join("executed.json"));
     assert_eq!(run["status"], "arrived");
     assert_eq!(run["terrain_versions"][1]["hold_index"].as_u64(), Some(2));
-    let planner = std::fs::read_to_string(out.join("logs/planner.log")).unwrap();
+    let planner = node_log(&out, "planner");
     assert!(
         planner.contains("polygon 3 of S") && planner.contains("no longer holds"),
         "{planner}"

@@ -39,14 +39,6 @@ pub struct Known {
     pub checked_wall_s: Option<f64>,
 }
 
-/// The mesh file of terrain version `v` in the out dir (the terrain node writes it).
-pub fn mesh_file(v: u32) -> String {
-    match v {
-        1 => "terrain.obj".into(),
-        v => format!("terrain-v{v}.obj"),
-    }
-}
-
 /// `executed.csv` of `p` for a robot of `members` members.
 pub fn csv(p: &Player, members: usize) -> Vec<u8> {
     let mut out = Vec::new();
@@ -113,7 +105,7 @@ pub fn json(
             "step": s.step, "from": s.from, "to": s.to, "wall_s": s.wall_s, "t": s.t,
         })).collect::<Vec<_>>(),
         "terrain_versions": known.iter().map(|k| json!({
-            "version": k.version, "mesh": mesh_file(k.version),
+            "version": k.version, "mesh": vtt_node::files::terrain_obj(k.version),
             "known_at_wall_s": k.wall_s, "known_at_t": k.t,
             "hold_index": k.hold, "checked_step_at_wall_s": k.checked_wall_s,
         })).collect::<Vec<_>>(),

@@ -160,6 +160,8 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
         ctx: ctx_ref,
         planner,
         node: &node,
+        robot: &robot,
+        cons: &cons,
         problem: Problem {
             start: DVec2::from_array(plan_cfg.start),
             goal: DVec2::from_array(plan_cfg.goal),

@@ -30,6 +30,10 @@ pub struct Shared<'a> {
     pub planner: &'a dyn Planner,
     /// The node's params.
     pub node: &'a NodeParams,
+    /// The robot.
+    pub robot: &'a vtt_robot::Robot,
+    /// Table I limits and margins.
+    pub cons: &'a vtt_robot::ConstraintsConfig,
     /// The graph's problem.
     pub problem: Problem,
     /// Where every tree polygon goes.
@@ -94,10 +98,9 @@ impl Shared<'_> {
         origin: &Origin,
         statics: &mut dyn vtt_robot::constraints::StaticsOracle,
     ) -> Result<Next, Box<dyn std::error::Error>> {
-        let ctx = self.ctx;
-        let cons: vtt_robot::ConstraintsConfig = ctx.section("constraints")?;
-        let robot = vtt_robot::Robot::new(&ctx.section::<vtt_robot::RobotConfig>("robot")?)?;
-        let mut ex = self.node.expander(&robot, &cons, &ground.1, statics);
+        let mut ex = self
+            .node
+            .expander(self.robot, self.cons, &ground.1, statics);
         if origin.root.is_some() && !origin.keep.is_empty() {
             if let Some(next) = self.send_kept(&mut ex, ground, origin)? {
                 return Ok(next);

@@ -175,11 +175,7 @@ impl Versions<'_> {
 /// Writes version `version` of the mesh as `terrain.obj` (version 1) or
 /// `terrain-v<version>.obj` into the out dir.
 pub fn write_obj(ctx: &NodeContext, mesh: &TerrainMesh, version: u32) -> Result<(), String> {
-    let name = match version {
-        1 => "terrain.obj".to_string(),
-        v => format!("terrain-v{v}.obj"),
-    };
-    let obj = ctx.out_dir().join(name);
+    let obj = ctx.out_dir().join(vtt_node::files::terrain_obj(version));
     vtt_node::files::write_atomic(&obj, mesh.to_obj().as_bytes())
         .map_err(|e| format!("{}: {e}", obj.display()))
 }

@@ -24,6 +24,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
     File::open(dir)?.sync_all()
 }
 
+/// The name, in the out dir, of the mesh file of terrain version `version`: `terrain.obj`
+/// for the first map, `terrain-v<N>.obj` for each later one (the terrain node writes them;
+/// `executed.json` names them).
+pub fn terrain_obj(version: u32) -> String {
+    match version {
+        1 => "terrain.obj".into(),
+        v => format!("terrain-v{v}.obj"),
+    }
+}
+
 fn temporary(path: &Path) -> PathBuf {
     let mut name = path.as_os_str().to_owned();
     name.push(".tmp");
