@@ -263,3 +263,124 @@ fn bench_takes_a_terrain_file_with_random_pairs() {
     assert!(terrain["file"].as_str().unwrap().ends_with("landscape.asc"));
     assert!(terrain.get("generator").is_none());
 }
+
+/// The JSON cases without what timing decides (seconds; the statics round trips, which
+/// batching under timing varies) and the machine.
+fn untimed(doc: &serde_json::Value) -> Vec<serde_json::Value> {
+    let cases = doc["cases"].as_array().expect("cases");
+    let strip = |c: &serde_json::Value| {
+        let mut c = c.as_object().unwrap().clone();
+        c.retain(|k, _| !k.ends_with("_s") && k != "statics_round_trips");
+        serde_json::Value::Object(c)
+    };
+    cases.iter().map(strip).collect()
+}
+
+/// A table's text with every decimal (seconds, means of them) blanked; whole numbers (counts
+/// of cases, steps) kept.
+fn untimed_table(stdout: &str) -> String {
+    let (mut out, mut number) = (String::new(), String::new());
+    let flush = |number: &mut String, out: &mut String| {
+        out.push_str(if number.contains('.') { "#" } else { number });
+        number.clear();
+    };
+    for ch in stdout.chars() {
+        if ch.is_ascii_digit() || (ch == '.' && !number.is_empty()) {
+            number.push(ch);
+        } else {
+            flush(&mut number, &mut out);
+            out.push(ch);
+        }
+    }
+    flush(&mut number, &mut out);
+    out.lines()
+        .filter(|l| !l.starts_with("OMPL benchmark log"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn shards_run_side_by_side_merge_into_one_run() {
+    let dir = scratch("bench_shards");
+    let args = |name: &str| {
+        let json = dir.join(format!("{name}.json"));
+        let out = dir.join(name);
+        let mut v: Vec<String> = ["bench", "--envs", "holes", "--seeds", "3", "--tc", "on"]
+            .map(String::from)
+            .to_vec();
+        v.extend(["--json".into(), json.display().to_string()]);
+        v.extend(["--out".into(), out.display().to_string()]);
+        v
+    };
+    let spawn = |k: usize| {
+        let mut a = args(&format!("shard{k}"));
+        a.extend(["--shard".into(), format!("{k}/2")]);
+        vtt()
+            .current_dir(workspace())
+            .args(&a)
+            .output()
+            .expect("run vtt")
+    };
+    let (one, two) = std::thread::scope(|s| {
+        let one = s.spawn(|| spawn(1));
+        let two = s.spawn(|| spawn(2));
+        (one.join().unwrap(), two.join().unwrap())
+    });
+    for o in [&one, &two] {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let first = read_json(&dir.join("shard1.json"));
+    assert_eq!(first["shard"], "1/2");
+    assert_eq!(first["cases"].as_array().unwrap().len(), 2, "seeds 1 and 3");
+    let single = vtt()
+        .current_dir(workspace())
+        .args(args("whole"))
+        .output()
+        .expect("run vtt");
+    assert!(
+        single.status.success(),
+        "{}",
+        String::from_utf8_lossy(&single.stderr)
+    );
+    let merged_json = dir.join("merged.json");
+    let shard = |k: usize| dir.join(format!("shard{k}.json")).display().to_string();
+    let merged = run_vtt(&[
+        "bench",
+        "merge",
+        &shard(2),
+        &shard(1),
+        "--json",
+        merged_json.to_str().unwrap(),
+    ]);
+    assert!(
+        merged.status.success(),
+        "{}",
+        String::from_utf8_lossy(&merged.stderr)
+    );
+    let (a, b) = (read_json(&dir.join("whole.json")), read_json(&merged_json));
+    assert_eq!(untimed(&a), untimed(&b));
+    assert_eq!(b.get("shard"), None, "a merged campaign is whole");
+    for f in [
+        "envs", "seeds", "tc", "planner", "pairs", "set", "load", "machine",
+    ] {
+        assert_eq!(a[f], b[f], "{f}");
+    }
+    let text = |o: &std::process::Output| untimed_table(&String::from_utf8_lossy(&o.stdout));
+    assert_eq!(text(&single), text(&merged));
+    // A shard missing, or given twice, is refused with the reason.
+    for (files, why) in [
+        (vec![shard(1)], "shard 2/2 is missing"),
+        (vec![shard(1), shard(1)], "are both shard 1/2"),
+    ] {
+        let mut a = vec!["bench".to_string(), "merge".into()];
+        a.extend(files);
+        let o = vtt()
+            .current_dir(workspace())
+            .args(&a)
+            .output()
+            .expect("run vtt");
+        assert!(!o.status.success());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(why), "{err}");
+    }
+}

@@ -36,6 +36,16 @@ pub enum Pairs {
     },
 }
 
+impl Pairs {
+    /// As the JSON document names it: `graph` or `random:<min_distance>`.
+    pub fn label(&self) -> String {
+        match self {
+            Pairs::Graph => "graph".into(),
+            Pairs::Random { min_distance } => format!("random:{min_distance}"),
+        }
+    }
+}
+
 /// Loads the graph of environment `env` with TC on or off and `overrides` applied.
 pub fn load(graphs: &Path, env: &str, tc: bool, overrides: &[String]) -> Result<Graph, String> {
     let mut set = overrides.to_vec();

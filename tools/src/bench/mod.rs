@@ -25,15 +25,17 @@ use crate::envs::{self, Pairs};
 
 mod load;
 mod ompl;
+mod shard;
 mod stats;
 mod table;
 
 pub use load::Load;
 pub use ompl::ompl_logs;
+pub use shard::{merge, read, BenchDoc, Shard};
 pub use table::table;
 
 /// One benchmark case: environment, seed, terrain characterization, planner.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, serde::Deserialize)]
 pub struct CaseResult {
     /// Environment (graph name without `-no-tc`).
     pub env: String,
@@ -48,10 +50,13 @@ pub struct CaseResult {
     /// Violations found by the same check as `vtt verify`.
     pub violations: usize,
     /// Planner seconds (Table II "PRT").
+    #[serde(deserialize_with = "shard::nan::f64")]
     pub prt_s: f64,
     /// Trajectory seconds (Table II "MPT").
+    #[serde(deserialize_with = "shard::nan::f64")]
     pub mpt_s: f64,
     /// End-to-end wall time of the launch, process start-up included, seconds.
+    #[serde(deserialize_with = "shard::nan::f64")]
     pub wall_s: f64,
     /// Polygons in the tree.
     pub tree_size: usize,
@@ -64,6 +69,7 @@ pub struct CaseResult {
     /// New sequences the planner sent after a refusal.
     pub replans: usize,
     /// Rolling steps per metre of start-goal distance (NaN without a plan).
+    #[serde(deserialize_with = "shard::nan::f64")]
     pub steps_per_m: f64,
     /// Statics questions the planner asked (its work in units that do not depend on the
     /// machine: what terrain characterization saves).
@@ -74,13 +80,16 @@ pub struct CaseResult {
     /// poses is one).
     pub statics_round_trips: u64,
     /// The same terrain, planner and MPT run in one process, files written, seconds.
+    #[serde(deserialize_with = "shard::nan::f64")]
     pub inprocess_s: f64,
     /// How the in-process plan compares with the graph's: `same` (bit for bit but timings),
     /// `differs: <first difference>`, `failed: <why>`, or empty when the graph made no plan.
     pub inprocess_plan: String,
     /// Start of the case, [x, y] metres.
+    #[serde(deserialize_with = "shard::nan::pair")]
     pub start: [f64; 2],
     /// Goal of the case, [x, y] metres.
+    #[serde(deserialize_with = "shard::nan::pair")]
     pub goal: [f64; 2],
     /// `planned`, or why not: `exhausted` (every reachable polygon tried), `budget`,
     /// `start` or `goal` (no pose there stands), `mpt` (no trajectory), `failed` (other).
@@ -132,6 +141,22 @@ pub struct BenchOptions {
     pub load: usize,
     /// `PATH=VALUE` overrides applied to every case's graph, after the case's own.
     pub set: Vec<String>,
+    /// The slice of the cases to run.
+    pub shard: Shard,
+}
+
+/// The cases of `opts` in run order (environment, TC mode, seed), this shard's only.
+pub fn case_list(opts: &BenchOptions) -> Vec<(String, bool, u64)> {
+    let mut all = Vec::new();
+    for env in &opts.envs {
+        for &tc in &opts.tc {
+            all.extend((1..=opts.seeds).map(|seed| (env.clone(), tc, seed)));
+        }
+    }
+    (all.into_iter().enumerate())
+        .filter(|(i, _)| opts.shard.takes(*i))
+        .map(|(_, c)| c)
+        .collect()
 }
 
 /// A description of this machine (cores, processor, memory).

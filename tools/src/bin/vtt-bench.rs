@@ -11,8 +11,15 @@ use vtt_tools::envs::Pairs;
 
 /// Run the benchmark: every (environment, seed, TC mode) case through the process graph.
 #[derive(Parser)]
-#[command(name = "vtt bench", bin_name = "vtt bench", version)]
+#[command(
+    name = "vtt bench",
+    bin_name = "vtt bench",
+    version,
+    args_conflicts_with_subcommands = true
+)]
 struct Args {
+    #[command(subcommand)]
+    merge: Option<Merge>,
     /// Environments: shipped graph names (the paper's holes, spikes, hills; the terrain
     /// suite fbm-smooth, fbm-medium, fbm-rough, stairs, stairs-15, stairs-35, rubble,
     /// wall-gap, trench) or file:PATH (a terrain file on the holes pipeline).
@@ -58,10 +65,33 @@ struct Args {
     /// `--set node.statics.params.closed_form=false`.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
+    /// Run only the K-th of N deterministic slices of the cases (`1/2`, `2/2`: case i,
+    /// in run order from 0, goes to the slice with i mod N = K - 1); join the slices' JSON
+    /// with `vtt bench merge`.
+    #[arg(long, value_name = "K/N", default_value = "1/1")]
+    shard: bench::Shard,
+}
+
+#[derive(clap::Subcommand)]
+enum Merge {
+    /// Join the JSON of the shards of one campaign (`--shard K/N`, every K once) into the
+    /// table, JSON and OMPL logs one run of every case would give.
+    Merge {
+        /// The shards' `--json` files.
+        #[arg(required = true)]
+        shards: Vec<PathBuf>,
+        /// Write the merged cases as JSON here.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        /// Write the OMPL benchmark logs here, as a run does.
+        #[arg(long = "ompl-log")]
+        ompl_log: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
     let Args {
+        merge,
         envs,
         pairs,
         min_distance,
@@ -75,7 +105,20 @@ fn main() -> ExitCode {
         out,
         load,
         set,
+        shard,
     } = Args::parse();
+    if let Some(Merge::Merge {
+        shards,
+        json,
+        ompl_log,
+    }) = merge
+    {
+        return merge_shards(&shards, json, ompl_log);
+    }
+    if scaling && shard != bench::Shard::ALL {
+        eprintln!("vtt bench: --scaling runs on one machine, not with --shard {shard}");
+        return ExitCode::from(2);
+    }
     let tc = match tc.as_str() {
         "both" => vec![true, false],
         "on" => vec![true],
@@ -103,6 +146,7 @@ fn main() -> ExitCode {
         pairs,
         load,
         set,
+        shard,
     };
     let _load = bench::Load::start(load);
     bench(&opts, json, ompl_log, scaling)
@@ -114,86 +158,121 @@ fn bench(
     ompl_log: Option<PathBuf>,
     scaling: bool,
 ) -> ExitCode {
-    let machine = bench::machine();
     let (cases, mut interrupted) = run_cases(opts);
-    println!(
-        "vtt bench on {machine} ({} cases, load {}{}{})",
-        cases.len(),
-        opts.load,
-        opts.set
-            .iter()
-            .map(|s| format!(", --set {s}"))
-            .collect::<String>(),
-        if interrupted { ", interrupted" } else { "" }
-    );
-    println!("{}", bench::table(&cases, &opts.envs));
-    let unwritten = !write_results(opts, &cases, &machine, json, ompl_log);
+    let doc = bench::BenchDoc {
+        machine: bench::machine(),
+        load: opts.load,
+        set: opts.set.clone(),
+        envs: opts.envs.clone(),
+        seeds: opts.seeds,
+        tc: opts.tc.clone(),
+        planner: opts.planner.clone(),
+        pairs: opts.pairs.label(),
+        shard: (opts.shard != bench::Shard::ALL).then_some(opts.shard),
+        cases,
+    };
+    let written = report(&doc, interrupted, json, ompl_log);
     if scaling && !interrupted {
         match bench::scaling(opts, &|m| eprintln!("scaling: {m}")) {
             Ok(t) => println!("{t}"),
             Err(Interrupted) => interrupted = true,
         }
     }
-    let failed = cases.iter().any(|c| !c.success || c.violations > 0);
-    if interrupted || failed || unwritten {
+    exit_code(&doc, interrupted, written)
+}
+
+/// `vtt bench merge`: the shards' documents joined, reported as one run's.
+fn merge_shards(shards: &[PathBuf], json: Option<PathBuf>, ompl_log: Option<PathBuf>) -> ExitCode {
+    let docs = shards
+        .iter()
+        .map(|p| bench::read(p).map(|d| (p.display().to_string(), d)))
+        .collect::<Result<Vec<_>, String>>()
+        .and_then(bench::merge);
+    match docs {
+        Ok(doc) => {
+            let written = report(&doc, false, json, ompl_log);
+            exit_code(&doc, false, written)
+        }
+        Err(e) => {
+            eprintln!("vtt bench merge: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+/// Failure when a case failed or broke a constraint, the run was interrupted or an output
+/// could not be written.
+fn exit_code(doc: &bench::BenchDoc, interrupted: bool, written: bool) -> ExitCode {
+    let failed = doc.cases.iter().any(|c| !c.success || c.violations > 0);
+    if interrupted || failed || !written {
         ExitCode::FAILURE
     } else {
         ExitCode::SUCCESS
     }
 }
 
-/// Every case of `opts`, with a progress bar; true when Ctrl-C stopped them.
+/// Prints the heading and the table of `doc`, writes its JSON and OMPL logs when asked;
+/// false when one could not be written (said).
+fn report(
+    doc: &bench::BenchDoc,
+    interrupted: bool,
+    json: Option<PathBuf>,
+    ompl_log: Option<PathBuf>,
+) -> bool {
+    println!(
+        "vtt bench on {} ({} cases, load {}{}{}{})",
+        doc.machine,
+        doc.cases.len(),
+        doc.load,
+        doc.set
+            .iter()
+            .map(|s| format!(", --set {s}"))
+            .collect::<String>(),
+        doc.shard
+            .map(|s| format!(", shard {s}"))
+            .unwrap_or_default(),
+        if interrupted { ", interrupted" } else { "" }
+    );
+    println!("{}", bench::table(&doc.cases, &doc.envs));
+    write_results(doc, json, ompl_log)
+}
+
+/// Every case of `opts` (of its shard), with a progress bar; true when Ctrl-C stopped them.
 fn run_cases(opts: &BenchOptions) -> (Vec<bench::CaseResult>, bool) {
     use indicatif::{ProgressBar, ProgressStyle};
-    let total = opts.envs.len() as u64 * opts.seeds * opts.tc.len() as u64;
-    let bar = ProgressBar::new(total);
+    let list = bench::case_list(opts);
+    let bar = ProgressBar::new(list.len() as u64);
     if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} {msg} [{elapsed}]") {
         bar.set_style(style);
     }
     let mut cases = Vec::new();
-    for env in &opts.envs {
-        for &tc in &opts.tc {
-            for seed in 1..=opts.seeds {
-                bar.set_message(format!("{env} tc={tc} seed {seed}"));
-                let Ok(c) = bench::run_case(opts, env, seed, tc, &[]) else {
-                    bar.finish_and_clear();
-                    return (cases, true);
-                };
-                if let Some(e) = &c.error {
-                    bar.println(format!("{env} tc={tc} seed {seed}: {e}"));
-                }
-                cases.push(c);
-                bar.inc(1);
-            }
+    for (env, tc, seed) in list {
+        bar.set_message(format!("{env} tc={tc} seed {seed}"));
+        let Ok(c) = bench::run_case(opts, &env, seed, tc, &[]) else {
+            bar.finish_and_clear();
+            return (cases, true);
+        };
+        if let Some(e) = &c.error {
+            bar.println(format!("{env} tc={tc} seed {seed}: {e}"));
         }
+        cases.push(c);
+        bar.inc(1);
     }
     bar.finish_and_clear();
     (cases, false)
 }
 
 /// Writes the JSON and the OMPL logs asked for; false when one could not be written (said).
-fn write_results(
-    opts: &BenchOptions,
-    cases: &[bench::CaseResult],
-    machine: &str,
-    json: Option<PathBuf>,
-    ompl_log: Option<PathBuf>,
-) -> bool {
+fn write_results(doc: &bench::BenchDoc, json: Option<PathBuf>, ompl_log: Option<PathBuf>) -> bool {
     let mut written = true;
     if let Some(p) = &json {
-        let doc = serde_json::json!({
-            "machine": machine,
-            "load": opts.load,
-            "set": opts.set,
-            "cases": cases,
-        });
-        if let Err(e) = bench::write(p, &serde_json::to_string_pretty(&doc).unwrap_or_default()) {
+        if let Err(e) = bench::write(p, &serde_json::to_string_pretty(doc).unwrap_or_default()) {
             eprintln!("vtt bench: {}: {e}", p.display());
             written = false;
         }
     }
     if let Some(p) = &ompl_log {
-        for (file, text) in bench::ompl_logs(p, cases, &opts.envs, machine) {
+        for (file, text) in bench::ompl_logs(p, &doc.cases, &doc.envs, &doc.machine) {
             match bench::write(&file, &text) {
                 Ok(()) => println!("OMPL benchmark log: {}", file.display()),
                 Err(e) => {
