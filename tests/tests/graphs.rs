@@ -226,12 +226,13 @@ const REFUSED: [(&str, &str); 2] = [
 ];
 
 /// The shipped graphs launched by other test files: the Python ones (`python.rs`), the
-/// icosahedron's (`topologies.rs`), the online one (`online.rs`).
-const LAUNCHED_ELSEWHERE: [&str; 4] = [
+/// icosahedron's (`topologies.rs`), the online one (`online.rs`), the two-host one (`hosts.rs`).
+const LAUNCHED_ELSEWHERE: [&str; 5] = [
     "holes-python",
     "holes-listener-python",
     "holes-icosahedron",
     "holes-online",
+    "holes-two-hosts",
 ];
 
 #[test]

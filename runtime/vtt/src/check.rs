@@ -184,6 +184,7 @@ pub fn check(graph: Graph) -> Result<CheckedGraph, Vec<GraphError>> {
             outputs,
         });
     }
+    crate::hosts::check_hosts(&graph, &nodes, &mut errors);
     if errors.is_empty() {
         Ok(CheckedGraph { graph, nodes, map })
     } else {

@@ -36,9 +36,35 @@ pub struct GraphFile {
     /// then names such a plugin by `plugin` alone, so swapping it for another is one `--set`.
     #[serde(default)]
     pub plugins: BTreeMap<String, String>,
+    /// `[hosts.<name>]`: the machines a graph is split across ([`crate::hosts`]); empty for
+    /// a graph on one machine.
+    #[serde(default)]
+    pub hosts: BTreeMap<String, HostConfig>,
     /// `[[node]]` entries.
     #[serde(default)]
     pub node: Vec<NodeEntry>,
+}
+
+/// `[hosts.<name>]`: one machine of a graph split across hosts, and its Zenoh endpoints.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HostConfig {
+    /// Zenoh endpoints this host listens on (`tcp/127.0.0.1:7447`).
+    #[serde(default)]
+    pub listen: Vec<String>,
+    /// Zenoh endpoints of other hosts this host connects to.
+    #[serde(default)]
+    pub connect: Vec<String>,
+    /// This host runs the nodes that name no host.
+    #[serde(default)]
+    pub default: bool,
+    /// How long this host's launch waits for every other host to come, seconds.
+    #[serde(default = "default_host_wait_s")]
+    pub wait_s: f64,
+}
+
+fn default_host_wait_s() -> f64 {
+    30.0
 }
 
 impl GraphFile {
@@ -98,6 +124,9 @@ pub struct NodeEntry {
     /// Wall-clock limit for this node, seconds; exceeding it fails the launch.
     #[serde(default)]
     pub timeout: Option<f64>,
+    /// The `[hosts.<name>]` that runs it (default: the host marked `default`).
+    #[serde(default)]
+    pub host: Option<String>,
 }
 
 fn default_max_restarts() -> u32 {

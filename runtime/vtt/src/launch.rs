@@ -49,6 +49,9 @@ pub struct LaunchOptions {
     pub record: bool,
     /// Play this recording's topics that no node of the graph writes ([`crate::replay`]).
     pub replay: Option<std::sync::Arc<Recorded>>,
+    /// Run only this `[hosts.<name>]`'s part of a split graph, linked to the other hosts
+    /// ([`crate::bridge`]); `None` runs the whole graph here.
+    pub host: Option<String>,
 }
 
 /// What became of one node.
@@ -107,6 +110,9 @@ pub struct LaunchReport {
     /// What was played back, when the launch replayed a recording.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub replay: Option<PlayReport>,
+    /// What crossed to and from the other hosts, when the launch ran one host's part.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bridge: Option<crate::bridge::BridgeReport>,
     /// Per node.
     pub nodes: BTreeMap<String, NodeReport>,
 }
@@ -125,6 +131,10 @@ pub enum LaunchError {
     /// The launcher's own iceoryx2 ports could not be created.
     #[error("transport: {0}")]
     Transport(#[from] vtt_node::SdkError),
+    /// This host's part of a split graph could not start (an unknown host, a Zenoh
+    /// endpoint that cannot be opened).
+    #[error("{0}")]
+    Hosts(String),
 }
 
 pub(crate) fn io_err(path: &Path) -> impl Fn(std::io::Error) -> LaunchError + '_ {

@@ -3,9 +3,11 @@
 //! The `vtt` binary only parses arguments and calls into here (see `main.rs`).
 
 mod background;
+mod bridge;
 pub mod check;
 pub mod cleanup;
 pub mod graph;
+pub mod hosts;
 pub mod inspect;
 pub mod launch;
 pub mod python;

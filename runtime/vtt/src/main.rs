@@ -67,6 +67,11 @@ enum Cmd {
         /// with the path made absolute; start and goal stay in `[plan]`, in the map's coordinates.
         #[arg(long, value_name = "FILE")]
         terrain: Option<PathBuf>,
+        /// Run only this host's part of a graph split across `[hosts]`, linked to the other
+        /// hosts over Zenoh (start each host's part, in any order); without it the whole
+        /// graph runs on this machine.
+        #[arg(long, value_name = "NAME")]
+        host: Option<String>,
     },
     /// Run a graph with the --live nodes (and every statics server) live and every other
     /// node's topics played back from a recording, in recorded order.
@@ -191,8 +196,15 @@ fn main() -> ExitCode {
             viewer,
             record,
             terrain,
+            host,
         } => match with_terrain(set, terrain) {
-            Ok(set) => launch_graph(&graph, out, &set, quiet, viewer.as_deref(), record),
+            Ok(set) => launch_graph(
+                &graph,
+                out,
+                &set,
+                (quiet, viewer.as_deref(), record),
+                host.as_deref(),
+            ),
             Err(code) => code,
         },
     }
@@ -264,6 +276,9 @@ fn check_graph(graph: &Path, set: &[String]) -> ExitCode {
             if let Some(map) = &cg.map {
                 println!("terrain: {map}");
             }
+            for line in vtt::hosts::describe(&cg) {
+                println!("{line}");
+            }
             ExitCode::SUCCESS
         }
         Err(code) => code,
@@ -275,9 +290,8 @@ fn launch_graph(
     graph: &Path,
     out: Option<PathBuf>,
     set: &[String],
-    quiet: bool,
-    viewer: Option<&str>,
-    record: bool,
+    (quiet, viewer, record): (bool, Option<&str>, bool),
+    host: Option<&str>,
 ) -> ExitCode {
     let cg = match load_checked(graph, set, viewer) {
         Ok(cg) => cg,
@@ -290,6 +304,7 @@ fn launch_graph(
         echo: !quiet,
         record: record || cg.graph.file.record.enabled,
         replay: None,
+        host: host.map(str::to_string),
     };
     run_launch(&graph.display().to_string(), &cg, &opts)
 }
@@ -341,6 +356,7 @@ fn replay(
         echo: !quiet,
         record: false,
         replay: Some(std::sync::Arc::new(recorded)),
+        host: None,
     };
     run_launch(&file.display().to_string(), &cg, &opts)
 }

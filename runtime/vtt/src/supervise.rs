@@ -19,6 +19,7 @@ use vtt_node::transport::{self, Svc};
 use vtt_node::{NodeSpec, SdkError, NODE_SPEC_ENV};
 use vtt_schemas::{LogLevel, NodeEvent, NodeEventKind};
 
+use crate::bridge::{Bridge, Part};
 use crate::check::{CheckedGraph, CheckedNode};
 use crate::cleanup::LaunchNamespace;
 use crate::graph::Restart;
@@ -114,6 +115,8 @@ enum Outcome {
     Interrupted,
     /// The launcher's own part (the replay's player) failed; the reason follows.
     Aborted(String),
+    /// Another host of a split graph was lost or failed, or never came: the reason.
+    Hosts(String),
 }
 
 fn spawn(p: &mut Proc) -> std::io::Result<()> {
@@ -281,8 +284,12 @@ pub(crate) fn supervise(
     logs: &Path,
     t0: Instant,
 ) -> Result<LaunchReport, LaunchError> {
+    let part = (opts.host.as_deref())
+        .map(|h| Part::of(cg, h))
+        .transpose()
+        .map_err(LaunchError::Hosts)?;
     let ports = Ports::open(ns)?;
-    let mut procs = prepare(cg, opts, ns, specs, logs)?;
+    let mut procs = prepare(cg, opts, ns, specs, logs, part.as_ref())?;
     let waitset = WaitSetBuilder::new()
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<Svc>()
@@ -290,17 +297,35 @@ pub(crate) fn supervise(
     let _guard = waitset
         .attach_notification(&ports.status_listener)
         .map_err(|e| SdkError::transport("attach status", e))?;
-    let recorder = start_recorder(cg, opts, ns)?;
+    let recorder = start_recorder(cg, opts, ns, part.as_ref())?;
     let player = (opts.replay.clone())
         .map(|rec| Player::start(&ns.prefix, &ns.root, rec, cg))
         .transpose()
         .map_err(io_err(&opts.out_dir))?;
-    let mut outcome = match start_all(&mut procs) {
-        Some(failed) => failed,
-        None => follow(&ports, &waitset, &mut procs, opts.echo, player.as_ref()),
+    let root = ns.root.display().to_string();
+    let bridge = (part.map(|p| Bridge::start(&ns.prefix, &root, p, cg)))
+        .transpose()
+        .map_err(LaunchError::Hosts)?;
+    let came = (bridge.as_ref()).map_or(Ok(()), |b| b.await_peers(&|| wait_interrupted(&waitset)));
+    let mut outcome = match (came, start_all(&mut procs)) {
+        (Err(why), _) => Outcome::Hosts(why),
+        (Ok(()), Some(failed)) => failed,
+        (Ok(()), None) => {
+            let links = Links {
+                player: player.as_ref(),
+                bridge: bridge.as_ref(),
+            };
+            follow(&ports, &waitset, &mut procs, opts.echo, links)
+        }
     };
+    if let (Outcome::Completed, Some(b)) = (&outcome, &bridge) {
+        outcome = await_hosts(&ports, &waitset, &mut procs, opts.echo, b);
+    }
     if matches!(outcome, Outcome::Completed) {
         linger(&ports, &waitset, &mut procs, opts.echo);
+    }
+    if let (Some(b), (false, Some(why), _)) = (&bridge, describe(&procs, &outcome)) {
+        b.say(&why);
     }
     let record = recorder.map(Recorder::finish);
     let replay = player.map(Player::finish);
@@ -314,13 +339,14 @@ pub(crate) fn supervise(
     stop_all(&ports, &mut procs, &outcome, opts.echo);
     let mut report = report(cg, ns, &procs, outcome, t0);
     (report.record, report.replay) = (record, replay);
+    report.bridge = bridge.map(Bridge::finish);
     Ok(report)
 }
 
-/// Every topic output of the graph, as the recorder taps it.
-fn topic_wires(cg: &CheckedGraph) -> Vec<Wire> {
+/// Every topic output of the graph (of this host's nodes), as the recorder taps it.
+fn topic_wires(cg: &CheckedGraph, part: Option<&Part>) -> Vec<Wire> {
     let mut wires = Vec::new();
-    for n in &cg.nodes {
+    for n in cg.nodes.iter().filter(|n| runs_here(part, n)) {
         for p in (n.descriptor.outputs.iter()).filter(|p| p.pattern == TOPIC_PATTERN) {
             wires.push(Wire {
                 service: n.outputs[&p.name].clone(),
@@ -339,6 +365,7 @@ fn start_recorder(
     cg: &CheckedGraph,
     opts: &LaunchOptions,
     ns: &LaunchNamespace,
+    part: Option<&Part>,
 ) -> Result<Option<Recorder>, LaunchError> {
     if !opts.record {
         return Ok(None);
@@ -347,9 +374,15 @@ fn start_recorder(
     let graph_file = opts.out_dir.join("graph.toml");
     let graph = std::fs::read_to_string(&graph_file).map_err(io_err(&graph_file))?;
     let path = opts.out_dir.join(RECORD_FILE);
-    Recorder::start(&ns.prefix, &ns.root, topic_wires(cg), path.clone(), graph)
-        .map(Some)
-        .map_err(io_err(&path))
+    Recorder::start(
+        &ns.prefix,
+        &ns.root,
+        topic_wires(cg, part),
+        path.clone(),
+        graph,
+    )
+    .map(Some)
+    .map_err(io_err(&path))
 }
 
 /// The graph's shared sections as every node receives them.
@@ -366,19 +399,32 @@ fn sections(cg: &CheckedGraph) -> BTreeMap<String, serde_json::Value> {
     .collect()
 }
 
-/// Writes every node's spec and returns the processes, not yet started.
+/// True when node `n` runs in this launch: every node, or this host's part's.
+fn runs_here(part: Option<&Part>, n: &CheckedNode) -> bool {
+    part.is_none_or(|p| p.local.contains(&n.entry.id))
+}
+
+/// Readers of service `svc` in this launch, the recorder's and the bridge's taps counted.
+fn readers(cg: &CheckedGraph, part: Option<&Part>, svc: &str, recorded: bool) -> usize {
+    let graph = part.map_or_else(|| cg.readers_of(svc), |p| p.readers(cg, svc));
+    graph + usize::from(recorded)
+}
+
+/// Writes the spec of every node of this launch and returns the processes, not yet started.
 fn prepare<'a>(
     cg: &'a CheckedGraph,
     opts: &LaunchOptions,
     ns: &LaunchNamespace,
     specs: &Path,
     logs: &Path,
+    part: Option<&Part>,
 ) -> Result<Vec<Proc<'a>>, LaunchError> {
     let out_dir = std::fs::canonicalize(&opts.out_dir).map_err(io_err(&opts.out_dir))?;
     let graph_dir = std::fs::canonicalize(cg.graph.dir()).unwrap_or_else(|_| cg.graph.dir());
     let sections = sections(cg);
     let mut procs = Vec::with_capacity(cg.nodes.len());
-    for (index, n) in cg.nodes.iter().enumerate() {
+    let here = cg.nodes.iter().filter(|n| runs_here(part, n));
+    for (index, n) in here.enumerate() {
         let spec = NodeSpec {
             id: n.entry.id.clone(),
             plugin: n.descriptor.name.clone(),
@@ -394,7 +440,7 @@ fn prepare<'a>(
                     let recorded =
                         opts.record && p.pattern == TOPIC_PATTERN && Tap::reads(&p.message);
                     let svc = &n.outputs[&p.name];
-                    (p.name.clone(), cg.readers_of(svc) + usize::from(recorded))
+                    (p.name.clone(), readers(cg, part, svc, recorded))
                 })
                 .collect(),
             graph_dir: graph_dir.display().to_string(),
@@ -434,21 +480,33 @@ fn wait_interrupted(waitset: &WaitSet<Svc>) -> bool {
     )
 }
 
+/// The launcher's threads that a launch may depend on.
+#[derive(Clone, Copy)]
+struct Links<'a> {
+    /// The replay's player.
+    player: Option<&'a Player>,
+    /// The link to the other hosts.
+    bridge: Option<&'a Bridge>,
+}
+
 /// Follows status events and exits until the graph completes, a node fails, the replay's
-/// `player` fails or the launcher is interrupted.
+/// player fails, another host is lost or fails, or the launcher is interrupted.
 fn follow(
     ports: &Ports,
     waitset: &WaitSet<Svc>,
     procs: &mut [Proc],
     echo: bool,
-    player: Option<&Player>,
+    links: Links,
 ) -> Outcome {
     loop {
         if wait_interrupted(waitset) {
             return Outcome::Interrupted;
         }
-        if player.is_some_and(Player::stopped_early) {
+        if links.player.is_some_and(Player::stopped_early) {
             return Outcome::Aborted(String::new());
+        }
+        if let Some(why) = links.bridge.and_then(Bridge::trouble) {
+            return Outcome::Hosts(why);
         }
         ports.read_status(procs, echo);
         if let Some(failed) = procs.iter_mut().find_map(check) {
@@ -502,6 +560,34 @@ fn check(p: &mut Proc) -> Option<Outcome> {
     (p.child.is_some() && p.first_start.elapsed().as_secs_f64() > limit)
         .then(|| failed(format!("exceeded its timeout of {limit} s")))
         .flatten()
+}
+
+/// After this host's part completed: says so, and waits (its nodes still serving) until
+/// every other host has said so too, one is lost or fails, a node here fails, or the
+/// launcher is interrupted.
+fn await_hosts(
+    ports: &Ports,
+    waitset: &WaitSet<Svc>,
+    procs: &mut [Proc],
+    echo: bool,
+    bridge: &Bridge,
+) -> Outcome {
+    bridge.say("done");
+    loop {
+        if bridge.peers_done() {
+            return Outcome::Completed;
+        }
+        if wait_interrupted(waitset) {
+            return Outcome::Interrupted;
+        }
+        if let Some(why) = bridge.trouble() {
+            return Outcome::Hosts(why);
+        }
+        ports.read_status(procs, echo);
+        if let Some(failed) = procs.iter_mut().find_map(check) {
+            return failed;
+        }
+    }
 }
 
 /// After a completed graph: waits until every lingering node has exited, or the launcher
@@ -573,23 +659,7 @@ fn report(
     outcome: Outcome,
     t0: Instant,
 ) -> LaunchReport {
-    let (success, error, failed_node) = match outcome {
-        Outcome::Completed => (true, None, None),
-        Outcome::Interrupted => (
-            false,
-            Some("interrupted: the graph was stopped".into()),
-            None,
-        ),
-        Outcome::Aborted(why) => (false, Some(why), None),
-        Outcome::Failed { node, reason } => {
-            let plugin = (procs.iter())
-                .find(|p| p.node.entry.id == node)
-                .map(|p| p.node.descriptor.name.clone())
-                .unwrap_or_default();
-            let error = format!("node `{node}` ({plugin}) failed: {reason}");
-            (false, Some(error), Some(node))
-        }
-    };
+    let (success, error, failed_node) = describe(procs, &outcome);
     LaunchReport {
         graph: cg.graph.path.display().to_string(),
         success,
@@ -600,9 +670,31 @@ fn report(
         leftovers: vec![],
         record: None,
         replay: None,
+        bridge: None,
         nodes: procs
             .iter()
             .map(|p| (p.node.entry.id.clone(), p.report()))
             .collect(),
+    }
+}
+
+/// Success, the error and the failed node of a launch of `procs` that ends with `outcome`.
+fn describe(procs: &[Proc], outcome: &Outcome) -> (bool, Option<String>, Option<String>) {
+    match outcome {
+        Outcome::Completed => (true, None, None),
+        Outcome::Interrupted => (
+            false,
+            Some("interrupted: the graph was stopped".into()),
+            None,
+        ),
+        Outcome::Aborted(why) | Outcome::Hosts(why) => (false, Some(why.clone()), None),
+        Outcome::Failed { node, reason } => {
+            let plugin = (procs.iter())
+                .find(|p| p.node.entry.id == *node)
+                .map(|p| p.node.descriptor.name.clone())
+                .unwrap_or_default();
+            let error = format!("node `{node}` ({plugin}) failed: {reason}");
+            (false, Some(error), Some(node.clone()))
+        }
     }
 }

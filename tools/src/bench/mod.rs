@@ -462,6 +462,7 @@ fn case(
             echo: false,
             record: cg.graph.file.record.enabled,
             replay: None,
+            host: None,
         },
     ) {
         Ok(rep) => rep,

@@ -1,0 +1,322 @@
+//! One graph across two hosts, honestly separated on one machine: two launches with their
+//! own iceoryx2 namespaces (no shared memory in common), linked only by Zenoh on loopback.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use vtt_tests::*;
+
+/// A free loopback TCP port (bound, then released for Zenoh to take).
+fn free_port() -> u16 {
+    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind");
+    l.local_addr().expect("addr").port()
+}
+
+/// The overrides that put the graph's two hosts on loopback port `port`.
+fn on_port(port: u16) -> Vec<String> {
+    vec![
+        format!("hosts.workstation.listen=[\"tcp/127.0.0.1:{port}\"]"),
+        format!("hosts.robot.connect=[\"tcp/127.0.0.1:{port}\"]"),
+    ]
+}
+
+/// `vtt launch graph --host host --out out` with `set`, started.
+fn start(graph: &Path, host: &str, out: &Path, set: &[String]) -> Child {
+    let mut cmd = vtt();
+    cmd.current_dir(workspace())
+        .args(["launch", graph.to_str().unwrap(), "--quiet", "--host", host])
+        .args(["--out", out.to_str().unwrap()]);
+    for s in set {
+        cmd.args(["--set", s]);
+    }
+    cmd.stdout(Stdio::piped()).stderr(Stdio::piped());
+    cmd.spawn().expect("start vtt")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// A plan's JSON without what timing decides.
+fn untimed(v: &serde_json::Value) -> serde_json::Value {
+    match v {
+        serde_json::Value::Object(m) => (m.iter())
+            .filter(|(k, _)| !k.ends_with("_s") && *k != "statics_round_trips")
+            .map(|(k, v)| (k.clone(), untimed(v)))
+            .collect(),
+        serde_json::Value::Array(a) => a.iter().map(untimed).collect(),
+        other => other.clone(),
+    }
+}
+
+#[test]
+fn holes_split_across_two_hosts_plans_the_one_host_plan() {
+    let dir = scratch("hosts_holes");
+    let graph = workspace().join("graphs/holes-two-hosts.toml");
+    let set = on_port(free_port());
+    let (ws, robot) = (dir.join("ws"), dir.join("robot"));
+    // The robot first: it waits for the workstation it connects to.
+    let r = start(&graph, "robot", &robot, &set);
+    std::thread::sleep(Duration::from_millis(300));
+    let w = start(&graph, "workstation", &ws, &set);
+    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
+    assert!(r.status.success(), "robot: {}", stderr(&r));
+    assert!(w.status.success(), "workstation: {}", stderr(&w));
+    let one = dir.join("one");
+    let o = run_vtt(&[
+        "launch",
+        "graphs/holes.toml",
+        "--quiet",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let (split, whole) = (
+        read_json(&robot.join("plan.json")),
+        read_json(&one.join("plan.json")),
+    );
+    assert_eq!(
+        untimed(&split),
+        untimed(&whole),
+        "the split plan is the one-host plan"
+    );
+    let lengths = |d: &PathBuf| std::fs::read_to_string(d.join("lengths.csv")).unwrap();
+    assert_eq!(lengths(&robot), lengths(&one));
+    // The judge, on the terrain the workstation wrote.
+    std::fs::copy(ws.join("terrain.obj"), robot.join("terrain.obj")).unwrap();
+    let v = run_vtt(&[
+        "verify",
+        robot.to_str().unwrap(),
+        "--graph",
+        graph.to_str().unwrap(),
+    ]);
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+    // What crossed: every sequence polygon the planner sent arrived, and the mesh.
+    let (a, b) = (
+        read_json(&ws.join("summary.json")),
+        read_json(&robot.join("summary.json")),
+    );
+    let (sent, got) = (&a["bridge"]["sent"], &b["bridge"]["received"]);
+    for svc in ["planner/sequence", "terrain/vertices", "terrain/triangles"] {
+        assert!(sent[svc].as_u64() > Some(0), "{svc}: {a}");
+        assert_eq!(sent[svc], got[svc], "{svc}");
+    }
+    assert_eq!(
+        a["nodes"].as_object().unwrap().len(),
+        3,
+        "terrain, statics, planner"
+    );
+    assert_eq!(
+        b["nodes"].as_object().unwrap().len(),
+        2,
+        "statics-robot, mpt"
+    );
+    assert_clean(&ws);
+    assert_clean(&robot);
+}
+
+/// A workstation with the terrain and a robot with a probe that reads it and holds `hold` s.
+fn probe_graph(dir: &Path, resolution: f64, hold: f64, wait_s: f64) -> PathBuf {
+    let g = format!(
+        r#"
+[terrain]
+generator = "holes"
+resolution = {resolution}
+
+[hosts.workstation]
+default = true
+listen = ["tcp/127.0.0.1:7447"]
+wait_s = {wait_s:.1}
+
+[hosts.robot]
+connect = ["tcp/127.0.0.1:7447"]
+wait_s = {wait_s:.1}
+
+[[node]]
+id = "terrain"
+plugin = "terrain-none"
+
+[[node]]
+id = "probe"
+plugin = "terrain-probe"
+exec = "{}"
+host = "robot"
+params = {{ hold_seconds = {hold:.1} }}
+"#,
+        bin_dir().join("terrain-probe").display()
+    );
+    let path = dir.join("split.toml");
+    std::fs::write(&path, g).unwrap();
+    path
+}
+
+#[test]
+fn a_million_triangles_cross_whole_with_their_header() {
+    let dir = scratch("hosts_mesh");
+    // 30 m x 20 m at 0.0346 m: 867 x 578 cells, two triangles each.
+    let graph = probe_graph(&dir, 0.0346, 0.0, 30.0);
+    let set = on_port(free_port());
+    let (ws, robot) = (dir.join("ws"), dir.join("robot"));
+    let w = start(&graph, "workstation", &ws, &set);
+    let r = start(&graph, "robot", &robot, &set);
+    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
+    assert!(r.status.success(), "robot: {}", stderr(&r));
+    assert!(w.status.success(), "workstation: {}", stderr(&w));
+    let probe = read_json(&robot.join("probe.json"));
+    let triangles = probe["triangles"].as_u64().unwrap();
+    assert_eq!(triangles, 2 * 867 * 578, "{probe}");
+    assert_eq!(probe["vertices"], 868 * 579, "{probe}");
+    // The probe rebuilt the mesh from the header and the slices: the field's extent.
+    let hi = f64s(&probe["bounds"][1]);
+    assert!(hi[0] > 29.99 && hi[0] <= 30.0 && hi[1] > 19.99 && hi[1] <= 20.0, "{probe}");
+    let summary = read_json(&robot.join("summary.json"));
+    let latency = &summary["bridge"]["latency_ms"]["terrain/triangles"];
+    eprintln!("mesh of {triangles} triangles crossed in {latency} ms");
+    assert_eq!(latency["messages"], 1);
+}
+
+#[test]
+fn a_lost_host_is_named_within_2_s_and_nothing_is_left() {
+    let dir = scratch("hosts_lost");
+    let graph = probe_graph(&dir, 0.25, 60.0, 30.0);
+    let set = on_port(free_port());
+    let (ws, robot) = (dir.join("ws"), dir.join("robot"));
+    let mut w = start(&graph, "workstation", &ws, &set);
+    let mut r = start(&graph, "robot", &robot, &set);
+    // The robot has the mesh and holds it: its part is running when it is killed.
+    let until = Instant::now() + Duration::from_secs(30);
+    while !robot.join("probe.json").exists() && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(
+        robot.join("probe.json").exists(),
+        "the probe never got the mesh"
+    );
+    let killed = Instant::now();
+    r.kill().unwrap();
+    let status = r.wait().unwrap();
+    assert!(!status.success());
+    let mut exited = None;
+    while exited.is_none() && killed.elapsed() < Duration::from_secs(10) {
+        exited = w.try_wait().unwrap();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let took = killed.elapsed();
+    let Some(st) = exited else {
+        let _ = w.kill();
+        panic!("the workstation did not notice the lost robot in 10 s");
+    };
+    let out = w.wait_with_output().unwrap();
+    assert!(!st.success());
+    let err = stderr(&out);
+    assert!(
+        err.contains("host robot was lost (it carried: terrain/vertices, terrain/triangles)"),
+        "{err}"
+    );
+    assert!(
+        took < Duration::from_secs(2),
+        "named and stopped after {took:?}"
+    );
+    assert_clean(&ws);
+    // The killed side's launcher cleaned nothing; the next launch's start removes it.
+    let pid = r.id();
+    let next = dir.join("next");
+    let o = run_vtt(&[
+        "launch",
+        "graphs/holes.toml",
+        "--quiet",
+        "--out",
+        next.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let theirs: Vec<String> = (vtt_files().into_iter())
+        .filter(|f| f.contains(&format!("vtt{pid}_")) || f.contains(&format!("/{pid}_")))
+        .collect();
+    assert!(theirs.is_empty(), "{theirs:?}");
+}
+
+#[test]
+fn a_stopped_host_stops_the_other_and_both_clean_up() {
+    let dir = scratch("hosts_stopped");
+    let graph = probe_graph(&dir, 0.25, 60.0, 30.0);
+    let set = on_port(free_port());
+    let (ws, robot) = (dir.join("ws"), dir.join("robot"));
+    let w = start(&graph, "workstation", &ws, &set);
+    let r = start(&graph, "robot", &robot, &set);
+    let until = Instant::now() + Duration::from_secs(30);
+    while !robot.join("probe.json").exists() && Instant::now() < until {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let stopped = Instant::now();
+    // SAFETY: a signal to our own child.
+    unsafe { libc::kill(r.id() as i32, libc::SIGTERM) };
+    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
+    let took = stopped.elapsed();
+    assert!(!r.status.success() && !w.status.success());
+    let err = stderr(&w);
+    assert!(
+        err.contains("host robot failed: interrupted: the graph was stopped"),
+        "{err}"
+    );
+    assert!(took < Duration::from_secs(5), "both stopped after {took:?}");
+    assert_clean(&ws);
+    assert_clean(&robot);
+}
+
+#[test]
+fn a_host_that_never_comes_is_named_after_wait_s() {
+    let dir = scratch("hosts_never");
+    let graph = probe_graph(&dir, 0.25, 0.0, 1.0);
+    let ws = dir.join("ws");
+    let t = Instant::now();
+    let o = start(&graph, "workstation", &ws, &on_port(free_port()))
+        .wait_with_output()
+        .unwrap();
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("host robot never came: waited 1 s"), "{err}");
+    assert!(t.elapsed() < Duration::from_secs(10));
+    assert_clean(&ws);
+}
+
+#[test]
+fn check_says_what_crosses_and_refuses_statics_across_hosts() {
+    let o = run_vtt(&["check", "graphs/holes-two-hosts.toml"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        out.contains("host robot: nodes statics-robot, mpt; sends mpt/refusal -> workstation"),
+        "{out}"
+    );
+    assert!(
+        out.contains("receives planner/sequence <- workstation, terrain/vertices <- workstation"),
+        "{out}"
+    );
+    let check = |set: &[&str]| {
+        let mut a = vec!["check", "graphs/holes-two-hosts.toml"];
+        for s in set {
+            a.extend(["--set", s]);
+        }
+        run_vtt(&a)
+    };
+    let o = check(&["node.mpt.inputs.statics=\"statics.statics\""]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("node.mpt.inputs.statics: node `mpt` on host robot asks statics/statics on host workstation: request-response does not cross hosts"), "{}", stderr(&o));
+    let o = check(&["node.mpt.host=\"moon\""]);
+    assert!(
+        stderr(&o).contains("no [hosts.moon] (hosts: robot, workstation)"),
+        "{}",
+        stderr(&o)
+    );
+    let o = check(&["hosts.workstation.listen=[\"tcp/0.0.0.0:7447\"]"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout)
+        .contains("warning: hosts.workstation.listen: tcp/0.0.0.0:7447 is beyond loopback"));
+    let o = check(&["hosts.robot.connect=[\"udp/1.2.3.4\"]"]);
+    assert!(
+        stderr(&o).contains("is not a Zenoh TCP endpoint"),
+        "{}",
+        stderr(&o)
+    );
+}
