@@ -102,10 +102,15 @@ fn holes_split_across_two_hosts_plans_the_one_host_plan() {
         assert!(sent[svc].as_u64() > Some(0), "{svc}: {a}");
         assert_eq!(sent[svc], got[svc], "{svc}");
     }
+    // ... and every trajectory frame went back to the workstation's view.
+    let (sent, got) = (&b["bridge"]["sent"], &a["bridge"]["received"]);
+    let frames = split["trajectory"]["frames"].as_array().unwrap().len() as u64;
+    assert_eq!(sent["mpt/trajectory"].as_u64(), Some(frames));
+    assert_eq!(got["mpt/trajectory"].as_u64(), Some(frames));
     assert_eq!(
         a["nodes"].as_object().unwrap().len(),
-        3,
-        "terrain, statics, planner"
+        4,
+        "terrain, statics, planner, viz"
     );
     assert_eq!(
         b["nodes"].as_object().unwrap().len(),
@@ -169,7 +174,10 @@ fn a_million_triangles_cross_whole_with_their_header() {
     assert_eq!(probe["vertices"], 868 * 579, "{probe}");
     // The probe rebuilt the mesh from the header and the slices: the field's extent.
     let hi = f64s(&probe["bounds"][1]);
-    assert!(hi[0] > 29.99 && hi[0] <= 30.0 && hi[1] > 19.99 && hi[1] <= 20.0, "{probe}");
+    assert!(
+        hi[0] > 29.99 && hi[0] <= 30.0 && hi[1] > 19.99 && hi[1] <= 20.0,
+        "{probe}"
+    );
     let summary = read_json(&robot.join("summary.json"));
     let latency = &summary["bridge"]["latency_ms"]["terrain/triangles"];
     eprintln!("mesh of {triangles} triangles crossed in {latency} ms");
