@@ -5,12 +5,23 @@
 
 use vtt_tests::*;
 
+/// `vtt bench ARGS...`, which must succeed: its standard output.
+fn bench_ok(args: &[&str]) -> String {
+    let o = run_vtt(&[&["bench"], args].concat());
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(
+        o.status.success(),
+        "{stdout}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    stdout
+}
+
 #[test]
 fn bench_writes_the_json_and_ompl_log_contracts() {
     let dir = scratch("bench_contract");
     let (json, log) = (dir.join("bench.json"), dir.join("bench.log"));
-    let o = run_vtt(&[
-        "bench",
+    let stdout = bench_ok(&[
         "--envs",
         "holes,spikes",
         "--seeds",
@@ -24,12 +35,6 @@ fn bench_writes_the_json_and_ompl_log_contracts() {
         "--out",
         dir.join("cases").to_str().unwrap(),
     ]);
-    let stdout = String::from_utf8_lossy(&o.stdout);
-    assert!(
-        o.status.success(),
-        "{stdout}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
     for line in [
         "success 4/4 (100%), zero violations 4/4",
         "in-process plan the same as the graph's: 4/4",
@@ -383,4 +388,60 @@ fn shards_run_side_by_side_merge_into_one_run() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(why), "{err}");
     }
+}
+
+/// `--online 3`: three launches of the planned case, each with a robot and one box dropped on
+/// the path ahead; each is answered by a replan the judge passes on the map in force, and the
+/// JSON and the table report the latency.
+#[test]
+fn bench_online_drops_boxes_ahead_and_reports_the_replan_latency() {
+    let dir = scratch("bench_online");
+    let json = dir.join("online.json");
+    let stdout = bench_ok(&[
+        "--envs",
+        "holes",
+        "--seeds",
+        "1",
+        "--tc",
+        "on",
+        "--online",
+        "3",
+        "--online-speed",
+        "200",
+        "--json",
+        json.to_str().unwrap(),
+        "--out",
+        dir.join("cases").to_str().unwrap(),
+    ]);
+    let doc = read_json(&json);
+    assert_eq!(doc["online"]["changes"], 3);
+    let run = &doc["cases"][0]["online"];
+    assert_eq!(run["speed"], 200.0);
+    let step_s = run["step_s"].as_f64().unwrap();
+    assert!(step_s > 1.0, "a rolling step at real time: {step_s} s");
+    let changes = run["changes"].as_array().unwrap();
+    assert_eq!(changes.len(), 3);
+    let mut centres = Vec::new();
+    for c in changes {
+        assert_eq!(c["change"]["kind"], "box", "{c}");
+        assert_eq!(c["violations"], 0, "{c}");
+        assert_eq!(c["status"], "arrived", "{c}");
+        assert!(
+            c["switches"].as_u64() >= Some(1),
+            "the box was planned around: {c}"
+        );
+        let latency = c["latency_s"].as_f64().unwrap();
+        assert!(latency > 0.0 && latency < step_s, "{c}");
+        centres.push(c["change"]["center"].clone());
+    }
+    centres.dedup();
+    assert_eq!(centres.len(), 3, "three places: {centres:?}");
+    // Each launch's record is there to read again.
+    let exec = read_json(&dir.join("cases/holes-tc-1/online-2/executed.json"));
+    assert_eq!(exec["terrain_versions"].as_array().unwrap().len(), 2);
+    assert!(stdout.contains("Online"), "{stdout}");
+    let row = (stdout.lines().skip_while(|l| !l.starts_with("Online")))
+        .find(|l| l.starts_with("holes "))
+        .unwrap_or_default();
+    assert!(row.contains("|       3 |       3 |"), "{stdout}");
 }

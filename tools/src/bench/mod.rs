@@ -25,6 +25,7 @@ use crate::envs::{self, Pairs};
 
 mod load;
 mod ompl;
+pub mod online;
 mod shard;
 mod stats;
 mod table;
@@ -96,6 +97,9 @@ pub struct CaseResult {
     pub outcome: String,
     /// Why it failed, if it did.
     pub error: Option<String>,
+    /// The launches with a robot and a changed map (`--online N`), of a planned case.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub online: Option<online::OnlineRun>,
 }
 
 /// The `outcome` of a failed case from its error.
@@ -143,6 +147,8 @@ pub struct BenchOptions {
     pub set: Vec<String>,
     /// The slice of the cases to run.
     pub shard: Shard,
+    /// Launches with a robot and a changed map after each planned case (`--online N`).
+    pub online: Option<online::OnlineOptions>,
 }
 
 /// The cases of `opts` in run order (environment, TC mode, seed), this shard's only.
@@ -199,6 +205,11 @@ pub fn case_graph(
         vtt::viewer::kind_of(&file, n, &dir).as_deref() == Some(vtt::viewer::VIEWER_KIND)
     };
     g.file.node.retain(|n| !viewer(n));
+    checked(g)
+}
+
+/// `g` checked, its errors joined in one line.
+fn checked(g: vtt::graph::Graph) -> Result<CheckedGraph, String> {
     check(g).map_err(|es| {
         es.iter()
             .map(|e| e.to_string())
@@ -423,6 +434,7 @@ impl CaseResult {
             goal: [f64::NAN; 2],
             outcome: String::new(),
             error: None,
+            online: None,
         }
     }
 }
@@ -493,6 +505,9 @@ fn case(
     };
     r.planned(&plan);
     judge(&mut r, &cg, &out, &plan);
+    if let Some(o) = opts.online {
+        r.online = Some(online::run(&cg, &plan, seed, o, &out)?);
+    }
     Ok(r)
 }
 

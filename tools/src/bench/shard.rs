@@ -92,6 +92,9 @@ pub struct BenchDoc {
     /// The slice this document holds; absent for a whole campaign.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub shard: Option<Shard>,
+    /// The launches with a robot and a changed map of each planned case (`--online N`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub online: Option<super::online::OnlineOptions>,
     /// The cases, in run order.
     pub cases: Vec<CaseResult>,
 }
@@ -100,7 +103,11 @@ impl BenchDoc {
     /// The campaign's settings, which every shard of one campaign shares.
     fn campaign(&self) -> String {
         let pairs = (&self.envs, self.seeds, &self.tc, &self.planner, &self.pairs);
-        format!("{pairs:?} load {} set {:?}", self.load, self.set)
+        let online = self.online.map(|o| (o.changes, o.speed));
+        format!(
+            "{pairs:?} load {} set {:?} online {online:?}",
+            self.load, self.set
+        )
     }
 
     /// Index of case `c` in the run order of this campaign.

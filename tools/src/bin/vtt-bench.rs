@@ -70,6 +70,14 @@ struct Args {
     /// with `vtt bench merge`.
     #[arg(long, value_name = "K/N", default_value = "1/1")]
     shard: bench::Shard,
+    /// After each planned case, N launches of its graph with a simulated robot
+    /// (`executor-sim`) and one box dropped on the path ahead (seeded place and time): the
+    /// replan latency, what the robot did, `vtt verify --executed` of each.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    online: usize,
+    /// The simulated robot's speed in those launches (times real time).
+    #[arg(long = "online-speed", default_value_t = 50.0)]
+    online_speed: f64,
 }
 
 #[derive(clap::Subcommand)]
@@ -106,6 +114,8 @@ fn main() -> ExitCode {
         load,
         set,
         shard,
+        online,
+        online_speed,
     } = Args::parse();
     if let Some(Merge::Merge {
         shards,
@@ -114,6 +124,10 @@ fn main() -> ExitCode {
     }) = merge
     {
         return merge_shards(&shards, json, ompl_log);
+    }
+    if !(online_speed.is_finite() && online_speed > 0.0) {
+        eprintln!("vtt bench: --online-speed must be a positive number, not {online_speed}");
+        return ExitCode::from(2);
     }
     if scaling && shard != bench::Shard::ALL {
         eprintln!("vtt bench: --scaling runs on one machine, not with --shard {shard}");
@@ -147,6 +161,10 @@ fn main() -> ExitCode {
         load,
         set,
         shard,
+        online: (online > 0).then_some(bench::online::OnlineOptions {
+            changes: online,
+            speed: online_speed,
+        }),
     };
     let _load = bench::Load::start(load);
     bench(&opts, json, ompl_log, scaling)
@@ -169,6 +187,7 @@ fn bench(
         planner: opts.planner.clone(),
         pairs: opts.pairs.label(),
         shard: (opts.shard != bench::Shard::ALL).then_some(opts.shard),
+        online: opts.online,
         cases,
     };
     let written = report(&doc, interrupted, json, ompl_log);
@@ -200,10 +219,13 @@ fn merge_shards(shards: &[PathBuf], json: Option<PathBuf>, ompl_log: Option<Path
     }
 }
 
-/// Failure when a case failed or broke a constraint, the run was interrupted or an output
-/// could not be written.
+/// Failure when a case failed or broke a constraint (planned, or executed on a changed map),
+/// the run was interrupted or an output could not be written.
 fn exit_code(doc: &bench::BenchDoc, interrupted: bool, written: bool) -> ExitCode {
-    let failed = doc.cases.iter().any(|c| !c.success || c.violations > 0);
+    let unsafe_online = |c: &bench::CaseResult| {
+        (c.online.iter().flat_map(|o| &o.changes)).any(|ch| ch.violations > 0)
+    };
+    let failed = (doc.cases.iter()).any(|c| !c.success || c.violations > 0 || unsafe_online(c));
     if interrupted || failed || !written {
         ExitCode::FAILURE
     } else {
@@ -234,6 +256,9 @@ fn report(
         if interrupted { ", interrupted" } else { "" }
     );
     println!("{}", bench::table(&doc.cases, &doc.envs));
+    if doc.online.is_some() {
+        println!("{}", bench::online::table(&doc.cases, &doc.envs));
+    }
     write_results(doc, json, ompl_log)
 }
 
