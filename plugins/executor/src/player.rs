@@ -127,6 +127,18 @@ impl Player {
             return Ok(false);
         };
         let first = &step.frames[0];
+        // The step begins when its first frame is due, on the newest terrain known then: as
+        // the last step ended when it was ready, now when the robot waited for it.
+        let t0 = self.pose().map_or(first.t, |p| p.t);
+        let lead = (first.t - t0) / self.speed;
+        let begin = if self.waited {
+            wall - lead
+        } else {
+            self.last_due
+        };
+        if begin + lead > wall {
+            return Ok(false);
+        }
         if let Some(at) = self.pose() {
             let moved = max_node_move(at, first);
             if moved > self.max_frame_step + 1e-9 {
@@ -145,10 +157,7 @@ impl Player {
                 });
             }
         }
-        // A step ready when the last one ended starts then; one waited for starts now.
-        let begin = if self.waited { wall } else { self.last_due };
         self.waited = false;
-        let t0 = self.pose().map_or(first.t, |p| p.t);
         self.start = (begin, t0);
         self.rolling = Some((step.clone(), 0));
         self.status = RobotStatus::Rolling;
@@ -259,8 +268,8 @@ mod tests {
         assert_eq!(p.executed.len(), 2);
         assert_eq!(
             (p.status, p.step),
-            (RobotStatus::Rolling, 1),
-            "step 1 began as step 0 ended"
+            (RobotStatus::Standing, 1),
+            "step 1 begins when its first frame is due"
         );
         p.advance(1.0).unwrap();
         assert_eq!(p.executed.len(), 6);
@@ -307,6 +316,22 @@ mod tests {
         assert!(p.executed[2..]
             .iter()
             .all(|e| e.frame.sequence_version == 2));
+    }
+
+    #[test]
+    fn a_map_known_before_the_next_steps_first_frame_is_due_holds_that_step() {
+        let mut p = Player::new(10.0, 1.0);
+        steps(&mut p, (0, 3), 1, 1, true);
+        p.advance(0.015).unwrap();
+        assert_eq!(
+            p.executed.len(),
+            2,
+            "step 0 played, step 1's first frame due at 0.02"
+        );
+        p.terrain = 2;
+        p.advance(1.0).unwrap();
+        assert_eq!((p.status, p.step), (RobotStatus::Standing, 1));
+        assert!(p.executed.iter().all(|e| e.terrain_in_force == 1));
     }
 
     #[test]
