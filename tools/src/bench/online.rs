@@ -95,7 +95,7 @@ pub fn step_seconds(frames: &[PlanFrame]) -> f64 {
     let durations = (0..steps).filter_map(|s| {
         let mut t = frames.iter().filter(|f| f.step == s).map(|f| f.t);
         let first = t.next()?;
-        Some(t.last().unwrap_or(first) - first)
+        Some(t.next_back().unwrap_or(first) - first)
     });
     super::stats::median_p90(durations).0
 }
