@@ -74,18 +74,27 @@ pub trait Wakeable {
     fn listener(&self) -> &Listener<Svc>;
 }
 
+/// Opens (or creates) topic `service` of `ty` with `qos` (and a user header type), tried
+/// again when a signal interrupted it ([`transport::reopen`]).
 macro_rules! open_topic {
-    ($node:expr, $name:expr, $ty:ty, $qos:expr) => {
-        $node
-            .service_builder(&transport::service_name($name)?)
-            .publish_subscribe::<$ty>()
-            .history_size($qos.history)
-            .subscriber_max_buffer_size($qos.buffer)
-            .max_publishers(4)
-            .max_subscribers(16)
-            .max_nodes(MAX_GRAPH_NODES)
-            .enable_safe_overflow(true)
-    };
+    ($node:expr, $service:expr, $ty:ty, $qos:expr $(, header $h:ty)?) => {{
+        let name = transport::service_name($service)?;
+        let verifier = transport::schema_verifier()?;
+        transport::reopen(|| {
+            $node
+                .service_builder(&name)
+                .publish_subscribe::<$ty>()
+                .history_size($qos.history)
+                .subscriber_max_buffer_size($qos.buffer)
+                .max_publishers(4)
+                .max_subscribers(16)
+                .max_nodes(MAX_GRAPH_NODES)
+                .enable_safe_overflow(true)
+                $(.user_header::<$h>())?
+                .open_or_create_with_attributes(&verifier)
+        })
+        .map_err(|e| open_err($service, e))?
+    }};
 }
 
 fn open_err(name: &str, e: impl Debug) -> SdkError {
@@ -188,9 +197,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
         expected_readers: usize,
         counters: Rc<Counters>,
     ) -> Result<Self, SdkError> {
-        let topic = open_topic!(node, service, T, qos)
-            .open_or_create_with_attributes(&transport::schema_verifier()?)
-            .map_err(|e| open_err(service, e))?;
+        let topic = open_topic!(node, service, T, qos);
         let publisher = topic
             .publisher_builder()
             .create()
@@ -254,9 +261,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Input<T> {
         qos: Qos,
         counters: Rc<Counters>,
     ) -> Result<Self, SdkError> {
-        let topic = open_topic!(node, service, T, qos)
-            .open_or_create_with_attributes(&transport::schema_verifier()?)
-            .map_err(|e| open_err(service, e))?;
+        let topic = open_topic!(node, service, T, qos);
         let subscriber = topic
             .subscriber_builder()
             .create()
@@ -320,10 +325,7 @@ impl<
         expected_readers: usize,
         counters: Rc<Counters>,
     ) -> Result<Self, SdkError> {
-        let topic = open_topic!(node, service, [T], qos)
-            .user_header::<H>()
-            .open_or_create_with_attributes(&transport::schema_verifier()?)
-            .map_err(|e| open_err(service, e))?;
+        let topic = open_topic!(node, service, [T], qos, header H);
         let publisher = topic
             .publisher_builder()
             // Room for a 65 536-item slice from the start: a first send that outgrows the
@@ -432,10 +434,7 @@ impl<
         qos: Qos,
         counters: Rc<Counters>,
     ) -> Result<Self, SdkError> {
-        let topic = open_topic!(node, service, [T], qos)
-            .user_header::<H>()
-            .open_or_create_with_attributes(&transport::schema_verifier()?)
-            .map_err(|e| open_err(service, e))?;
+        let topic = open_topic!(node, service, [T], qos, header H);
         let subscriber = topic
             .subscriber_builder()
             .create()

@@ -42,18 +42,22 @@ fn spin_until(mut ready: impl FnMut() -> bool) -> bool {
 }
 
 macro_rules! open_rr {
-    ($node:expr, $name:expr, $req:ty, $resp:ty) => {
-        $node
-            .service_builder(&transport::service_name($name)?)
-            .request_response::<$req, $resp>()
-            .max_clients(MAX_GRAPH_NODES)
-            .max_servers(4)
-            .max_nodes(MAX_GRAPH_NODES)
-            .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
-            .max_response_buffer_size(2)
-            .open_or_create_with_attributes(&transport::schema_verifier()?)
-            .map_err(|e| SdkError::transport(&format!("open request-response {:?}", $name), e))?
-    };
+    ($node:expr, $name:expr, $req:ty, $resp:ty) => {{
+        let service = transport::service_name($name)?;
+        let verifier = transport::schema_verifier()?;
+        transport::reopen(|| {
+            $node
+                .service_builder(&service)
+                .request_response::<$req, $resp>()
+                .max_clients(MAX_GRAPH_NODES)
+                .max_servers(4)
+                .max_nodes(MAX_GRAPH_NODES)
+                .max_active_requests_per_client(MAX_ACTIVE_REQUESTS)
+                .max_response_buffer_size(2)
+                .open_or_create_with_attributes(&verifier)
+        })
+        .map_err(|e| SdkError::transport(&format!("open request-response {:?}", $name), e))?
+    }};
 }
 
 fn notifier(node: &Node<Svc>, name: &str) -> Result<Notifier<Svc>, SdkError> {

@@ -7,6 +7,13 @@
 
 use iceoryx2::prelude::*;
 use iceoryx2::service::attribute::{AttributeKey, AttributeValue, AttributeVerifier};
+use iceoryx2::service::builder::event::{EventCreateError, EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeCreateError, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::builder::request_response::{
+    RequestResponseCreateError, RequestResponseOpenError, RequestResponseOpenOrCreateError,
+};
 use vtt_schemas::{SCHEMA_ATTRIBUTE, SCHEMA_VERSION};
 
 use crate::SdkError;
@@ -91,13 +98,69 @@ pub fn open_event(
     node: &Node<Svc>,
     name: &str,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<Svc>, SdkError> {
-    node.service_builder(&service_name(name)?)
-        .event()
-        .max_notifiers(MAX_GRAPH_NODES)
-        .max_listeners(MAX_GRAPH_NODES)
-        .max_nodes(MAX_GRAPH_NODES)
-        .open_or_create_with_attributes(&schema_verifier()?)
-        .map_err(|e| SdkError::transport(&format!("open event service {name:?}"), e))
+    let (service, verifier) = (service_name(name)?, schema_verifier()?);
+    reopen(|| {
+        node.service_builder(&service)
+            .event()
+            .max_notifiers(MAX_GRAPH_NODES)
+            .max_listeners(MAX_GRAPH_NODES)
+            .max_nodes(MAX_GRAPH_NODES)
+            .open_or_create_with_attributes(&verifier)
+    })
+    .map_err(|e| SdkError::transport(&format!("open event service {name:?}"), e))
+}
+
+/// How many times [`reopen`] tries again.
+const REOPEN_TRIES: usize = 3;
+
+/// An error of opening a service that a signal caused: iceoryx2 waits while another process
+/// creates the same service, and a stop's SIGINT ends that wait.
+pub trait Interruptible {
+    /// True when a signal interrupted the open.
+    fn interrupted(&self) -> bool;
+}
+
+impl Interruptible for EventOpenOrCreateError {
+    fn interrupted(&self) -> bool {
+        matches!(
+            self,
+            Self::EventOpenError(EventOpenError::Interrupt)
+                | Self::EventCreateError(EventCreateError::Interrupt)
+        )
+    }
+}
+
+impl Interruptible for PublishSubscribeOpenOrCreateError {
+    fn interrupted(&self) -> bool {
+        matches!(
+            self,
+            Self::PublishSubscribeOpenError(PublishSubscribeOpenError::Interrupt)
+                | Self::PublishSubscribeCreateError(PublishSubscribeCreateError::Interrupt)
+        )
+    }
+}
+
+impl Interruptible for RequestResponseOpenOrCreateError {
+    fn interrupted(&self) -> bool {
+        matches!(
+            self,
+            Self::RequestResponseOpenError(RequestResponseOpenError::Interrupt)
+                | Self::RequestResponseCreateError(RequestResponseCreateError::Interrupt)
+        )
+    }
+}
+
+/// `open` (of a service), tried again while a signal interrupted it, up to [`REOPEN_TRIES`]
+/// times. A node stopped while it opens its ports finishes opening them, so that it reads
+/// what already came and ends as stopped, not with a transport error that is not the cause.
+pub fn reopen<T, E: Interruptible>(mut open: impl FnMut() -> Result<T, E>) -> Result<T, E> {
+    let mut tries = 0;
+    loop {
+        match open() {
+            Err(e) if e.interrupted() && tries < REOPEN_TRIES => tries += 1,
+            done => return done,
+        }
+    }
 }
 
 /// Opens (or creates) the launch-wide status service.
@@ -111,13 +174,16 @@ pub fn open_status(
     >,
     SdkError,
 > {
-    node.service_builder(&service_name(STATUS_SERVICE)?)
-        .publish_subscribe::<vtt_schemas::NodeEvent>()
-        .max_publishers(MAX_GRAPH_NODES)
-        .max_subscribers(4)
-        .max_nodes(MAX_GRAPH_NODES)
-        .subscriber_max_buffer_size(1024)
-        .history_size(0)
-        .open_or_create_with_attributes(&schema_verifier()?)
-        .map_err(|e| SdkError::transport("open status service", e))
+    let (service, verifier) = (service_name(STATUS_SERVICE)?, schema_verifier()?);
+    reopen(|| {
+        node.service_builder(&service)
+            .publish_subscribe::<vtt_schemas::NodeEvent>()
+            .max_publishers(MAX_GRAPH_NODES)
+            .max_subscribers(4)
+            .max_nodes(MAX_GRAPH_NODES)
+            .subscriber_max_buffer_size(1024)
+            .history_size(0)
+            .open_or_create_with_attributes(&verifier)
+    })
+    .map_err(|e| SdkError::transport("open status service", e))
 }
