@@ -425,6 +425,7 @@ fn bench_online_drops_boxes_ahead_and_reports_the_replan_latency() {
     for c in changes {
         assert_eq!(c["change"]["kind"], "box", "{c}");
         assert_eq!(c["violations"], 0, "{c}");
+        assert_eq!(c["judged"], true, "{c}");
         assert_eq!(c["status"], "arrived", "{c}");
         assert!(
             c["switches"].as_u64() >= Some(1),

@@ -58,6 +58,10 @@ pub struct OnlineChange {
     pub latency_s: f64,
     /// Violations `vtt verify --executed` found.
     pub violations: usize,
+    /// True when `vtt verify --executed` judged the record (false: none was written, or it
+    /// could not be read; `error` says why).
+    #[serde(default)]
+    pub judged: bool,
     /// Wall time of the launch, seconds.
     #[serde(deserialize_with = "shard::nan::f64")]
     pub wall_s: f64,
@@ -154,6 +158,7 @@ fn one(
         switches: 0,
         latency_s: f64::NAN,
         violations: 0,
+        judged: false,
         wall_s: f64::NAN,
         error: None,
     };
@@ -189,10 +194,14 @@ fn one(
 /// What `executed.json` in `dir` says, and the judge's count of its violations.
 fn judge(c: &mut OnlineChange, cg: &CheckedGraph, dir: &Path) {
     let path = dir.join("executed.json");
-    let Ok(run) = (std::fs::read_to_string(&path).map_err(|e| e.to_string()))
-        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string()))
-    else {
-        return;
+    let read = (std::fs::read_to_string(&path).map_err(|e| e.to_string()))
+        .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).map_err(|e| e.to_string()));
+    let run = match read {
+        Ok(run) => run,
+        Err(e) => {
+            c.error.get_or_insert(format!("{}: {e}", path.display()));
+            return;
+        }
     };
     c.status = run["status"].as_str().unwrap_or("failed").to_string();
     c.switches = run["switches"].as_array().map_or(0, Vec::len);
@@ -206,7 +215,7 @@ fn judge(c: &mut OnlineChange, cg: &CheckedGraph, dir: &Path) {
     let judged = crate::verify::Judge::from_graph(&cg.graph)
         .and_then(|j| crate::verify::verify_executed(dir, &j));
     match judged {
-        Ok(v) => c.violations = v.total(),
+        Ok(v) => (c.violations, c.judged) = (v.total(), true),
         Err(e) => c.error = Some(e),
     }
 }
@@ -227,7 +236,7 @@ pub fn table(cases: &[super::CaseResult], envs: &[String]) -> String {
         }
         let count = |st: &str| all.iter().filter(|c| c.status == st).count();
         let verified = (all.iter())
-            .filter(|c| c.status != "failed" && c.violations == 0)
+            .filter(|c| c.judged && c.violations == 0)
             .count();
         let switches: usize = all.iter().map(|c| c.switches).sum();
         let (lat, lat90) = super::stats::median_p90(all.iter().map(|c| c.latency_s));

@@ -219,11 +219,12 @@ fn merge_shards(shards: &[PathBuf], json: Option<PathBuf>, ompl_log: Option<Path
     }
 }
 
-/// Failure when a case failed or broke a constraint (planned, or executed on a changed map),
-/// the run was interrupted or an output could not be written.
+/// Failure when a case failed or broke a constraint (planned, or executed on a changed map:
+/// also when what was executed could not be judged), the run was interrupted or an output
+/// could not be written.
 fn exit_code(doc: &bench::BenchDoc, interrupted: bool, written: bool) -> ExitCode {
     let unsafe_online = |c: &bench::CaseResult| {
-        (c.online.iter().flat_map(|o| &o.changes)).any(|ch| ch.violations > 0)
+        (c.online.iter().flat_map(|o| &o.changes)).any(|ch| ch.violations > 0 || !ch.judged)
     };
     let failed = (doc.cases.iter()).any(|c| !c.success || c.violations > 0 || unsafe_online(c));
     if interrupted || failed || !written {
