@@ -187,3 +187,40 @@ pub fn open_status(
     })
     .map_err(|e| SdkError::transport("open status service", e))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An open's error: a signal's (true) or another.
+    #[derive(Debug, PartialEq)]
+    struct Failure(bool);
+
+    impl Interruptible for Failure {
+        fn interrupted(&self) -> bool {
+            self.0
+        }
+    }
+
+    /// An open that a signal interrupts `interrupted` times, then gives `then`, through
+    /// [`reopen`]: its result and how many times it was called.
+    fn opens(interrupted: usize, then: Result<u32, Failure>) -> (Result<u32, Failure>, usize) {
+        let mut calls = 0;
+        let mut then = Some(then);
+        let r = reopen(|| {
+            calls += 1;
+            match calls <= interrupted {
+                true => Err(Failure(true)),
+                false => then.take().unwrap(),
+            }
+        });
+        (r, calls)
+    }
+
+    #[test]
+    fn an_interrupted_open_is_tried_again_a_bounded_number_of_times() {
+        assert_eq!(opens(2, Ok(7)), (Ok(7), 3));
+        assert_eq!(opens(0, Err(Failure(false))), (Err(Failure(false)), 1));
+        assert_eq!(opens(9, Ok(7)), (Err(Failure(true)), REOPEN_TRIES + 1));
+    }
+}
