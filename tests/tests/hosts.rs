@@ -323,8 +323,157 @@ fn check_says_what_crosses_and_refuses_statics_across_hosts() {
         .contains("warning: hosts.workstation.listen: tcp/0.0.0.0:7447 is beyond loopback"));
     let o = check(&["hosts.robot.connect=[\"udp/1.2.3.4\"]"]);
     assert!(
-        stderr(&o).contains("is not a Zenoh TCP endpoint"),
+        stderr(&o).contains("is not a Zenoh endpoint (tcp/<address>:<port> or tls/"),
         "{}",
         stderr(&o)
     );
+}
+
+/// PEM files in `dir`: a certificate authority `ca` and, per host, a certificate it signs for
+/// `127.0.0.1` and `localhost` (valid from yesterday to tomorrow) and its key. Paths by host:
+/// `[hosts.<host>.tls]` as an inline TOML table.
+fn certificates(dir: &Path, ca: &str, hosts: &[&str]) -> Vec<String> {
+    use rcgen::{BasicConstraints, CertificateParams, IsCa, Issuer, KeyPair, SanType};
+    let day = std::time::Duration::from_secs(86_400);
+    let now = std::time::SystemTime::now();
+    let valid = |p: &mut CertificateParams| {
+        p.not_before = (now - day).into();
+        p.not_after = (now + day).into();
+    };
+    let mut params = CertificateParams::new(Vec::new()).unwrap();
+    params.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+    valid(&mut params);
+    let ca_key = KeyPair::generate().unwrap();
+    let ca_pem = params.self_signed(&ca_key).unwrap().pem();
+    let issuer = Issuer::new(params, ca_key);
+    let ca_path = dir.join(format!("{ca}.pem"));
+    std::fs::write(&ca_path, ca_pem).unwrap();
+    let mut tables = Vec::new();
+    for host in hosts {
+        let mut p = CertificateParams::new(vec!["localhost".into()]).unwrap();
+        (p.subject_alt_names).push(SanType::IpAddress([127, 0, 0, 1].into()));
+        valid(&mut p);
+        let key = KeyPair::generate().unwrap();
+        let cert = p.signed_by(&key, &issuer).unwrap();
+        let (cert_path, key_path) = (
+            dir.join(format!("{ca}-{host}.pem")),
+            dir.join(format!("{ca}-{host}-key.pem")),
+        );
+        std::fs::write(&cert_path, cert.pem()).unwrap();
+        std::fs::write(&key_path, key.serialize_pem()).unwrap();
+        tables.push(format!(
+            "hosts.{host}.tls={{ ca = {:?}, cert = {:?}, key = {:?} }}",
+            ca_path.display().to_string(),
+            cert_path.display().to_string(),
+            key_path.display().to_string()
+        ));
+    }
+    tables
+}
+
+/// The overrides that link the two hosts by TLS on loopback port `port`.
+fn on_tls_port(port: u16) -> Vec<String> {
+    vec![
+        format!("hosts.workstation.listen=[\"tls/127.0.0.1:{port}\"]"),
+        format!("hosts.robot.connect=[\"tls/127.0.0.1:{port}\"]"),
+    ]
+}
+
+#[test]
+fn over_mutual_tls_the_split_plans_the_one_host_plan() {
+    let dir = scratch("hosts_tls");
+    let graph = workspace().join("graphs/holes-two-hosts.toml");
+    let mut set = on_tls_port(free_port());
+    set.extend(certificates(&dir, "ca", &["workstation", "robot"]));
+    let o = run_vtt(&[&["check", graph.to_str().unwrap()][..], &sets(&set)].concat());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success() && out.contains("; mutual TLS"),
+        "{out}{}",
+        stderr(&o)
+    );
+    assert!(!out.contains("warning"), "{out}");
+    let (ws, robot, one) = (dir.join("ws"), dir.join("robot"), dir.join("one"));
+    let r = start(&graph, "robot", &robot, &set);
+    let w = start(&graph, "workstation", &ws, &set);
+    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
+    assert!(r.status.success(), "robot: {}", stderr(&r));
+    assert!(w.status.success(), "workstation: {}", stderr(&w));
+    let o = run_vtt(&[
+        "launch",
+        "graphs/holes.toml",
+        "--quiet",
+        "--out",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let plan = |d: &Path| untimed(&read_json(&d.join("plan.json")));
+    assert_eq!(
+        plan(&robot),
+        plan(&one),
+        "the plan over TLS is the one-host plan"
+    );
+    assert_clean(&ws);
+    assert_clean(&robot);
+}
+
+#[test]
+fn over_tls_a_host_whose_certificate_another_ca_signed_is_refused() {
+    let dir = scratch("hosts_tls_stranger");
+    let graph = probe_graph(&dir, 0.25, 0.0, 3.0);
+    // Each host has its TLS files, but from two authorities: neither trusts the other.
+    let mut set = on_tls_port(free_port());
+    set.extend(certificates(&dir, "ours", &["workstation"]));
+    set.extend(certificates(&dir, "theirs", &["robot"]));
+    let (ws, robot) = (dir.join("ws"), dir.join("robot"));
+    let w = start(&graph, "workstation", &ws, &set);
+    let r = start(&graph, "robot", &robot, &set);
+    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
+    for (o, other) in [(&w, "robot"), (&r, "workstation")] {
+        assert!(!o.status.success());
+        let err = stderr(o);
+        assert!(
+            err.contains(&format!("host {other} never came: waited 3 s")),
+            "{err}"
+        );
+        assert!(err.contains("over TLS a host is refused unless its certificate is signed"));
+    }
+    assert!(!robot.join("probe.json").exists(), "no mesh crossed");
+    assert_clean(&ws);
+    assert_clean(&robot);
+}
+
+#[test]
+fn check_refuses_a_tls_endpoint_without_its_files() {
+    let dir = scratch("hosts_tls_check");
+    let graph = workspace().join("graphs/holes-two-hosts.toml");
+    let check =
+        |set: &[String]| run_vtt(&[&["check", graph.to_str().unwrap()][..], &sets(set)].concat());
+    let o = check(&on_tls_port(7447));
+    assert!(!o.status.success());
+    let err = stderr(&o);
+    assert!(err.contains("hosts.workstation.listen: tls/127.0.0.1:7447: a tls/ endpoint needs [hosts.workstation.tls] (ca, cert, key)"), "{err}");
+    std::fs::write(dir.join("plain.txt"), "not a certificate").unwrap();
+    let missing = dir.join("missing.pem");
+    let mut set = on_tls_port(7447);
+    set.push(format!(
+        "hosts.workstation.tls={{ ca = {:?}, cert = {:?}, key = {:?} }}",
+        missing.display().to_string(),
+        dir.join("plain.txt").display().to_string(),
+        missing.display().to_string()
+    ));
+    let err = stderr(&check(&set));
+    assert!(
+        err.contains("hosts.workstation.tls.ca: cannot read"),
+        "{err}"
+    );
+    assert!(
+        err.contains("hosts.workstation.tls.cert:") && err.contains("is not a PEM file"),
+        "{err}"
+    );
+}
+
+/// `--set` before each override.
+fn sets(set: &[String]) -> Vec<&str> {
+    set.iter().flat_map(|s| ["--set", s.as_str()]).collect()
 }

@@ -66,13 +66,19 @@ impl Part {
     /// Host `host`'s part of `cg`; an error names an unknown host.
     pub fn of(cg: &CheckedGraph, host: &str) -> Result<Part, String> {
         let hosts = &cg.graph.file.hosts;
-        let config = hosts.get(host).cloned().ok_or_else(|| {
+        let mut config = hosts.get(host).cloned().ok_or_else(|| {
             let known: Vec<&str> = hosts.keys().map(String::as_str).collect();
             format!(
                 "--host {host}: the graph has no [hosts.{host}] (hosts: {})",
                 known.join(", ")
             )
         })?;
+        if let Some(tls) = &mut config.tls {
+            let dir = cg.graph.dir();
+            for path in [&mut tls.ca, &mut tls.cert, &mut tls.key] {
+                *path = dir.join(&*path).display().to_string();
+            }
+        }
         let local = (cg.nodes.iter())
             .filter(|n| host_of(hosts, n) == Some(host))
             .map(|n| n.entry.id.clone())
@@ -182,12 +188,13 @@ fn zerr(what: &str) -> impl Fn(zenoh::Error) -> String + '_ {
     move |e| format!("zenoh: {what}: {e}")
 }
 
-/// The session's configuration: a peer on this host's endpoints, nothing discovered.
+/// The session's configuration: a peer on this host's endpoints, nothing discovered; with
+/// `tls`, mutual TLS on its `tls/` endpoints.
 fn config(h: &HostConfig) -> Result<zenoh::Config, String> {
     let mut c = zenoh::Config::default();
     let json = |v: &Vec<String>| serde_json::to_string(v).unwrap_or_default();
     let lease = LEASE_MS.to_string();
-    let entries = [
+    let mut entries = vec![
         ("mode", "\"peer\"".to_string()),
         ("listen/endpoints", json(&h.listen)),
         ("connect/endpoints", json(&h.connect)),
@@ -201,6 +208,17 @@ fn config(h: &HostConfig) -> Result<zenoh::Config, String> {
         ("transport/link/tx/lease", lease),
         ("transport/link/tx/keep_alive", "4".into()),
     ];
+    if let Some(t) = &h.tls {
+        let quoted = |p: &str| serde_json::to_string(p).unwrap_or_default();
+        entries.extend([
+            ("transport/link/tls/root_ca_certificate", quoted(&t.ca)),
+            ("transport/link/tls/listen_certificate", quoted(&t.cert)),
+            ("transport/link/tls/listen_private_key", quoted(&t.key)),
+            ("transport/link/tls/connect_certificate", quoted(&t.cert)),
+            ("transport/link/tls/connect_private_key", quoted(&t.key)),
+            ("transport/link/tls/enable_mtls", "true".into()),
+        ]);
+    }
     for (k, v) in entries {
         c.insert_json5(k, &v)
             .map_err(|e| format!("zenoh config {k} = {v}: {e}"))?;
@@ -266,12 +284,17 @@ impl Bridge {
             }
             if Instant::now() >= deadline {
                 return Err(format!(
-                    "host {} never came: waited {} s (this host {} listens on {:?}, connects to {:?})",
+                    "host {} never came: waited {} s (this host {} listens on {:?}, connects to {:?}){}",
                     missing.join(", "),
                     self.part.config.wait_s,
                     self.part.host,
                     self.part.config.listen,
-                    self.part.config.connect
+                    self.part.config.connect,
+                    match self.part.config.tls {
+                        Some(_) => "; over TLS a host is refused unless its certificate is signed \
+                                    by the other's ca and names the address it is reached at",
+                        None => "",
+                    }
                 ));
             }
             std::thread::sleep(Duration::from_millis(10));

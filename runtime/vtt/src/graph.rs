@@ -61,6 +61,23 @@ pub struct HostConfig {
     /// How long this host's launch waits for every other host to come, seconds.
     #[serde(default = "default_host_wait_s")]
     pub wait_s: f64,
+    /// `[hosts.<name>.tls]`: this host's TLS files, needed by its `tls/` endpoints.
+    #[serde(default)]
+    pub tls: Option<TlsFiles>,
+}
+
+/// `[hosts.<name>.tls]`: PEM files of a mutual-TLS link, paths relative to the graph file.
+/// The host presents `cert` when it listens and when it connects, and accepts a peer only
+/// if the peer's certificate is signed by `ca` (and, when it connects, names the address).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TlsFiles {
+    /// Certificate of the authority that signed every host's certificate.
+    pub ca: String,
+    /// This host's certificate (chain).
+    pub cert: String,
+    /// This host's private key.
+    pub key: String,
 }
 
 fn default_host_wait_s() -> f64 {
@@ -346,7 +363,8 @@ impl Graph {
     }
 
     /// The graph as it runs (after `--set` and `--viewer`), as TOML that runs the same from
-    /// any directory: its relative paths (`[terrain] file`, each node's `exec`, `[plugins]`) made absolute.
+    /// any directory: its relative paths (`[terrain] file`, each node's `exec`, `[plugins]`,
+    /// TLS files) made absolute.
     pub fn effective_toml(&self) -> Result<String, toml::ser::Error> {
         let dir = std::fs::canonicalize(self.dir()).unwrap_or_else(|_| self.dir());
         let absolute = |p: &str| dir.join(p).to_string_lossy().into_owned();
@@ -357,6 +375,11 @@ impl Graph {
         }
         for path in file.plugins.values_mut() {
             *path = absolute(path);
+        }
+        for tls in file.hosts.values_mut().filter_map(|h| h.tls.as_mut()) {
+            for path in [&mut tls.ca, &mut tls.cert, &mut tls.key] {
+                *path = absolute(path);
+            }
         }
         toml::to_string(&file)
     }

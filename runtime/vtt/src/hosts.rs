@@ -7,8 +7,9 @@
 //! - a topic crosses hosts when its writer runs on one host and a reader on another; only
 //!   the graph's standard wire types cross (the types a [`vtt_node::tap::Tap`] reads);
 //! - request-response (statics) does not cross: a node's statics server runs on its host;
-//! - endpoints are Zenoh TCP locators (`tcp/<address>:<port>`); one that listens beyond
-//!   loopback is a warning, since the link carries the graph's topics unencrypted.
+//! - endpoints are Zenoh TCP or TLS locators (`tcp/<address>:<port>`, `tls/...`); a `tls/`
+//!   endpoint needs the host's `[hosts.<name>.tls]` files, readable PEM; a `tcp/` one that
+//!   listens beyond loopback is a warning, since it carries the graph's topics unencrypted.
 //!
 //! Without `--host` the whole graph runs on one machine and `[hosts]` is ignored.
 
@@ -17,7 +18,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use vtt_node::tap::Tap;
 
 use crate::check::{CheckedGraph, CheckedNode};
-use crate::graph::{Graph, GraphError, HostConfig, Step};
+use crate::graph::{Graph, GraphError, HostConfig, Step, TlsFiles};
 
 /// Messaging pattern of a statics port.
 const REQUEST_RESPONSE: &str = "request-response";
@@ -123,7 +124,8 @@ pub(crate) fn check_hosts(graph: &Graph, nodes: &[CheckedNode], errors: &mut Vec
     }
 }
 
-/// Each `[hosts.<name>]`: TCP endpoints, a positive wait, at most one default.
+/// Each `[hosts.<name>]`: TCP or TLS endpoints, its TLS files, a positive wait, at most one
+/// default.
 fn check_host_entries(graph: &Graph, errors: &mut Vec<GraphError>) {
     let defaults: Vec<&String> = (graph.file.hosts.iter())
         .filter(|(_, h)| h.default)
@@ -138,10 +140,21 @@ fn check_host_entries(graph: &Graph, errors: &mut Vec<GraphError>) {
             ]
         };
         for (field, list) in [("listen", &h.listen), ("connect", &h.connect)] {
-            for e in list.iter().filter(|e| socket_of(e).is_none()) {
-                let m = format!("{e:?} is not a Zenoh TCP endpoint (tcp/<address>:<port>)");
+            for e in list {
+                let m = match endpoint_of(e) {
+                    None => format!(
+                        "{e:?} is not a Zenoh endpoint (tcp/<address>:<port> or tls/<address>:<port>)"
+                    ),
+                    Some(("tls", ..)) if h.tls.is_none() => {
+                        format!("{e}: a tls/ endpoint needs [hosts.{name}.tls] (ca, cert, key)")
+                    }
+                    Some(_) => continue,
+                };
                 errors.push(graph.error(&at(field), m));
             }
+        }
+        if let Some(tls) = &h.tls {
+            check_tls_files(graph, name, tls, errors);
         }
         if !(h.wait_s.is_finite() && h.wait_s > 0.0) {
             errors.push(graph.error(&at("wait_s"), format!("must be > 0 s, not {}", h.wait_s)));
@@ -150,6 +163,20 @@ fn check_host_entries(graph: &Graph, errors: &mut Vec<GraphError>) {
             let m = format!("more than one default host: {defaults:?}");
             errors.push(graph.error(&at("default"), m));
         }
+    }
+}
+
+/// Each TLS file of host `name` is readable PEM (relative to the graph file).
+fn check_tls_files(graph: &Graph, name: &str, tls: &TlsFiles, errors: &mut Vec<GraphError>) {
+    for (field, path) in [("ca", &tls.ca), ("cert", &tls.cert), ("key", &tls.key)] {
+        let full = graph.dir().join(path);
+        let m = match std::fs::read_to_string(&full) {
+            Ok(text) if text.contains("-----BEGIN ") => continue,
+            Ok(_) => format!("{} is not a PEM file (no -----BEGIN line)", full.display()),
+            Err(e) => format!("cannot read {}: {e}", full.display()),
+        };
+        let at = ["hosts", name, "tls", field].map(|k| Step::Key(k.into()));
+        errors.push(graph.error(&at, m));
     }
 }
 
@@ -201,12 +228,17 @@ fn check_node_links(
     }
 }
 
-/// The socket address of a Zenoh TCP endpoint (`tcp/127.0.0.1:7447`), if it is one.
-fn socket_of(endpoint: &str) -> Option<(&str, u16)> {
-    let addr = endpoint.strip_prefix("tcp/")?;
+/// The protocol (`tcp`, `tls`) and socket address of a Zenoh endpoint
+/// (`tcp/127.0.0.1:7447`), if it is one of those.
+fn endpoint_of(endpoint: &str) -> Option<(&str, &str, u16)> {
+    let (proto, addr) = endpoint.split_once('/')?;
+    if proto != "tcp" && proto != "tls" {
+        return None;
+    }
     let addr = addr.split('#').next()?;
     let (host, port) = addr.rsplit_once(':')?;
     Some((
+        proto,
         host.trim_start_matches('[').trim_end_matches(']'),
         port.parse().ok()?,
     ))
@@ -238,13 +270,14 @@ pub fn describe(cg: &CheckedGraph) -> Vec<String> {
             .map(|c| format!("{} <- {}", c.service, c.from))
             .collect();
         lines.push(format!(
-            "host {name}{}: nodes {}; sends {}; receives {}; listens {}; connects {}",
+            "host {name}{}: nodes {}; sends {}; receives {}; listens {}; connects {}{}",
             if h.default { " (default)" } else { "" },
             or_none(&nodes.join(", ")),
             or_none(&sends.join(", ")),
             or_none(&receives.join(", ")),
             or_none(&h.listen.join(", ")),
             or_none(&h.connect.join(", ")),
+            if h.tls.is_some() { "; mutual TLS" } else { "" },
         ));
     }
     lines.extend(warnings(cg));
@@ -263,15 +296,16 @@ fn or_none(s: &str) -> &str {
     }
 }
 
-/// A warning per endpoint that listens beyond loopback.
+/// A warning per plain TCP endpoint that listens beyond loopback.
 pub fn warnings(cg: &CheckedGraph) -> Vec<String> {
     let mut out = Vec::new();
     for (name, h) in &cg.graph.file.hosts {
         for e in &h.listen {
-            if socket_of(e).is_some_and(|(host, _)| !is_loopback(host)) {
+            if endpoint_of(e).is_some_and(|(proto, host, _)| proto == "tcp" && !is_loopback(host)) {
                 out.push(format!(
                     "warning: hosts.{name}.listen: {e} is beyond loopback and the link is plain \
-                     TCP (no TLS): whoever reaches it can read and write the graph's topics"
+                     TCP (no TLS): whoever reaches it can read and write the graph's topics; use a tls/ \
+                     endpoint and [hosts.{name}.tls]"
                 ));
             }
         }
@@ -281,14 +315,15 @@ pub fn warnings(cg: &CheckedGraph) -> Vec<String> {
 
 #[cfg(test)]
 mod tests {
-    use super::{is_loopback, socket_of};
+    use super::{endpoint_of, is_loopback};
 
     #[test]
-    fn endpoints_are_tcp_locators() {
-        assert_eq!(socket_of("tcp/127.0.0.1:7447"), Some(("127.0.0.1", 7447)));
-        assert_eq!(socket_of("tcp/[::1]:7447"), Some(("::1", 7447)));
-        assert_eq!(socket_of("udp/127.0.0.1:7447"), None);
-        assert_eq!(socket_of("tcp/127.0.0.1"), None);
+    fn endpoints_are_tcp_or_tls_locators() {
+        let tcp = endpoint_of("tcp/127.0.0.1:7447");
+        assert_eq!(tcp, Some(("tcp", "127.0.0.1", 7447)));
+        assert_eq!(endpoint_of("tls/[::1]:7447"), Some(("tls", "::1", 7447)));
+        assert_eq!(endpoint_of("udp/127.0.0.1:7447"), None);
+        assert_eq!(endpoint_of("tcp/127.0.0.1"), None);
         assert!(is_loopback("127.0.0.2") && is_loopback("::1") && is_loopback("localhost"));
         assert!(!is_loopback("0.0.0.0") && !is_loopback("192.168.1.2"));
     }
