@@ -34,6 +34,32 @@ fn start(graph: &Path, host: &str, out: &Path, set: &[String]) -> Child {
     cmd.spawn().expect("start vtt")
 }
 
+/// Both hosts of `graph` launched with `set`, outputs in `dir/ws` and `dir/robot`, run to
+/// their end: (workstation, robot).
+fn run_split(graph: &Path, dir: &Path, set: &[String]) -> (Output, Output) {
+    let w = start(graph, "workstation", &dir.join("ws"), set);
+    let r = start(graph, "robot", &dir.join("robot"), set);
+    (w.wait_with_output().unwrap(), r.wait_with_output().unwrap())
+}
+
+/// Both hosts ended well.
+fn assert_both_succeeded((w, r): &(Output, Output)) {
+    assert!(r.status.success(), "robot: {}", stderr(r));
+    assert!(w.status.success(), "workstation: {}", stderr(w));
+}
+
+/// `graphs/holes.toml` on this host alone, outputs in `out`.
+fn holes_on_one_host(out: &Path) {
+    let o = run_vtt(&[
+        "launch",
+        "graphs/holes.toml",
+        "--quiet",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -60,18 +86,9 @@ fn holes_split_across_two_hosts_plans_the_one_host_plan() {
     let r = start(&graph, "robot", &robot, &set);
     std::thread::sleep(Duration::from_millis(300));
     let w = start(&graph, "workstation", &ws, &set);
-    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
-    assert!(r.status.success(), "robot: {}", stderr(&r));
-    assert!(w.status.success(), "workstation: {}", stderr(&w));
+    assert_both_succeeded(&(w.wait_with_output().unwrap(), r.wait_with_output().unwrap()));
     let one = dir.join("one");
-    let o = run_vtt(&[
-        "launch",
-        "graphs/holes.toml",
-        "--quiet",
-        "--out",
-        one.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    holes_on_one_host(&one);
     let (split, whole) = (
         read_json(&robot.join("plan.json")),
         read_json(&one.join("plan.json")),
@@ -162,12 +179,8 @@ fn a_million_triangles_cross_whole_with_their_header() {
     // 30 m x 20 m at 0.0346 m: 867 x 578 cells, two triangles each.
     let graph = probe_graph(&dir, 0.0346, 0.0, 30.0);
     let set = on_port(free_port());
-    let (ws, robot) = (dir.join("ws"), dir.join("robot"));
-    let w = start(&graph, "workstation", &ws, &set);
-    let r = start(&graph, "robot", &robot, &set);
-    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
-    assert!(r.status.success(), "robot: {}", stderr(&r));
-    assert!(w.status.success(), "workstation: {}", stderr(&w));
+    assert_both_succeeded(&run_split(&graph, &dir, &set));
+    let robot = dir.join("robot");
     let probe = read_json(&robot.join("probe.json"));
     let triangles = probe["triangles"].as_u64().unwrap();
     assert_eq!(triangles, 2 * 867 * 578, "{probe}");
@@ -393,20 +406,9 @@ fn over_mutual_tls_the_split_plans_the_one_host_plan() {
         stderr(&o)
     );
     assert!(!out.contains("warning"), "{out}");
+    assert_both_succeeded(&run_split(&graph, &dir, &set));
     let (ws, robot, one) = (dir.join("ws"), dir.join("robot"), dir.join("one"));
-    let r = start(&graph, "robot", &robot, &set);
-    let w = start(&graph, "workstation", &ws, &set);
-    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
-    assert!(r.status.success(), "robot: {}", stderr(&r));
-    assert!(w.status.success(), "workstation: {}", stderr(&w));
-    let o = run_vtt(&[
-        "launch",
-        "graphs/holes.toml",
-        "--quiet",
-        "--out",
-        one.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    holes_on_one_host(&one);
     let plan = |d: &Path| untimed(&read_json(&d.join("plan.json")));
     assert_eq!(
         plan(&robot),
@@ -425,10 +427,8 @@ fn over_tls_a_host_whose_certificate_another_ca_signed_is_refused() {
     let mut set = on_tls_port(free_port());
     set.extend(certificates(&dir, "ours", &["workstation"]));
     set.extend(certificates(&dir, "theirs", &["robot"]));
+    let (w, r) = run_split(&graph, &dir, &set);
     let (ws, robot) = (dir.join("ws"), dir.join("robot"));
-    let w = start(&graph, "workstation", &ws, &set);
-    let r = start(&graph, "robot", &robot, &set);
-    let (r, w) = (r.wait_with_output().unwrap(), w.wait_with_output().unwrap());
     for (o, other) in [(&w, "robot"), (&r, "workstation")] {
         assert!(!o.status.success());
         let err = stderr(o);
