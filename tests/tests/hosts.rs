@@ -195,6 +195,17 @@ fn a_million_triangles_cross_whole_with_their_header() {
     let latency = &summary["bridge"]["latency_ms"]["terrain/triangles"];
     eprintln!("mesh of {triangles} triangles crossed in {latency} ms");
     assert_eq!(latency["messages"], 1);
+    // The probe held the mesh it rebuilt (f64 vertices, u32 triangles): its peak resident
+    // set, as the launcher read it at the probe's exit, is at least those bytes.
+    let mesh_kib = (868 * 579 * 24 + 2 * 867 * 578 * 12) / 1024;
+    let rss = summary["nodes"]["probe"]["peak_rss_kib"].as_u64().unwrap();
+    assert!(
+        rss >= mesh_kib && rss < 2 << 20,
+        "probe {rss} KiB, mesh {mesh_kib} KiB"
+    );
+    let peak = &summary["peak_rss"];
+    let launcher = peak["launcher_kib"].as_u64().unwrap();
+    assert_eq!(peak["graph_kib"].as_u64(), Some(launcher + rss), "{peak}");
 }
 
 #[test]

@@ -77,6 +77,10 @@ pub struct NodeReport {
     /// planner's `replans`); absent when it reported none.
     #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
     pub counts: std::collections::BTreeMap<String, u64>,
+    /// Peak resident set size of the process, KiB (the kernel's `ru_maxrss`; over restarts,
+    /// the largest); absent if it never ended.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub peak_rss_kib: Option<u64>,
     /// Whether it reported ready (services).
     pub ready: bool,
     /// The failure it reported, if any.
@@ -113,8 +117,36 @@ pub struct LaunchReport {
     /// What crossed to and from the other hosts, when the launch ran one host's part.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub bridge: Option<crate::bridge::BridgeReport>,
+    /// Peak resident set sizes of the launch.
+    pub peak_rss: PeakRss,
     /// Per node.
     pub nodes: BTreeMap<String, NodeReport>,
+}
+
+/// Peak resident set sizes of a launch, KiB (the kernel's `ru_maxrss`).
+#[derive(Debug, Clone, Serialize)]
+pub struct PeakRss {
+    /// The launcher's own (`vtt`: supervisor, recorder, bridge), when the report was made.
+    pub launcher_kib: u64,
+    /// The launcher's and every node's peak added: an upper bound of the whole graph's
+    /// resident set at any one time (the peaks need not coincide).
+    pub graph_kib: u64,
+}
+
+impl PeakRss {
+    /// The launcher's peak so far and the sum of it and the nodes' `peaks`.
+    pub fn of(peaks: impl Iterator<Item = u64>) -> PeakRss {
+        // SAFETY: `rusage` is plain data that `getrusage` fills.
+        let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+        let launcher_kib = match unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut usage) } {
+            0 => usage.ru_maxrss.max(0) as u64,
+            _ => 0,
+        };
+        PeakRss {
+            launcher_kib,
+            graph_kib: launcher_kib + peaks.sum::<u64>(),
+        }
+    }
 }
 
 /// A launch that could not even start.

@@ -23,7 +23,9 @@ use crate::bridge::{Bridge, Part};
 use crate::check::{CheckedGraph, CheckedNode};
 use crate::cleanup::LaunchNamespace;
 use crate::graph::Restart;
-use crate::launch::{io_err, LaunchError, LaunchOptions, LaunchReport, NodeReport, STOP_GRACE};
+use crate::launch::{
+    io_err, LaunchError, LaunchOptions, LaunchReport, NodeReport, PeakRss, STOP_GRACE,
+};
 use crate::record::{Recorder, Wire, RECORD_FILE};
 use crate::replay::Player;
 use vtt_node::tap::Tap;
@@ -52,6 +54,8 @@ struct Proc<'a> {
     msgs_out: u64,
     /// The counts the node reported with its last `done`.
     counts: std::collections::BTreeMap<String, u64>,
+    /// Largest peak resident set of its runs that ended, KiB.
+    peak_rss_kib: Option<u64>,
 }
 
 impl<'a> Proc<'a> {
@@ -72,14 +76,22 @@ impl<'a> Proc<'a> {
             msgs_in: 0,
             msgs_out: 0,
             counts: Default::default(),
+            peak_rss_kib: None,
         }
     }
 
-    /// Records the process's exit if it has exited since the last look; its status then.
-    fn reap(&mut self) -> Option<ExitStatus> {
-        let st = self.child.as_mut()?.try_wait().ok().flatten()?;
+    /// Records the process's exit if it has exited since the last look (waits for it when
+    /// `block`); its status then.
+    fn reap_or_wait(&mut self, block: bool) -> Option<ExitStatus> {
+        let (st, rss) = wait_child(self.child.as_ref()?, block)?;
         (self.child, self.status, self.ended) = (None, Some(st), Some(Instant::now()));
+        self.peak_rss_kib = self.peak_rss_kib.max(Some(rss));
         Some(st)
+    }
+
+    /// [`Proc::reap_or_wait`] without waiting.
+    fn reap(&mut self) -> Option<ExitStatus> {
+        self.reap_or_wait(false)
     }
 
     /// This node's part of the launch report.
@@ -98,12 +110,30 @@ impl<'a> Proc<'a> {
             msgs_in: self.msgs_in,
             msgs_out: self.msgs_out,
             counts: self.counts.clone(),
+            peak_rss_kib: self.peak_rss_kib,
             ready: self.ready,
             failure: self.failure.clone(),
             last_log: tail(&self.log_path, LOG_TAIL),
             log_file: self.log_path.display().to_string(),
         }
     }
+}
+
+/// Reaps `child` if it has ended (waits for it when `block`): its exit status and its peak
+/// resident set size, KiB (the kernel's `ru_maxrss` of the process).
+fn wait_child(child: &Child, block: bool) -> Option<(ExitStatus, u64)> {
+    let flags = if block { 0 } else { libc::WNOHANG };
+    let mut status = 0;
+    // SAFETY: `rusage` is plain data that `wait4` fills; `child` is ours and not yet reaped.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = loop {
+        let pid = unsafe { libc::wait4(child.id() as i32, &mut status, flags, &mut usage) };
+        let interrupted = std::io::Error::last_os_error().kind() == std::io::ErrorKind::Interrupted;
+        if pid >= 0 || !interrupted {
+            break pid;
+        }
+    };
+    (pid > 0).then(|| (ExitStatus::from_raw(status), usage.ru_maxrss.max(0) as u64))
 }
 
 enum Outcome {
@@ -643,9 +673,9 @@ fn stop_all(ports: &Ports, procs: &mut [Proc], outcome: &Outcome, echo: bool) {
         }
     }
     for p in procs.iter_mut() {
-        if let Some(mut c) = p.child.take() {
+        if let Some(c) = p.child.as_mut() {
             let _ = c.kill();
-            (p.status, p.ended) = (c.wait().ok(), Some(Instant::now()));
+            p.reap_or_wait(true);
         }
     }
     ports.read_status(procs, echo);
@@ -671,6 +701,7 @@ fn report(
         record: None,
         replay: None,
         bridge: None,
+        peak_rss: PeakRss::of(procs.iter().filter_map(|p| p.peak_rss_kib)),
         nodes: procs
             .iter()
             .map(|p| (p.node.entry.id.clone(), p.report()))
