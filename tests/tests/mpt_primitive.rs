@@ -85,3 +85,83 @@ fn no_node_jumps_between_frames() {
         }
     }
 }
+
+/// A flat square at z = 0, 200 m across, as a terrain query.
+fn flat_terrain() -> vtt_ground::TerrainQuery {
+    let h = 100.0;
+    let vertices = vec![[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]];
+    let mesh = vtt_ground::TerrainMesh::new(vertices, vec![[0, 1, 2], [0, 2, 3]]).unwrap();
+    vtt_ground::TerrainQuery::new(mesh).unwrap()
+}
+
+#[test]
+fn every_class_primitive_holds_on_flat_ground_once_revised() {
+    let cons = ConstraintsConfig::default();
+    let terrain = flat_terrain();
+    let params = (vtt_mpt::plugin::NodeParams::default().flat()).expect("on by default");
+    for name in vtt_robot::topology::NAMED {
+        let robot = Robot::new(&RobotConfig {
+            topology: Some(name.into()),
+            ..RobotConfig::default()
+        })
+        .unwrap();
+        // The icosahedron at Table I's fraction of its nominal manipulability (trusses.md).
+        let cons = match name {
+            "icosahedron" => ConstraintsConfig {
+                kappa_min: 0.08,
+                ..cons.clone()
+            },
+            _ => cons.clone(),
+        };
+        let Ok(mut prims) = vtt_mpt::Primitives::generate(&robot, &cons, &Default::default())
+        else {
+            continue; // refused up front (tetrahedron, triangular bipyramid)
+        };
+        let generated = prims.clone();
+        let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+        let flat = prims
+            .revise_on_flat(&robot, &cons, &mut statics, &params)
+            .unwrap();
+        let mut statics = StaticsSolver::new(robot.clone(), cons.clone(), FrictionModel::Cone);
+        let mut checker = vtt_mpt::mpt::Checker {
+            robot: &robot,
+            cons: &cons,
+            terrain: &terrain,
+            statics: &mut statics,
+            statics_calls: 0,
+        };
+        for (c, before) in prims.classes.iter().zip(&generated.classes) {
+            let (Ok(p), Ok(b)) = (&c.primitive, &before.primitive) else {
+                continue;
+            };
+            // The ends are kept, so primitives still chain.
+            assert_eq!(p.frames[0], b.frames[0], "{name} {}", c.roll);
+            assert_eq!(p.frames.last(), b.frames.last(), "{name} {}", c.roll);
+            let kept = (flat.notes.iter())
+                .any(|n| n.starts_with(&c.roll.to_string()) && n.contains("kept as generated"));
+            // A foot on the ground in two frames in a row stays where it is.
+            for (k, w) in p.frames.windows(2).enumerate() {
+                for g in w[1].ground.iter().filter(|g| w[0].ground.contains(g)) {
+                    let moved = w[0].nodes[*g].distance(w[1].nodes[*g]);
+                    assert!(
+                        moved <= 1e-9,
+                        "{name} {} frame {k} foot {g} moved {moved} m",
+                        c.roll
+                    );
+                }
+            }
+            for (k, f) in p.frames.iter().enumerate() {
+                let (v, _) = checker.check(&f.nodes, &f.ground).unwrap();
+                assert!(kept || v.is_empty(), "{name} {} frame {k}: {v:?}", c.roll);
+            }
+        }
+        if name == "octahedron" {
+            assert!(flat.notes.is_empty(), "{:?}", flat.notes);
+            assert_eq!(
+                prims, generated,
+                "the octahedron's primitive is left as it was"
+            );
+        }
+        eprintln!("{name}: {:?}", flat.notes);
+    }
+}

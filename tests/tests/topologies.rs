@@ -39,6 +39,7 @@ fn verifies(out: &Path, graph: &Path, members: usize) {
 #[test]
 fn the_trusses_that_roll_plan_on_holes_and_verify() {
     for (name, members) in [
+        ("pentagonal-bipyramid", 15),
         ("snub-disphenoid", 18),
         ("triaugmented-triangular-prism", 21),
         ("gyroelongated-square-bipyramid", 24),

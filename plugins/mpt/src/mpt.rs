@@ -722,7 +722,7 @@ type Revised = (Vec<Frame>, Vec<Option<ForceState>>, usize);
 /// The frames of step `step` checked, and revised (eq. 10) while one violates a constraint,
 /// subdivided where a node moves more than `max_frame_step`: the frames, their statics and
 /// the revisions it took.
-fn revised(
+pub(crate) fn revised(
     checker: &mut Checker,
     mut frames: Vec<Frame>,
     step: usize,

@@ -46,6 +46,8 @@ vtt_node::params! {
         pub revision_step: f64 = MptParams::default().revision_step, range(1e-6, 1.0);
         /// refused steps answered by a new sequence before MPT gives up
         pub max_replans: usize = 20, range(0, 100_000);
+        /// revisions allowed per roll class's primitive on flat ground before the first step (0: none)
+        pub flat_revisions: usize = 100, range(0, 100_000);
     }
 }
 
@@ -60,6 +62,15 @@ impl NodeParams {
             margin_buffer: self.margin_buffer,
             ..PrimitiveParams::default()
         }
+    }
+
+    /// The params of the revision of each class's primitive on flat ground, `None` when
+    /// `flat_revisions` is 0.
+    pub fn flat(&self) -> Option<MptParams> {
+        (self.flat_revisions > 0).then(|| MptParams {
+            max_revisions: self.flat_revisions,
+            ..self.mpt()
+        })
     }
 
     /// The revision's params.
@@ -407,6 +418,32 @@ fn rolls_summary(robot: &Robot, prims: &Primitives) -> String {
     )
 }
 
+/// Revises each roll class's primitive on flat ground ([`Primitives::revise_on_flat`]) while
+/// the planner searches, before the first sequence; logs what it did and its time. A stop
+/// meanwhile ends the node as stopped.
+fn revise_on_flat(
+    ctx: &NodeContext,
+    prims: &mut Primitives,
+    (robot, cons): (&Robot, &ConstraintsConfig),
+    oracle: &mut dyn vtt_robot::constraints::StaticsOracle,
+    params: &MptParams,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let t0 = Instant::now();
+    let flat = match prims.revise_on_flat(robot, cons, oracle, params) {
+        Err(_) if ctx.stop_requested() => return Err(SdkError::StopRequested.into()),
+        r => r?,
+    };
+    for note in &flat.notes {
+        ctx.info(&format!("mpt-primitive: {note}"));
+    }
+    ctx.info(&format!(
+        "mpt-primitive: primitives checked on flat ground in {:.3} s ({} statics questions)",
+        t0.elapsed().as_secs_f64(),
+        flat.statics_calls
+    ));
+    Ok(())
+}
+
 /// The terrain MPT transforms on: its version and the mesh.
 type Ground = (u32, TerrainQuery);
 
@@ -531,7 +568,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let client = StaticsClient::from_params(ctx)?;
     let robot = Robot::new(&ctx.section::<RobotConfig>("robot")?)?;
     let pp = node.primitive();
-    let prims = Primitives::generate(&robot, &cons, &pp)?;
+    let mut prims = Primitives::generate(&robot, &cons, &pp)?;
     ctx.info(&rolls_summary(&robot, &prims));
     let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
     let mut ground: Ground = (
@@ -539,11 +576,15 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         TerrainQuery::new(mesh.build(TerrainMesh::from_wire)?)?,
     );
     drop(mesh);
-    let mut inbox = Inbox::default();
-    let mut seq = inbox.receive(ctx, &seq_in, robot.n(), 0)?;
     let ctx_ref: &NodeContext = ctx;
     let mut oracle =
         RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));
+    if let Some(params) = node.flat() {
+        revise_on_flat(ctx_ref, &mut prims, (&robot, &cons), &mut oracle, &params)?;
+    }
+    let mut inbox = Inbox::default();
+    let mut seq = inbox.receive(ctx_ref, &seq_in, robot.n(), 0)?;
+    let clock = Instant::now();
     let pass = Pass {
         ctx: ctx_ref,
         robot: &robot,
@@ -552,7 +593,6 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         params: node.mpt(),
         traj_out: &traj_out,
     };
-    let clock = Instant::now();
     let bounds = (robot.n(), node.max_replans);
     let mut feedback = Feedback::new(ctx_ref, inbox, (&seq_in, &refusal_out), bounds);
     let mut made = Made::default();

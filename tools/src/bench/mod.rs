@@ -263,6 +263,15 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
     );
     let node = NodeParams::from_params(&planner.params).map_err(|e| e.to_string())?;
     let mut mpt_statics = statics.clone();
+    let mpt_node = node_params(cg, "mpt")?;
+    let mpt_params =
+        vtt_mpt::plugin::NodeParams::from_params(&mpt_node.params).map_err(|e| e.to_string())?;
+    let (pp, mp) = (mpt_params.primitive(), mpt_params.mpt());
+    let mut prims = Primitives::generate(&robot, cons, &pp).map_err(|e| e.to_string())?;
+    if let Some(fp) = mpt_params.flat() {
+        (prims.revise_on_flat(&robot, cons, &mut statics.clone(), &fp))
+            .map_err(|e| e.to_string())?;
+    }
     let mut ex = node.expander(&robot, cons, &terrain, &mut statics);
     let name = planner.descriptor.name.as_str();
     let algorithm = registry::find(name)
@@ -272,11 +281,6 @@ pub fn in_process(cg: &CheckedGraph, out: &Path) -> Result<(f64, PlanFile), Stri
         goal,
         seed: f.plan.seed,
     };
-    let mpt_node = node_params(cg, "mpt")?;
-    let mpt_params =
-        vtt_mpt::plugin::NodeParams::from_params(&mpt_node.params).map_err(|e| e.to_string())?;
-    let (pp, mp) = (mpt_params.primitive(), mpt_params.mpt());
-    let prims = Primitives::generate(&robot, cons, &pp).map_err(|e| e.to_string())?;
     let mut checker = Checker {
         robot: &robot,
         cons,
