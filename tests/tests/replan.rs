@@ -41,6 +41,7 @@ fn a_refused_step_is_planned_around() {
     // The final sequence keeps the accepted part of the refused one.
     let seq = read_json(&out.join("sequence.json"));
     assert_eq!(seq["sequence_version"].as_u64(), Some(replans + 1));
+    assert!(back_rolls_reverse_their_forward_step(&plan) >= 1);
     let v = run_vtt(&["verify", out.to_str().unwrap(), "--json"]);
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
     assert!(
@@ -49,6 +50,39 @@ fn a_refused_step_is_planned_around() {
         plan_schema_errors(&plan)
     );
     assert_clean(&out);
+}
+
+/// Every step i of `plan` that rolls straight back onto the polygon of step i - 1's start
+/// (the same feet) is that step's frames in reverse order, from where the robot stands; how
+/// many there are.
+fn back_rolls_reverse_their_forward_step(plan: &serde_json::Value) -> usize {
+    let frames = plan["trajectory"]["frames"].as_array().unwrap();
+    let of_step = |k: usize| -> Vec<&serde_json::Value> {
+        (frames.iter())
+            .filter(|f| f["step"].as_u64() == Some(k as u64))
+            .map(|f| &f["nodes"])
+            .collect()
+    };
+    // A step's frames from its start pose: the step before's last frame, then its own.
+    let whole = |k: usize| match k {
+        0 => of_step(0),
+        _ => [vec![*of_step(k - 1).last().unwrap()], of_step(k)].concat(),
+    };
+    let feet = |k: usize| &plan["sequence"][k]["feet"];
+    let steps = plan["sequence"].as_array().unwrap().len() - 1;
+    let mut back_rolls = 0;
+    for i in (1..steps).filter(|&i| feet(i + 1) == feet(i - 1)) {
+        let mut forward = whole(i - 1);
+        forward.reverse();
+        assert_eq!(
+            of_step(i),
+            forward[1..],
+            "step {i} rolls back step {}",
+            i - 1
+        );
+        back_rolls += 1;
+    }
+    back_rolls
 }
 
 /// No revision allowed on rough ground: every step with a violating frame is refused, until

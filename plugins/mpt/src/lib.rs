@@ -6,11 +6,13 @@
 //! - [`rolls`]: one primitive per class of symmetric rolls (one for the octahedron).
 //! - [`flat`]: each class's primitive revised once on flat ground (eq. 10).
 //! - [`transform`]: MatchNode, the rigid pre-alignment and the per-node maps of eqs. (8)-(9).
+//! - [`back_roll`]: a roll back over an edge rolled forward, from the forward frames.
 //! - [`mpt`]: Algorithm 2 with the constraint check of every frame and the Revision of
 //!   eq. (10).
 //! - [`plan_file`]: `plan.json` and `lengths.csv`, the product a robot consumes.
 //! - [`plugin`]: the `mpt-primitive` process.
 
+pub mod back_roll;
 pub mod flat;
 pub mod mpt;
 pub mod plan_file;

@@ -19,6 +19,7 @@ use vtt_robot::kinematics::{from_x, to_x};
 use vtt_robot::{ConstraintsConfig, Robot};
 use vtt_schemas::Phase;
 
+use crate::back_roll::{self, MadeStep};
 use crate::plan_file::{PlanRefusal, PlanViolation};
 use crate::primitive::Frame;
 use crate::rolls::Primitives;
@@ -82,6 +83,8 @@ pub struct MptResult {
     pub revisions: usize,
     /// Statics questions asked.
     pub statics_calls: u64,
+    /// Steps made as a roll back along frames made forward ([`crate::back_roll`]).
+    pub rolled_back: usize,
 }
 
 /// Why no trajectory was produced.
@@ -626,6 +629,10 @@ pub struct Trajectory {
     pub steps: usize,
     /// Revisions performed over those steps.
     pub revisions: usize,
+    /// The steps made on the terrain in force, whose frames a roll back may reuse.
+    pub made: Vec<MadeStep>,
+    /// Steps made as a roll back along frames made forward.
+    pub rolled_back: usize,
 }
 
 impl Trajectory {
@@ -659,7 +666,14 @@ impl Trajectory {
     pub fn truncate(&mut self, step: usize) {
         let step = step.min(self.steps);
         self.frames.retain(|f| f.step < step);
+        self.made.retain(|m| m.step < step);
         self.steps = step;
+    }
+
+    /// Forgets which steps a roll back may reuse (their frames were checked on a terrain no
+    /// longer in force).
+    pub fn forget_made(&mut self) {
+        self.made.clear();
     }
 
     /// The finished trajectory.
@@ -669,6 +683,7 @@ impl Trajectory {
             dt: prims.dt,
             revisions: self.revisions,
             statics_calls: checker.statics_calls,
+            rolled_back: self.rolled_back,
         }
     }
 
@@ -683,6 +698,16 @@ impl Trajectory {
     ) -> Result<(), MptError> {
         let step = self.steps;
         let (from, to) = (pair[0].id, pair[1].id);
+        let first = self.frames.len().saturating_sub(1);
+        if let Some(back) = back_roll::reversed(&self.frames, &self.made, from, to) {
+            for f in back {
+                let t = self.frames.len() as f64 * prims.dt;
+                self.frames.push(TrajFrame { t, step, ..f });
+            }
+            self.rolled_back += 1;
+            self.made_step(from, to, first);
+            return Ok(());
+        }
         let frames = transform(checker.robot, prims, &pair[0], &pair[1]).map_err(|e| match e {
             NoStep::NoSharedEdge => MptError::Match { step, from, to },
             NoStep::Unrollable(why) => MptError::Unrollable {
@@ -710,9 +735,23 @@ impl Trajectory {
                 nodes: f.nodes.clone(),
             });
         }
-        self.steps += 1;
         self.revisions += revisions;
+        self.made_step(from, to, first);
         Ok(())
+    }
+
+    /// Records the step just made, from polygon `from` onto `to`, its start pose at frame
+    /// `first`.
+    fn made_step(&mut self, from: u32, to: u32, first: usize) {
+        let step = self.steps;
+        let frames = first..self.frames.len();
+        self.made.push(MadeStep {
+            from,
+            to,
+            step,
+            frames,
+        });
+        self.steps += 1;
     }
 }
 

@@ -604,6 +604,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
             dt: prims.dt,
             revisions: made.traj.revisions,
             statics_calls: made.statics_calls,
+            rolled_back: made.traj.rolled_back,
         };
         let mut plan = assemble(ctx_ref, (&robot, &cons), &seq, &result, mpt_s)?;
         plan.stats.statics_round_trips = client.round_trips();
@@ -618,6 +619,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         let (next, newer) = next_online(&mut feedback, &mesh_in, seq.version, ground.0)?;
         if let Some(g) = newer {
             ground = g;
+            made.traj.forget_made();
         }
         let Some(stance) = next.stance_index else {
             return Err(bad(format!(
@@ -727,8 +729,8 @@ fn write_plan(
     plan.write(&ctx.out_dir())?;
     let s = &plan.stats;
     ctx.info(&format!(
-        "mpt-primitive: {} steps, {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {:.3} s",
-        s.steps, s.frames, s.revisions, s.replans, result.statics_calls, s.statics_round_trips, s.mpt_s
+        "mpt-primitive: {} steps ({} rolled back along frames made forward), {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {:.3} s",
+        s.steps, result.rolled_back, s.frames, s.revisions, s.replans, result.statics_calls, s.statics_round_trips, s.mpt_s
     ));
     Ok(())
 }
