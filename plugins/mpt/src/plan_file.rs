@@ -131,9 +131,11 @@ pub struct PlanStats {
     pub frames: usize,
     /// Revisions (eq. 10) performed.
     pub revisions: usize,
-    /// Statics questions asked by MPT.
+    /// Statics questions asked by MPT for the trajectory (not the primitives' check on flat
+    /// ground, which its log reports).
     pub statics_calls: u64,
-    /// Messages to the statics server those questions took (a batch is one; 0 in process).
+    /// Messages MPT sent to the statics server (a batch is one; 0 in process), those of the
+    /// primitives' check on flat ground included (the server's count is the clients' sum).
     #[serde(default)]
     pub statics_round_trips: u64,
     /// New sequences the planner sent after MPT refused a step (`refusals` lists them) or

@@ -729,8 +729,8 @@ fn write_plan(
     plan.write(&ctx.out_dir())?;
     let s = &plan.stats;
     ctx.info(&format!(
-        "mpt-primitive: {} steps ({} rolled back along frames made forward), {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {:.3} s",
-        s.steps, result.rolled_back, s.frames, s.revisions, s.replans, result.statics_calls, s.statics_round_trips, s.mpt_s
+        "mpt-primitive: {} steps, {} frames, {} revisions, {} replans, {} statics calls in {} round trips, {:.3} s; {} steps rolled back along frames made forward",
+        s.steps, s.frames, s.revisions, s.replans, result.statics_calls, s.statics_round_trips, s.mpt_s, result.rolled_back
     ));
     Ok(())
 }
