@@ -253,15 +253,7 @@ fn a_lost_host_is_named_within_2_s_and_nothing_is_left() {
     assert_clean(&ws);
     // The killed side's launcher cleaned nothing; the next launch's start removes it.
     let pid = r.id();
-    let next = dir.join("next");
-    let o = run_vtt(&[
-        "launch",
-        "graphs/holes.toml",
-        "--quiet",
-        "--out",
-        next.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
+    holes_on_one_host(&dir.join("next"));
     let theirs: Vec<String> = (vtt_files().into_iter())
         .filter(|f| f.contains(&format!("vtt{pid}_")) || f.contains(&format!("/{pid}_")))
         .collect();

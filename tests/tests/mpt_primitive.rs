@@ -86,18 +86,10 @@ fn no_node_jumps_between_frames() {
     }
 }
 
-/// A flat square at z = 0, 200 m across, as a terrain query.
-fn flat_terrain() -> vtt_ground::TerrainQuery {
-    let h = 100.0;
-    let vertices = vec![[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]];
-    let mesh = vtt_ground::TerrainMesh::new(vertices, vec![[0, 1, 2], [0, 2, 3]]).unwrap();
-    vtt_ground::TerrainQuery::new(mesh).unwrap()
-}
-
 #[test]
 fn every_class_primitive_holds_on_flat_ground_once_revised() {
     let cons = ConstraintsConfig::default();
-    let terrain = flat_terrain();
+    let terrain = vtt_mpt::flat::flat_ground();
     let params = (vtt_mpt::plugin::NodeParams::default().flat()).expect("on by default");
     for name in vtt_robot::topology::NAMED {
         let robot = Robot::new(&RobotConfig {

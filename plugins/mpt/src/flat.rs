@@ -22,7 +22,7 @@ use crate::rolls::Primitives;
 const HALF_SIDE: f64 = 100.0;
 
 /// A flat square at z = 0 around the origin, two triangles.
-fn flat_ground() -> TerrainQuery {
+pub fn flat_ground() -> TerrainQuery {
     let h = HALF_SIDE;
     let vertices = vec![[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]];
     let mesh = TerrainMesh::new(vertices, vec![[0, 1, 2], [0, 2, 3]]);
