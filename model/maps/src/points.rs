@@ -43,6 +43,21 @@ pub struct Binned {
 
 /// The grid of the LAS or LAZ file at `path`.
 pub fn read_las(path: &Path, opts: &PointOptions) -> Result<(Grid, Binned), String> {
+    check_laz_chunks(path)?;
+    // `laz` panics on some corrupt files (a laszip record with no point fields): that is a
+    // file it cannot read, not a broken program.
+    std::panic::catch_unwind(|| read_cloud(path))
+        .unwrap_or_else(|_| Err("corrupt LAZ: the decompressor gave up on it".into()))
+        .and_then(|(points, noise)| {
+            let (grid, mut binned) = bin(&points, opts)?;
+            binned.points = points.len() as u64 + noise;
+            binned.noise = noise;
+            Ok((grid, binned))
+        })
+}
+
+/// The points of a LAS or LAZ file, noise left out, and how many were noise.
+fn read_cloud(path: &Path) -> Result<(Vec<[f64; 3]>, u64), String> {
     let mut reader =
         las::Reader::from_path(path).map_err(|e| format!("not a LAS/LAZ file: {e}"))?;
     let n = reader.header().number_of_points();
@@ -71,10 +86,46 @@ pub fn read_las(path: &Path, opts: &PointOptions) -> Result<(Grid, Binned), Stri
             }
         }
     }
-    let (grid, mut binned) = bin(&points, opts)?;
-    binned.points = points.len() as u64 + noise;
-    binned.noise = noise;
-    Ok((grid, binned))
+    Ok((points, noise))
+}
+
+/// Refuses a LAZ file whose chunk table claims more chunks than the file has bytes (every
+/// chunk takes at least one). The `laz` crate reserves memory for the claimed count before it
+/// reads a chunk, so a corrupt count would abort the process instead of failing the load.
+/// Anything else it cannot read here is left for `las` to report.
+fn check_laz_chunks(path: &Path) -> Result<(), String> {
+    use std::io::{Read, Seek, SeekFrom};
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let len = file.metadata().map_err(|e| e.to_string())?.len();
+    let mut f = std::io::BufReader::new(file);
+    let Ok(header) = las::raw::Header::read_from(&mut f) else {
+        return Ok(());
+    };
+    if header.point_data_record_format & 0x80 == 0 {
+        return Ok(());
+    }
+    let mut word = [0u8; 8];
+    let start = u64::from(header.offset_to_point_data);
+    let mut table_at = |from: SeekFrom| -> Option<u64> {
+        f.seek(from).ok()?;
+        f.read_exact(&mut word).ok()?;
+        let at = i64::from_le_bytes(word);
+        (at > start as i64).then_some(at as u64)
+    };
+    // Like laz: a writer that could not go back leaves the table's offset at the very end.
+    let Some(at) = table_at(SeekFrom::Start(start)).or_else(|| table_at(SeekFrom::End(-8))) else {
+        return Ok(());
+    };
+    if f.seek(SeekFrom::Start(at + 4)).is_err() || f.read_exact(&mut word[..4]).is_err() {
+        return Ok(());
+    }
+    let chunks = u32::from_le_bytes([word[0], word[1], word[2], word[3]]);
+    if u64::from(chunks) > len {
+        return Err(format!(
+            "corrupt LAZ: its chunk table claims {chunks} chunks in a file of {len} bytes"
+        ));
+    }
+    Ok(())
 }
 
 /// A PLY vertex: its x, y, z (any numeric type), NaN until read.

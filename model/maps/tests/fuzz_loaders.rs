@@ -147,6 +147,25 @@ fn the_seeds_of_the_mutations_are_valid_files() {
     }
 }
 
+/// A chunk count the file cannot hold would make `laz` reserve it (here 64 GiB) and abort.
+#[test]
+fn a_laz_chunk_table_past_the_file_is_refused() {
+    let mut b = las(true);
+    let word = |b: &[u8], at: usize, n: usize| -> usize {
+        let mut w = [0u8; 8];
+        w[..n].copy_from_slice(&b[at..at + n]);
+        u64::from_le_bytes(w) as usize
+    };
+    let table = word(&b, word(&b, 96, 4), 8);
+    b[table + 4..table + 8].copy_from_slice(&u32::MAX.to_le_bytes());
+    let err = load(&write("laz", &b), &PNG).unwrap_err();
+    assert!(
+        err.to_string()
+            .contains("chunk table claims 4294967295 chunks"),
+        "{err}"
+    );
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(300))]
 
