@@ -20,6 +20,15 @@ fn suite(cfg: TerrainConfig, plan: PlanConfig) -> Setup {
 }
 
 fn prt(s: &Setup, seed: u64, adapt: Option<Adapt>) -> Result<Plan, PlanError> {
+    prt_with(s, seed, adapt, &SearchParams::default())
+}
+
+fn prt_with(
+    s: &Setup,
+    seed: u64,
+    adapt: Option<Adapt>,
+    search: &SearchParams,
+) -> Result<Plan, PlanError> {
     let mut statics = s.statics.clone();
     let mut ex = s.expander(&mut statics);
     if let Some(a) = adapt {
@@ -32,7 +41,7 @@ fn prt(s: &Setup, seed: u64, adapt: Option<Adapt>) -> Result<Plan, PlanError> {
         goal,
         seed,
         &PrtParams::default(),
-        &SearchParams::default(),
+        search,
         &mut Hooks {
             on_add: &mut |_| {},
             stop: &|| false,
@@ -104,6 +113,38 @@ fn stairs_of_a_quarter_metre_are_climbed_up_and_down_by_both_planners() {
     assert!(top > 0.7, "the sequence went over the top tread: {top}");
     let a = s.astar().unwrap();
     s.assert_valid(&a);
+}
+
+/// PRT's stairs routes wander; made again along their own footholds they take fewer rolls
+/// (never more), each still a valid roll from the polygon before, after the same search (its
+/// tree kept).
+#[test]
+fn a_wandering_stairs_route_is_shortened_along_its_own_footholds() {
+    let cfg = TerrainConfig {
+        generator: Some("stairs".into()),
+        feature_x: 9.0,
+        ..TerrainConfig::default()
+    };
+    let s = suite(cfg, PlanConfig::default());
+    let off = SearchParams {
+        shortcut: false,
+        ..SearchParams::default()
+    };
+    let (mut rolls, mut before) = (0, 0);
+    for seed in 1..=8 {
+        let short = prt_with(&s, seed, None, &SearchParams::default()).unwrap();
+        let long = prt_with(&s, seed, None, &off).unwrap();
+        s.assert_valid(&short);
+        assert_eq!(short.tree[..long.tree.len()], long.tree[..], "seed {seed}");
+        assert!(short.sequence.len() <= long.sequence.len(), "seed {seed}");
+        rolls += short.sequence.len() - 1;
+        before += long.sequence.len() - 1;
+    }
+    // Today 366 against 400: seed 8 from 67 rolls to 37, seed 2 from 54 to 50.
+    assert!(
+        rolls < before,
+        "{rolls} rolls after shortcuts against {before}"
+    );
 }
 
 #[test]

@@ -11,14 +11,21 @@ fn launch_with(graph: &str, out: &std::path::Path, set: &[&str]) -> std::process
 }
 
 /// Stairs whose first sequence MPT refuses (seed 2: four of its steps cannot be revised):
-/// the planner replans and the final plan passes `vtt verify`.
+/// the planner replans and the final plan passes `vtt verify`. Shortcuts off, so that the
+/// routes after refusals roll back over steps made (with shortcuts, seed 2's go on from the
+/// stance instead).
 #[test]
 fn a_refused_step_is_planned_around() {
     let out = scratch("replan_stairs").join("out");
     let o = launch_with(
         "graphs/stairs.toml",
         &out,
-        &["terrain.seed=2", "plan.seed=2", "record.enabled=true"],
+        &[
+            "terrain.seed=2",
+            "plan.seed=2",
+            "record.enabled=true",
+            "node.planner.params.shortcut=false",
+        ],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let plan = read_json(&out.join("plan.json"));

@@ -22,6 +22,7 @@ use vtt_node::{ParamDecl, Params};
 
 use crate::expand::{Candidate, Expander};
 use crate::registry::{Hooks, Planner, Problem, Search, SearchParams};
+use crate::shortcut;
 use crate::{Plan, PlanError, Polygon};
 
 vtt_node::params! {
@@ -177,6 +178,32 @@ impl AstarSearch {
     }
 }
 
+impl AstarSearch {
+    /// `plan` shortened ([`shortcut::shorten`]), its branch taken into the tree and the open
+    /// list.
+    fn shorten(
+        &mut self,
+        ex: &mut Expander,
+        plan: Plan,
+        hooks: &mut Hooks,
+    ) -> Result<Plan, PlanError> {
+        let plan = shortcut::shorten(ex, plan, self.goal, &self.search, hooks)?;
+        for p in &plan.tree[self.tree.len()..] {
+            let g = self.g_of[p.parent.expect("a branch polygon has a parent") as usize] + 1;
+            self.order += 1;
+            self.open.push(Entry {
+                f: g as f64 + self.h(p),
+                order: self.order,
+                id: p.id,
+                g,
+            });
+            self.g_of.push(g);
+            self.tree.push(p.clone());
+        }
+        Ok(plan)
+    }
+}
+
 impl Search for AstarSearch {
     fn tree(&self) -> &[Polygon] {
         &self.tree
@@ -197,7 +224,8 @@ impl Search for AstarSearch {
             }
             let cur = self.tree[e.id as usize].clone();
             if ex.is_goal(&self.tree, &cur, goal) {
-                return Ok(ex.reached(self.tree.clone(), cur.id, self.iterations));
+                let plan = ex.reached(self.tree.clone(), cur.id, self.iterations);
+                return self.shorten(ex, plan, hooks);
             }
             if self.search.spent(self.iterations, ex) {
                 return Err(ex.unreached(false, &self.tree, goal, self.iterations));

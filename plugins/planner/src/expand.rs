@@ -118,6 +118,8 @@ pub struct Expander<'a> {
     pub root: Option<Polygon>,
     /// The search started from [`Self::root`].
     pub(crate) from_stance: bool,
+    /// Ids of the polygons shortcuts made ([`crate::shortcut`]).
+    pub(crate) shortcut_made: Vec<u32>,
     cells: HashMap<(i64, i64), Vec<DVec3>>,
     /// The cell of each polygon recorded, in order.
     recorded: Vec<(i64, i64)>,
@@ -143,6 +145,7 @@ impl<'a> Expander<'a> {
             paper: false,
             root: None,
             from_stance: false,
+            shortcut_made: Vec::new(),
             cells: HashMap::new(),
             recorded: Vec::new(),
             started: Instant::now(),
@@ -447,7 +450,33 @@ impl<'a> Expander<'a> {
         node: usize,
         id: u32,
     ) -> Result<Result<Polygon, Rejection>, PlanError> {
-        let s = match self.shape(parent, edge, foot, node) {
+        let shaped = self.shape(parent, edge, foot, node);
+        self.stand(shaped, parent, edge, id)
+    }
+
+    /// [`Self::make`] where a polygon of the tree may already stand (no duplicate check): a
+    /// shortcut lands on ground the tree has ([`crate::shortcut`]).
+    pub fn make_anywhere(
+        &mut self,
+        parent: &Polygon,
+        edge: usize,
+        foot: DVec3,
+        node: usize,
+        id: u32,
+    ) -> Result<Result<Polygon, Rejection>, PlanError> {
+        let shaped = self.shape_with(parent, edge, foot, node, false);
+        self.stand(shaped, parent, edge, id)
+    }
+
+    /// The statics half of [`Self::make`]: the polygon `shaped` makes when it stands.
+    fn stand(
+        &mut self,
+        shaped: Result<Shaped, Rejection>,
+        parent: &Polygon,
+        edge: usize,
+        id: u32,
+    ) -> Result<Result<Polygon, Rejection>, PlanError> {
+        let s = match shaped {
             Ok(s) => s,
             Err(r) => return Ok(Err(r)),
         };
@@ -576,6 +605,18 @@ impl<'a> Expander<'a> {
         foot: DVec3,
         node: usize,
     ) -> Result<Shaped, Rejection> {
+        self.shape_with(parent, edge, foot, node, !self.paper)
+    }
+
+    /// [`Self::shape`], the duplicate check made only when `dedup`.
+    fn shape_with(
+        &self,
+        parent: &Polygon,
+        edge: usize,
+        foot: DVec3,
+        node: usize,
+        dedup: bool,
+    ) -> Result<Shaped, Rejection> {
         let t = self.validity.terrain;
         match t.surface_at(foot.x, foot.y) {
             Some(s) if s.class.is_standable() => {}
@@ -587,8 +628,9 @@ impl<'a> Expander<'a> {
             [parent.nodes[a], parent.nodes[b], node],
         );
         let centroid = (feet[0] + feet[1] + feet[2]) / 3.0;
-        let refused = (self.refusals).blocks(parent.id, centroid, self.duplicate_radius);
-        if refused || (!self.paper && self.is_duplicate(centroid)) {
+        let refused = (self.refusals).blocks(parent.id, centroid, self.duplicate_radius)
+            || (self.refusals).blocks_roll(parent.centroid(), centroid);
+        if refused || (dedup && self.is_duplicate(centroid)) {
             return Err(Rejection::Duplicate);
         }
         if !self.paper && self.stance_blocked(parent, node, foot) {

@@ -10,6 +10,7 @@
 //!   statics asked ahead of need.
 //! - [`astar`]: a deterministic best-first search over the same successors, as a baseline.
 //! - [`refusals`]: the steps MPT refused, and the routes a replanning search may send.
+//! - [`shortcut`]: a found route made again along its own footholds in fewer rolls.
 //! - [`registry`]: the [`Planner`] trait and [`PLANNERS`], the one table of planners.
 //! - [`plugin`]: the process body every planner binary runs.
 
@@ -24,6 +25,7 @@ pub mod prt;
 pub mod refusals;
 pub mod registry;
 pub mod session;
+pub mod shortcut;
 pub mod stand;
 pub mod validity;
 

@@ -35,6 +35,7 @@ use crate::expand::{Candidate, Expander, Marks};
 use crate::lookahead::Ahead;
 use crate::paper::PaperSearch;
 use crate::registry::{self, Hooks, Planner, Problem, SearchParams};
+use crate::shortcut;
 use crate::{Plan, PlanError, Polygon};
 
 vtt_node::params! {
@@ -179,6 +180,21 @@ impl registry::Search for PrtSearch {
     }
 
     fn next(&mut self, ex: &mut Expander, hooks: &mut Hooks) -> Result<Plan, PlanError> {
+        let plan = self.find(ex, hooks)?;
+        let plan = shortcut::shorten(ex, plan, self.goal, &self.search, hooks)?;
+        let s = &mut self.s;
+        // The branch's polygons are the tree's like any other: their candidates too.
+        for p in &plan.tree[s.tree.len()..] {
+            s.cands.extend(ex.candidates(p));
+            s.tree.push(p.clone());
+        }
+        Ok(plan)
+    }
+}
+
+impl PrtSearch {
+    /// Searches on to the next sequence, as the tree has it.
+    fn find(&mut self, ex: &mut Expander, hooks: &mut Hooks) -> Result<Plan, PlanError> {
         let s = &mut self.s;
         if std::mem::take(&mut self.first) && ex.is_goal(&s.tree, &s.tree[0], self.goal) {
             return Ok(ex.reached(s.tree.clone(), 0, 0));

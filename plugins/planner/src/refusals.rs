@@ -15,6 +15,14 @@ use glam::DVec3;
 
 use crate::Polygon;
 
+/// Two rolls whose polygons' centroids lie this close are the same roll, metres.
+pub const SAME_ROLL: f64 = 1e-3;
+
+/// True when centroids `a` and `b` are those of the same polygon ([`SAME_ROLL`]).
+fn same(a: DVec3, b: DVec3) -> bool {
+    a.truncate().distance(b.truncate()) < SAME_ROLL
+}
+
 /// What MPT refused so far.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Refusals {
@@ -24,6 +32,8 @@ pub struct Refusals {
     dead: Vec<bool>,
     /// Refused children as (parent id, centroid).
     children: Vec<(u32, DVec3)>,
+    /// Every refused roll as (from, to) centroids.
+    rolls: Vec<(DVec3, DVec3)>,
     /// The part of the sequence in force MPT accepted, ids, start first: the robot stands on
     /// its last polygon.
     pub accepted: Vec<u32>,
@@ -48,6 +58,23 @@ impl Refusals {
             .any(|&(p, q)| p == parent && q.truncate().distance(c.truncate()) < radius)
     }
 
+    /// True when the roll from a polygon with centroid `from` onto one with centroid `to` is
+    /// one refused already, wherever in the tree it was made (both centroids within
+    /// [`SAME_ROLL`]): the tree holds the same roll twice where a shortcut
+    /// ([`crate::shortcut`]) made its polygons again.
+    pub fn blocks_roll(&self, from: DVec3, to: DVec3) -> bool {
+        self.near_refused(from, to, SAME_ROLL)
+    }
+
+    /// True when a refused roll went from within `radius` of centroid `from` to within
+    /// `radius` of centroid `to` (metres, in the ground plane).
+    pub fn near_refused(&self, from: DVec3, to: DVec3, radius: f64) -> bool {
+        let near = |p: DVec3, q: DVec3| p.truncate().distance(q.truncate()) < radius;
+        self.rolls
+            .iter()
+            .any(|&(f, t)| near(f, from) && near(t, to))
+    }
+
     /// Records the refusal of `from -> to` of `tree`, with `accepted` the accepted part of the
     /// sequence (ending with `from`); the polygons that became dead, or why the transition is
     /// not one of the tree's.
@@ -65,6 +92,7 @@ impl Refusals {
             ));
         }
         self.refused.push((from, to));
+        (self.rolls).push((tree[from as usize].centroid(), tree[to as usize].centroid()));
         self.accepted = accepted;
         if parent_of(from) == Some(to) {
             return Ok(Vec::new());
@@ -74,12 +102,20 @@ impl Refusals {
                 "refused step {from} -> {to} is no transition of the tree"
             ));
         }
-        self.children.push((from, tree[to as usize].centroid()));
         self.dead.resize(tree.len(), false);
+        let roll = (tree[from as usize].centroid(), tree[to as usize].centroid());
         let mut newly = Vec::new();
-        // Ids grow from parent to child, so one pass in id order finds the whole subtree.
-        for p in &tree[to as usize..] {
-            let in_subtree = p.id == to || p.parent.is_some_and(|q| self.dead[q as usize]);
+        // The refused child and every copy of it (the same roll from a copy of `from`, as a
+        // shortcut makes them) die with their subtrees. Ids grow from parent to child, so one
+        // pass in id order finds every subtree.
+        for p in tree {
+            let Some(q) = p.parent else { continue };
+            let c = p.centroid();
+            let copy = p.id == to || same(tree[q as usize].centroid(), roll.0) && same(c, roll.1);
+            if copy {
+                self.children.push((q, c));
+            }
+            let in_subtree = copy || self.dead[q as usize];
             if in_subtree && !self.dead[p.id as usize] {
                 self.dead[p.id as usize] = true;
                 newly.push(p.id);
@@ -108,9 +144,10 @@ impl Refusals {
             .find_map(|(i, a)| from_goal.iter().position(|b| b == a).map(|j| (i, j)))?;
         let mut path: Vec<u32> = from_stance[..=i].to_vec();
         path.extend(from_goal[..j].iter().rev());
-        let refused = path
-            .windows(2)
-            .any(|w| self.refused.contains(&(w[0], w[1])));
+        let centroid = |id: u32| tree[id as usize].centroid();
+        let refused = path.windows(2).any(|w| {
+            self.refused.contains(&(w[0], w[1])) || self.blocks_roll(centroid(w[0]), centroid(w[1]))
+        });
         if refused || path.iter().any(|&id| self.is_dead(id)) {
             return None;
         }
@@ -173,6 +210,29 @@ mod tests {
         assert_eq!(r.route(&t, 4), Some(vec![0, 1, 0, 4]));
         assert!(r.blocks(1, t[2].centroid(), 0.25));
         assert!(!r.blocks(0, t[2].centroid(), 0.25));
+        assert!(r.blocks_roll(t[1].centroid(), t[2].centroid()));
+        assert!(!r.blocks_roll(t[2].centroid(), t[1].centroid()));
+    }
+
+    #[test]
+    fn a_refused_roll_dies_wherever_the_tree_holds_it() {
+        // 6 under 4 stands where 1 does, 7 under 6 where 2 does: the roll 1 -> 2 again.
+        let mut t = sample();
+        for (id, parent, like) in [(6, 4, 1), (7, 6, 2)] {
+            t.push(Polygon {
+                id,
+                parent: Some(parent),
+                ..t[like].clone()
+            });
+        }
+        let mut r = Refusals::default();
+        assert_eq!(r.route(&t, 7), Some(vec![0, 4, 6, 7]));
+        let dead = r.refuse(&t, 1, 2, vec![0, 1]).unwrap();
+        assert_eq!(dead, vec![2, 5, 7]);
+        assert!(!r.is_dead(6));
+        assert!(r.blocks(6, t[2].centroid(), 0.25));
+        assert_eq!(r.route(&t, 7), None);
+        assert_eq!(r.route(&t, 6), Some(vec![0, 1, 0, 4, 6]));
     }
 
     #[test]

@@ -36,6 +36,8 @@ vtt_node::params! {
         pub max_iterations: u64 = 200_000, range(1, 100_000_000);
         /// wall-clock budget, s
         pub max_seconds: f64 = 60.0, range(0.01, 86_400.0);
+        /// make the found route again along its own footholds in fewer rolls where it can (crate::shortcut; false: the route as the search found it)
+        pub shortcut: bool = true;
     }
 }
 
