@@ -95,14 +95,18 @@ fn plans_on_fbm_are_deterministic_for_a_seed() {
     assert_eq!(prt(&s, 2, None).unwrap(), prt(&s, 2, None).unwrap());
 }
 
-#[test]
-fn stairs_of_a_quarter_metre_are_climbed_up_and_down_by_both_planners() {
-    let cfg = TerrainConfig {
+/// Stairs of 0.25 m rises from x = 9 m.
+fn stairs() -> TerrainConfig {
+    TerrainConfig {
         generator: Some("stairs".into()),
         feature_x: 9.0,
         ..TerrainConfig::default()
-    };
-    let s = suite(cfg, PlanConfig::default());
+    }
+}
+
+#[test]
+fn stairs_of_a_quarter_metre_are_climbed_up_and_down_by_both_planners() {
+    let s = suite(stairs(), PlanConfig::default());
     let p = prt(&s, 1, None).unwrap();
     s.assert_valid(&p);
     let top = p
@@ -120,12 +124,7 @@ fn stairs_of_a_quarter_metre_are_climbed_up_and_down_by_both_planners() {
 /// tree kept).
 #[test]
 fn a_wandering_stairs_route_is_shortened_along_its_own_footholds() {
-    let cfg = TerrainConfig {
-        generator: Some("stairs".into()),
-        feature_x: 9.0,
-        ..TerrainConfig::default()
-    };
-    let s = suite(cfg, PlanConfig::default());
+    let s = suite(stairs(), PlanConfig::default());
     let off = SearchParams {
         shortcut: false,
         ..SearchParams::default()

@@ -454,14 +454,13 @@ impl<'a> Expander<'a> {
         self.stand(shaped, parent, edge, id)
     }
 
-    /// [`Self::make`] where a polygon of the tree may already stand (no duplicate check): a
-    /// shortcut lands on ground the tree has ([`crate::shortcut`]).
+    /// [`Self::make`] of the roll `(edge, foot, node)` where a polygon of the tree may already
+    /// stand (no duplicate check): a shortcut lands on ground the tree has
+    /// ([`crate::shortcut`]).
     pub fn make_anywhere(
         &mut self,
         parent: &Polygon,
-        edge: usize,
-        foot: DVec3,
-        node: usize,
+        (edge, foot, node): (usize, DVec3, usize),
         id: u32,
     ) -> Result<Result<Polygon, Rejection>, PlanError> {
         let shaped = self.shape_with(parent, edge, foot, node, false);

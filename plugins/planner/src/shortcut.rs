@@ -202,7 +202,7 @@ impl Dfs<'_> {
             return Ok(None);
         }
         self.tries -= 1;
-        Ok(ex.make_anywhere(cur, edge, foot, node, id)?.ok())
+        Ok(ex.make_anywhere(cur, (edge, foot, node), id)?.ok())
     }
 }
 
