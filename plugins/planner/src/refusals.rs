@@ -7,6 +7,10 @@
 //! (a step back up the tree, which a route after a refusal may take), only that direction is
 //! forbidden.
 //!
+//! A roll the tree holds twice (a shortcut's branch stands where the route stood,
+//! [`crate::shortcut`]) is one roll: refusing one refuses every copy, by the centroids of its
+//! two polygons ([`SAME_ROLL`]).
+//!
 //! The robot stands on S_k when the planner replans: the new sequence is the accepted part
 //! S_0..S_k followed by the tree path from S_k to the new goal polygon, up to the lowest common
 //! ancestor (rolling back over edges it rolled forward) and down ([`Refusals::route`]).
@@ -18,9 +22,9 @@ use crate::Polygon;
 /// Two rolls whose polygons' centroids lie this close are the same roll, metres.
 pub const SAME_ROLL: f64 = 1e-3;
 
-/// True when centroids `a` and `b` are those of the same polygon ([`SAME_ROLL`]).
-fn same(a: DVec3, b: DVec3) -> bool {
-    a.truncate().distance(b.truncate()) < SAME_ROLL
+/// True when centroids `a` and `b` lie within `radius` of each other in the ground plane.
+fn near(a: DVec3, b: DVec3, radius: f64) -> bool {
+    a.truncate().distance(b.truncate()) < radius
 }
 
 /// What MPT refused so far.
@@ -69,10 +73,7 @@ impl Refusals {
     /// True when a refused roll went from within `radius` of centroid `from` to within
     /// `radius` of centroid `to` (metres, in the ground plane).
     pub fn near_refused(&self, from: DVec3, to: DVec3, radius: f64) -> bool {
-        let near = |p: DVec3, q: DVec3| p.truncate().distance(q.truncate()) < radius;
-        self.rolls
-            .iter()
-            .any(|&(f, t)| near(f, from) && near(t, to))
+        (self.rolls.iter()).any(|&(f, t)| near(f, from, radius) && near(t, to, radius))
     }
 
     /// Records the refusal of `from -> to` of `tree`, with `accepted` the accepted part of the
@@ -91,8 +92,9 @@ impl Refusals {
                 "refused step {from} -> {to} names no polygon of the tree"
             ));
         }
+        let roll = (tree[from as usize].centroid(), tree[to as usize].centroid());
         self.refused.push((from, to));
-        (self.rolls).push((tree[from as usize].centroid(), tree[to as usize].centroid()));
+        self.rolls.push(roll);
         self.accepted = accepted;
         if parent_of(from) == Some(to) {
             return Ok(Vec::new());
@@ -103,7 +105,7 @@ impl Refusals {
             ));
         }
         self.dead.resize(tree.len(), false);
-        let roll = (tree[from as usize].centroid(), tree[to as usize].centroid());
+        let same = |a, b| near(a, b, SAME_ROLL);
         let mut newly = Vec::new();
         // The refused child and every copy of it (the same roll from a copy of `from`, as a
         // shortcut makes them) die with their subtrees. Ids grow from parent to child, so one
