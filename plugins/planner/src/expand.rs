@@ -345,14 +345,7 @@ impl<'a> Expander<'a> {
         (0..3)
             .filter(|&k| Some(k) != p.parent_edge)
             .filter_map(|k| {
-                let (a, b, c) = (k, (k + 1) % 3, (k + 2) % 3);
-                let robot = self.validity.robot;
-                let node = rolling_node(robot, p.nodes[a], p.nodes[b], p.nodes[c])?;
-                // A face the nominal shape cannot stand on is no support polygon.
-                let face = [p.nodes[a], p.nodes[b], node];
-                if robot.nominal_margin(face) < self.validity.cons.stability_margin {
-                    return None;
-                }
+                let node = self.landing_node(p, k)?;
                 let mut cand = Candidate {
                     parent: p.id,
                     edge: k,
@@ -367,6 +360,16 @@ impl<'a> Expander<'a> {
                 Some(cand)
             })
             .collect()
+    }
+
+    /// The node that lands when `p` rolls over its `edge`, unless the face it lands on is one
+    /// the nominal shape cannot stand on (no support polygon).
+    pub fn landing_node(&self, p: &Polygon, edge: usize) -> Option<usize> {
+        let (a, b, c) = (edge, (edge + 1) % 3, (edge + 2) % 3);
+        let robot = self.validity.robot;
+        let node = rolling_node(robot, p.nodes[a], p.nodes[b], p.nodes[c])?;
+        let face = [p.nodes[a], p.nodes[b], node];
+        (robot.nominal_margin(face) >= self.validity.cons.stability_margin).then_some(node)
     }
 
     /// The FootGen foot of `c` at reach index `r` (computed once).

@@ -20,7 +20,6 @@ use std::collections::HashSet;
 use glam::DVec3;
 
 use crate::expand::Expander;
-use crate::polygon::rolling_node;
 use crate::registry::{Hooks, SearchParams};
 use crate::{Plan, PlanError, Polygon};
 
@@ -141,7 +140,7 @@ impl Dfs<'_> {
         if !branch.is_empty() && cur.contains_xy(self.goal) {
             return Ok(true);
         }
-        if branch.len() >= self.rolls {
+        if branch.len() >= self.rolls || self.tries == 0 {
             return Ok(false);
         }
         if (self.stop)() {
@@ -153,7 +152,10 @@ impl Dfs<'_> {
                 let (a, b) = (edge, (edge + 1) % 3);
                 let mut key = [on[a], on[b], t];
                 key.sort_unstable();
-                if self.tries == 0 || self.seen.contains(&key) {
+                if self.tries == 0 {
+                    return Ok(false);
+                }
+                if self.seen.contains(&key) {
                     continue;
                 }
                 let id = self.first_id + branch.len() as u32;
@@ -186,17 +188,13 @@ impl Dfs<'_> {
         foot: DVec3,
         id: u32,
     ) -> Result<Option<Polygon>, PlanError> {
-        let (robot, cons) = (ex.validity.robot, ex.validity.cons);
         let (a, b, c) = (edge, (edge + 1) % 3, (edge + 2) % 3);
         if !spans([cur.feet[a], cur.feet[b], cur.feet[c]], foot, self.band) {
             return Ok(None);
         }
-        let Some(node) = rolling_node(robot, cur.nodes[a], cur.nodes[b], cur.nodes[c]) else {
+        let Some(node) = ex.landing_node(cur, edge) else {
             return Ok(None);
         };
-        if robot.nominal_margin([cur.nodes[a], cur.nodes[b], node]) < cons.stability_margin {
-            return Ok(None);
-        }
         let to = (cur.feet[a] + cur.feet[b] + foot) / 3.0;
         if (ex.refusals).near_refused(cur.centroid(), to, ex.duplicate_radius) {
             return Ok(None);
