@@ -110,7 +110,13 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     let plan: PlanConfig = ctx.section("plan")?;
     let robot: RobotConfig = ctx.section("robot")?;
     let cons: ConstraintsConfig = ctx.section("constraints")?;
-    let map = build_map(&cfg, &plan, Path::new(&ctx.spec().graph_dir))?;
+    let graph_dir = Path::new(&ctx.spec().graph_dir);
+    let watched = graph_dir.join(cfg.file.as_deref().unwrap_or_default());
+    let read_at = cfg
+        .watch
+        .then(|| crate::versions::stamp(&watched))
+        .flatten();
+    let map = build_map(&cfg, &plan, graph_dir)?;
     ctx.info(&format!("terrain: {}", map.about));
     let mut mesh = map.mesh;
     let rule = match characterized {
@@ -136,16 +142,16 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
     if !cfg.change.is_empty() && state_in.is_none() {
         return Err("[[terrain.change]] is timed by the robot's clock, but the graph has no executor (no node outputs `state`)".into());
     }
-    let graph_dir = Path::new(&ctx.spec().graph_dir);
     let reload = || build_map(&cfg, &plan, graph_dir).map(|m| m.mesh);
     let versions = Versions {
         changes: &cfg.change,
         rule: rule.as_ref(),
         publish: &publish,
         outputs: [&v_out, &t_out],
-        watch: (cfg.watch).then(|| Watch {
-            path: graph_dir.join(cfg.file.as_deref().unwrap_or_default()),
+        watch: (cfg.watch).then_some(Watch {
+            path: watched,
             reload: &reload,
+            read_at,
         }),
     };
     if versions.watch.is_some() || !cfg.change.is_empty() {

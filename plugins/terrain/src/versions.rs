@@ -22,6 +22,9 @@ pub struct Watch<'a> {
     pub path: PathBuf,
     /// Reads it into a mesh as at start-up.
     pub reload: &'a dyn Fn() -> Result<TerrainMesh, TerrainError>,
+    /// Its modification time and length ([`stamp`]) taken before start-up read it: a file
+    /// replaced while the first mesh was built and sent is a newer version.
+    pub read_at: Option<(SystemTime, u64)>,
 }
 
 /// Where the versions come from and where they go.
@@ -48,7 +51,7 @@ struct Published {
 }
 
 /// The watched file's modification time and length.
-fn stamp(path: &std::path::Path) -> Option<(SystemTime, u64)> {
+pub fn stamp(path: &std::path::Path) -> Option<(SystemTime, u64)> {
     let m = std::fs::metadata(path).ok()?;
     Some((m.modified().ok()?, m.len()))
 }
@@ -63,7 +66,7 @@ impl Versions<'_> {
         mesh: TerrainMesh,
     ) -> Result<(), Box<dyn std::error::Error>> {
         ctx.ready();
-        let stamp = self.watch.as_ref().and_then(|w| stamp(&w.path));
+        let stamp = self.watch.as_ref().and_then(|w| w.read_at);
         let mut st = Published {
             mesh,
             version: 1,
