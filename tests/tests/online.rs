@@ -119,12 +119,55 @@ fn a_box_dropped_ahead_is_planned_around_from_where_the_robot_stands() {
     let r = vtt_viz::inspect::Recording::read_rrd(&out.join("recording.rrd")).unwrap();
     assert!(r.rows("executed/members") >= 2, "{:?}", r.entities());
     assert_eq!(r.rows("terrain/versions"), 1);
+    // Both terrain versions are kept, each at the robot time it came.
+    let meshes = r.mesh_versions("terrain");
+    assert_eq!(meshes.len(), 2, "{meshes:?}");
+    assert!(meshes[0].0 == 0.0 && meshes[1].0 > 0.0, "{meshes:?}");
+    assert!(meshes.iter().all(|m| m.1 > 1000), "{meshes:?}");
     let mpt_log = node_log(&out, "mpt");
     let first: usize = (mpt_log.split(" frames,").next().unwrap().rsplit(' ').next())
         .and_then(|n| n.parse().ok())
         .unwrap_or_else(|| panic!("{mpt_log}"));
     assert_eq!(r.rows("robot/members"), first + frames.len() - first_new);
     assert_clean(&out);
+}
+
+/// An online run replayed with the planner and MPT live (`vtt replay --live planner,mpt`):
+/// the recorded robot's states and the terrain versions come at their recorded spacing
+/// (`--pace auto` picks `recorded` for a recording with a robot), so the planner replans at
+/// the same stance and the final plan is the recorded one but for its timings.
+#[test]
+fn a_replayed_online_run_replans_at_the_same_step() {
+    let dir = scratch("online_replay");
+    let out = dir.join("out");
+    let o = launch(
+        Path::new("graphs/holes-online.toml"),
+        &out,
+        &["--set", "node.robot.params.speed=50", "--record"],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = dir.join("replay");
+    let mcap = out.join("messages.mcap");
+    let args = ["replay", mcap.to_str().unwrap(), "--live", "planner,mpt"];
+    let o = run_vtt(&[&args[..], &["--out", again.to_str().unwrap(), "--quiet"]].concat());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = read_json(&again.join("summary.json"));
+    assert_eq!(
+        summary["replay"]["pace"], "recorded",
+        "{}",
+        summary["replay"]
+    );
+    assert_eq!(summary["replay"]["played"]["terrain/vertices"], 2);
+    let (recorded, replayed) = (
+        read_json(&out.join("plan.json")),
+        read_json(&again.join("plan.json")),
+    );
+    for key in ["online_replans", "replans", "terrain_versions"] {
+        assert_eq!(replayed["stats"][key], recorded["stats"][key], "{key}");
+    }
+    assert_eq!(replayed["sequence"], recorded["sequence"]);
+    assert_eq!(replayed["trajectory"], recorded["trajectory"]);
+    assert_clean(&again);
 }
 
 /// The judge is not blind: the first plan (through the box) played on the changed terrain
@@ -171,6 +214,72 @@ fn the_old_plan_executed_on_the_changed_terrain_is_refused_by_the_judge() {
             .any(|k| v["violations"][k].as_u64() > Some(0)),
         "{report}"
     );
+}
+
+/// A pit opened under the foot the robot is about to land, while it rolls that step: the
+/// executor turns and rolls the step back to the polygon it left (never onto the pit), says
+/// why, and goes on along the sequence planned from there; every frame verifies on the map
+/// in force.
+#[test]
+fn a_pit_opened_under_the_landing_foot_mid_step_is_rolled_back_from() {
+    let dir = scratch("online_rollback");
+    let offline = dir.join("offline");
+    assert!(launch(Path::new("graphs/holes.toml"), &offline, &[])
+        .status
+        .success());
+    let plan = read_json(&offline.join("plan.json"));
+    let k = 4;
+    let step: Vec<&Value> = (plan["trajectory"]["frames"].as_array().unwrap().iter())
+        .filter(|f| f["step"] == k)
+        .collect();
+    let ground = |f: &Value| -> Vec<u64> {
+        f["ground_nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(Value::as_u64)
+            .collect()
+    };
+    let (first, last) = (step[0], step[step.len() - 1]);
+    let lands = *ground(last)
+        .iter()
+        .find(|g| !ground(first).contains(g))
+        .unwrap();
+    let foot = f64s(&last["nodes"][lands as usize]);
+    let (t0, t1) = (first["t"].as_f64().unwrap(), last["t"].as_f64().unwrap());
+    let pit = format!(
+        "[[terrain.change]]\nat_s = {}\nkind = \"pit\"\ncenter = [{}, {}]\nsize = [0.8, 0.8]\nheight = 1.0\n",
+        t0 + 0.3 * (t1 - t0),
+        foot[0],
+        foot[1]
+    );
+    let out = dir.join("out");
+    let o = launch(&online_graph(&dir, 50.0, &pit), &out, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let run = read_json(&out.join("executed.json"));
+    assert_eq!(run["status"], "arrived", "{}", run["reason"]);
+    let back = run["rollbacks"].as_array().unwrap();
+    assert_eq!(back.len(), 1, "{back:?}");
+    assert_eq!(back[0]["step"], k);
+    assert!(back[0]["played"].as_u64() > Some(0), "{back:?}");
+    assert!(
+        back[0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("ground_contact"),
+        "{back:?}"
+    );
+    assert!(node_log(&out, "robot").contains("rolling back"));
+    let t: Vec<f64> = (run["frames"].as_array().unwrap().iter())
+        .map(|f| f["t"].as_f64().unwrap())
+        .collect();
+    assert!(
+        t.windows(2).all(|w| w[1] > w[0]),
+        "the robot's clock runs on"
+    );
+    let (ok, report) = verify_executed(&out);
+    assert!(ok, "{report}");
+    assert_clean(&out);
 }
 
 const BOX: &str = r#"

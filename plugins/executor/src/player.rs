@@ -1,7 +1,11 @@
 //! The robot played in time. It stands on a polygon until it holds the whole next step,
 //! checked against the newest terrain version it knows, then rolls through the step's frames
 //! at their times (`speed` times faster than real time) and stands again. A new sequence
-//! version is therefore taken only at a step boundary, and a step once started is finished.
+//! version is therefore taken only at a step boundary. A step once started is finished,
+//! unless a terrain version that comes while it rolls breaks the rest of it (the landing
+//! polygon gone under a pit, a box in the way): then the robot rolls back through the frames
+//! it played, in reverse (each one a static equilibrium), to the polygon it left, or stops
+//! at once where it is when the way back is broken too ([`Player::on_terrain_change`]).
 
 use vtt_schemas::{RobotState, RobotStatus, TrajectoryFrame, MAX_MEMBERS, SCHEMA_VERSION};
 
@@ -33,9 +37,39 @@ pub struct Switch {
     pub t: f64,
 }
 
+/// A step given up mid-roll: the robot rolled back to the polygon it started from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollback {
+    /// The step (and the polygon of S it rolled back to).
+    pub step: usize,
+    /// Frames of the step it had played when it turned.
+    pub played: usize,
+    /// Wall seconds since the executor started when it turned.
+    pub wall_s: f64,
+    /// Robot time when it turned, seconds.
+    pub t: f64,
+    /// The terrain version that broke the rest of the step.
+    pub terrain_version: u32,
+    /// What the new version breaks (the first frame ahead that does not hold).
+    pub reason: String,
+}
+
 /// Why the robot cannot go on.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Halt(pub String);
+
+/// The step being rolled.
+#[derive(Debug, Clone)]
+struct Rolling {
+    /// Its frames (a roll back: the played frames reversed, timed on from the turn).
+    frames: StepFrames,
+    /// Index of the next frame to command.
+    next: usize,
+    /// The pose the robot stood in when the step began.
+    from: Option<TrajectoryFrame>,
+    /// True when rolling back to the polygon the step started from.
+    back: bool,
+}
 
 /// The player: where the robot is and what it has done.
 #[derive(Debug, Clone)]
@@ -53,10 +87,12 @@ pub struct Player {
     pub status: RobotStatus,
     /// Step executing, or next.
     pub step: usize,
-    /// The step being rolled and the index of its next frame.
-    rolling: Option<(StepFrames, usize)>,
-    /// Wall time at which the step being rolled started, and its robot time then.
+    /// The step being rolled.
+    rolling: Option<Rolling>,
+    /// Wall time at which the step being rolled started, and its frame time then.
     start: (f64, f64),
+    /// Robot time minus frame time, seconds: the time spent rolling steps back.
+    shift: f64,
     /// Wall time the last frame was due.
     last_due: f64,
     /// True when the robot has stood waiting for the step it is to start.
@@ -65,6 +101,8 @@ pub struct Player {
     pub executed: Vec<Executed>,
     /// Every change of sequence version.
     pub switches: Vec<Switch>,
+    /// Every step rolled back.
+    pub rollbacks: Vec<Rollback>,
 }
 
 impl Player {
@@ -79,10 +117,12 @@ impl Player {
             step: 0,
             rolling: None,
             start: (0.0, 0.0),
+            shift: 0.0,
             last_due: 0.0,
             waited: false,
             executed: Vec::new(),
             switches: Vec::new(),
+            rollbacks: Vec::new(),
         }
     }
 
@@ -93,8 +133,8 @@ impl Player {
 
     /// Index in S of the polygon the robot stands on when its current step ends.
     pub fn hold_index(&self) -> usize {
-        match self.status {
-            RobotStatus::Rolling => self.step + 1,
+        match (self.status, &self.rolling) {
+            (RobotStatus::Rolling, Some(r)) if !r.back => self.step + 1,
             _ => self.step,
         }
     }
@@ -129,7 +169,7 @@ impl Player {
         let first = &step.frames[0];
         // The step begins when its first frame is due, on the newest terrain known then: as
         // the last step ended when it was ready, now when the robot waited for it.
-        let t0 = self.pose().map_or(first.t, |p| p.t);
+        let t0 = self.pose().map_or(first.t, |p| p.t - self.shift);
         let lead = (first.t - t0) / self.speed;
         let begin = if self.waited {
             wall - lead
@@ -159,38 +199,133 @@ impl Player {
         }
         self.waited = false;
         self.start = (begin, t0);
-        self.rolling = Some((step.clone(), 0));
+        self.rolling = Some(Rolling {
+            frames: step.clone(),
+            next: 0,
+            from: self.pose().map(|p| TrajectoryFrame {
+                t: p.t - self.shift,
+                ..*p
+            }),
+            back: false,
+        });
         self.status = RobotStatus::Rolling;
         Ok(true)
     }
 
     /// Commands the frames of the rolling step due by `wall`; true when the step ended.
     fn roll(&mut self, wall: f64) -> bool {
-        let Some((step, next)) = &mut self.rolling else {
+        let Some(r) = &mut self.rolling else {
             return false;
         };
-        while let Some(f) = step.frames.get(*next) {
+        while let Some(f) = r.frames.frames.get(r.next) {
             let due = self.start.0 + (f.t - self.start.1) / self.speed;
             if due > wall {
                 return false;
             }
+            let mut frame = *f;
+            frame.t += self.shift;
             self.executed.push(Executed {
                 wall_s: due,
-                frame: *f,
+                frame,
                 terrain_in_force: self.terrain,
             });
             self.last_due = due;
-            *next += 1;
+            r.next += 1;
         }
-        self.status = match step.ends {
+        let ends = r.frames.ends && !r.back;
+        self.status = match ends {
             true => RobotStatus::Arrived,
             false => RobotStatus::Standing,
         };
-        if !step.ends {
-            self.step += 1;
+        match r.back {
+            // Back on the polygon the step left: the robot's clock ran on through the roll
+            // forward and back, the frames' clock is where the step began.
+            true => {
+                self.shift += 2.0 * (r.frames.frames.last().map_or(0.0, |f| f.t) - self.start.1)
+            }
+            false if !ends => self.step += 1,
+            false => {}
         }
         self.rolling = None;
         true
+    }
+
+    /// A newer terrain version came (`self.terrain` already set to it) at wall time `wall`:
+    /// when the rest of the rolling step does not hold on it (`fault` names what a frame
+    /// breaks), the robot turns and rolls back to the polygon the step left; when the way
+    /// back does not hold either, it stops at once where it stands. `Some` says what it did.
+    pub fn on_terrain_change(
+        &mut self,
+        wall: f64,
+        fault: &dyn Fn(&TrajectoryFrame) -> Option<String>,
+    ) -> Result<Option<String>, Halt> {
+        let Some(r) = self.rolling.as_ref().filter(|r| !r.back) else {
+            return Ok(None);
+        };
+        let ahead = r.frames.frames[r.next..].iter().find_map(fault);
+        let Some(ahead) = ahead else {
+            return Ok(None);
+        };
+        let back: Vec<TrajectoryFrame> = (r.frames.frames[..r.next].iter().rev())
+            .skip(1)
+            .chain(r.from.as_ref())
+            .copied()
+            .collect();
+        let here = self.pose().copied();
+        let broken = (here.iter().chain(&back)).find_map(fault);
+        let step = self.step;
+        if let Some(behind) = broken {
+            self.rolling = None;
+            self.status = RobotStatus::Stopped;
+            return Err(Halt(format!(
+                "stopped mid-step {step}: terrain version {} breaks the rest of the step ({ahead}) and the way back ({behind})",
+                self.terrain
+            )));
+        }
+        let played = r.next;
+        if played == 0 {
+            (self.rolling, self.status, self.waited) = (None, RobotStatus::Standing, true);
+            return Ok(Some(format!(
+                "terrain version {} breaks step {step} ({ahead}) before its first frame: standing on polygon {step} of S",
+                self.terrain
+            )));
+        }
+        self.turn_back(back);
+        let t = self.pose().map_or(0.0, |p| p.t);
+        self.rollbacks.push(Rollback {
+            step,
+            played,
+            wall_s: wall,
+            t,
+            terrain_version: self.terrain,
+            reason: ahead.clone(),
+        });
+        Ok(Some(format!(
+            "terrain version {} breaks the rest of step {step} ({ahead}): rolling back through its {played} frames played to polygon {step} of S",
+            self.terrain
+        )))
+    }
+
+    /// Rolls the frames `back` (the played ones reversed, then the pose the step left),
+    /// timed on from the last frame commanded as the forward frames were spaced.
+    fn turn_back(&mut self, back: Vec<TrajectoryFrame>) {
+        let Some(here) = self.pose().map(|p| p.t - self.shift) else {
+            return;
+        };
+        let frames: Vec<TrajectoryFrame> = (back.into_iter())
+            .map(|mut f| {
+                f.t = 2.0 * here - f.t;
+                f.step = self.step as u32;
+                f.last = 0;
+                f
+            })
+            .collect();
+        let Some(r) = self.rolling.as_mut() else {
+            return;
+        };
+        r.frames.frames = frames;
+        (r.next, r.back) = (0, true);
+        self.start = (self.last_due, here);
     }
 
     /// Plays what is due by `wall` of the step being rolled, and no further step; true once
@@ -349,6 +484,75 @@ mod tests {
         p.stop();
         p.advance(10.0).unwrap();
         assert_eq!((p.status, p.executed.len()), (RobotStatus::Stopped, 2));
+    }
+
+    /// The fault of a frame at or after frame time `t`.
+    fn beyond(t: f64) -> impl Fn(&TrajectoryFrame) -> Option<String> {
+        move |f: &TrajectoryFrame| (f.t >= t - 1e-9).then(|| format!("ground_contact at {}", f.t))
+    }
+
+    #[test]
+    fn a_step_broken_ahead_mid_roll_is_rolled_back_and_planned_again() {
+        let mut p = Player::new(10.0, 1.0);
+        steps(&mut p, (0, 3), 1, 1, true);
+        p.advance(0.025).unwrap();
+        assert_eq!(
+            (p.status, p.step, p.executed.len()),
+            (RobotStatus::Rolling, 1, 3)
+        );
+        p.terrain = 2;
+        let what = p.on_terrain_change(0.025, &beyond(0.3)).unwrap();
+        assert!(what.unwrap().contains("rolling back"));
+        assert_eq!(p.hold_index(), 1, "it will stand where step 1 began");
+        p.advance(1.0).unwrap();
+        assert_eq!((p.status, p.step), (RobotStatus::Standing, 1));
+        let stance = p.executed[1].frame.pose;
+        assert_eq!(p.pose().unwrap().pose, stance, "back where step 1 began");
+        assert_eq!(p.rollbacks.len(), 1);
+        assert_eq!((p.rollbacks[0].step, p.rollbacks[0].played), (1, 1));
+        // A step 1 checked on the new ground: taken, on the robot's clock.
+        steps(&mut p, (1, 3), 2, 2, true);
+        p.advance(2.0).unwrap();
+        assert_eq!(
+            p.status,
+            RobotStatus::Rolling,
+            "it waited: the step starts now"
+        );
+        p.advance(3.0).unwrap();
+        assert_eq!(p.status, RobotStatus::Arrived);
+        let t: Vec<f64> = p.executed.iter().map(|e| e.frame.t).collect();
+        assert!(t.windows(2).all(|w| w[1] > w[0]), "{t:?}");
+        let walls: Vec<f64> = p.executed.iter().map(|e| e.wall_s).collect();
+        assert!(walls.windows(2).all(|w| w[1] >= w[0]), "{walls:?}");
+        assert_eq!(p.executed.last().unwrap().frame.sequence_version, 2);
+    }
+
+    #[test]
+    fn a_change_that_breaks_nothing_ahead_lets_the_step_roll_on() {
+        let mut p = Player::new(10.0, 1.0);
+        steps(&mut p, (0, 3), 1, 1, true);
+        p.advance(0.025).unwrap();
+        p.terrain = 2;
+        assert_eq!(p.on_terrain_change(0.025, &beyond(9.0)), Ok(None));
+        assert_eq!(p.hold_index(), 2);
+        p.advance(0.035).unwrap();
+        assert_eq!((p.status, p.step), (RobotStatus::Standing, 2));
+    }
+
+    #[test]
+    fn a_change_that_breaks_the_way_back_too_stops_the_robot_where_it_is() {
+        let mut p = Player::new(10.0, 1.0);
+        steps(&mut p, (0, 3), 1, 1, true);
+        p.advance(0.025).unwrap();
+        p.terrain = 2;
+        let e = p.on_terrain_change(0.025, &beyond(0.0)).unwrap_err();
+        assert!(
+            e.0.contains("stopped mid-step 1") && e.0.contains("way back"),
+            "{e:?}"
+        );
+        assert_eq!(p.status, RobotStatus::Stopped);
+        p.advance(1.0).unwrap();
+        assert_eq!(p.executed.len(), 3, "no frame after the stop");
     }
 
     #[test]

@@ -6,6 +6,7 @@
 
 use std::time::{Duration, Instant};
 
+use vtt_ground::{TerrainMesh, TerrainQuery};
 use vtt_node::mesh::MeshInputs;
 use vtt_node::{
     topics, Event, Flow, Input, Lifetime, NodeContext, Output, PluginDescriptor, SdkError,
@@ -13,6 +14,7 @@ use vtt_node::{
 use vtt_robot::{ConstraintsConfig, Robot, RobotConfig};
 use vtt_schemas::{RobotState, RobotStatus, TrajectoryFrame};
 
+use crate::ground::FrameCheck;
 use crate::player::{Halt, Player};
 use crate::record::{self, Known};
 use crate::timeline::Misfiled;
@@ -53,6 +55,8 @@ struct Run<'a> {
     traj_in: &'a Input<TrajectoryFrame>,
     mesh_in: &'a MeshInputs,
     state_out: &'a Output<RobotState>,
+    robot: &'a Robot,
+    cons: &'a ConstraintsConfig,
     player: Player,
     known: Vec<Known>,
     clock: Instant,
@@ -86,6 +90,10 @@ impl Run<'_> {
         }
         while let Some(m) = self.mesh_in.poll_newer(self.player.terrain)? {
             self.player.terrain = m.version();
+            if self.player.status == RobotStatus::Rolling {
+                let ground = TerrainQuery::new(m.build(TerrainMesh::from_wire)?)?;
+                self.judge_rest(&ground)?;
+            }
             let t = self.player.pose().map_or(0.0, |p| p.t);
             self.known.push(Known {
                 version: m.version(),
@@ -100,6 +108,23 @@ impl Run<'_> {
             ));
         }
         self.note_checked();
+        Ok(())
+    }
+
+    /// Judges the rest of the rolling step on a new terrain version `ground`: the robot
+    /// finishes it, rolls it back, or stops where it stands (an error saying why).
+    fn judge_rest(&mut self, ground: &TerrainQuery) -> Result<(), Box<dyn std::error::Error>> {
+        let check = FrameCheck {
+            robot: self.robot,
+            cons: self.cons,
+            ground,
+        };
+        let wall = self.wall();
+        match self.player.on_terrain_change(wall, &|f| check.fault(f)) {
+            Ok(Some(what)) => self.ctx.info(&format!("executor-sim: {what}")),
+            Ok(None) => {}
+            Err(Halt(why)) => return Err(format!("executor-sim: {why}").into()),
+        }
         Ok(())
     }
 
@@ -222,6 +247,8 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         traj_in: &traj_in,
         mesh_in: &mesh_in,
         state_out: &state_out,
+        robot: &robot,
+        cons: &cons,
         player: Player::new(p.speed, cons.max_frame_step),
         known: vec![Known {
             version: first,

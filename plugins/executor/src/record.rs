@@ -3,13 +3,16 @@
 //!
 //! - `executed.csv`: `t,step,L1..Lm`, one row per executed frame: the lengths commanded.
 //! - `executed.json` (format "vtt-executed/1"): `status`, `reason`, `speed`, `steps` done,
-//!   `sequence_versions` executed, `switches` [{step, from, to, wall_s, t}], `terrain_versions`
+//!   `sequence_versions` executed, `switches` [{step, from, to, wall_s, t}], `rollbacks`
+//!   [{step, played, wall_s, t, terrain_version, reason}] (steps a terrain version broke
+//!   mid-roll, rolled back to polygon `step` after `played` frames), `terrain_versions`
 //!   [{version, mesh, known_at_wall_s, known_at_t, hold_index, checked_step_at_wall_s}] (the
 //!   mesh file of each, in the out dir; when the step from `hold_index` was held checked on
 //!   it), and
 //!   `frames` [{wall_s, t, step, phase, ground_nodes, member_forces, sequence_version,
 //!   terrain_version (checked against), terrain_in_force, nodes, lengths}]: each frame as
-//!   `plan.json` writes it, with when and on which terrain it ran. Metres, newtons, seconds;
+//!   `plan.json` writes it, with when and on which terrain it ran; `t` is the robot's clock
+//!   (the frame's time plus the time spent rolling steps back). Metres, newtons, seconds;
 //!   world frame, z up.
 
 use std::io::Write;
@@ -103,6 +106,10 @@ pub fn json(
         "sequence_versions": versions,
         "switches": p.switches.iter().map(|s| json!({
             "step": s.step, "from": s.from, "to": s.to, "wall_s": s.wall_s, "t": s.t,
+        })).collect::<Vec<_>>(),
+        "rollbacks": p.rollbacks.iter().map(|r| json!({
+            "step": r.step, "played": r.played, "wall_s": r.wall_s, "t": r.t,
+            "terrain_version": r.terrain_version, "reason": r.reason,
         })).collect::<Vec<_>>(),
         "terrain_versions": known.iter().map(|k| json!({
             "version": k.version, "mesh": vtt_node::files::terrain_obj(k.version),

@@ -171,6 +171,24 @@ impl Recording {
         )
     }
 
+    /// The Mesh3D rows at `entity` logged on `plan_time`: (seconds, triangles), in time order.
+    pub fn mesh_versions(&self, entity: &str) -> Vec<(f64, usize)> {
+        let mut out = Vec::new();
+        for c in self.at(entity) {
+            let Some(times) = c.timelines().get(&PLAN_TIMELINE.into()) else {
+                continue;
+            };
+            let rows = c.iter_component::<rerun::components::TriangleIndices>(
+                Mesh3D::descriptor_triangle_indices().component,
+            );
+            for (t, r) in times.times_raw().iter().zip(rows) {
+                out.push((*t as f64 * 1e-9, r.len()));
+            }
+        }
+        out.sort_by(|a, b| a.0.total_cmp(&b.0));
+        out
+    }
+
     /// Strips of the LineStrips3D rows at `entity`, one number per row.
     pub fn strips(&self, entity: &str) -> Vec<usize> {
         self.component_len::<rerun::components::LineStrip3D>(

@@ -4,7 +4,7 @@
 //! # Entity paths (a contract: blueprints and scripts rely on them)
 //! | path | archetype | timeline | what |
 //! |---|---|---|---|
-//! | `terrain` | Mesh3D | static | the mesh; usable ground grey, excluded red, kept near base amber |
+//! | `terrain` | Mesh3D | static (with an executor: `plan_time`, one row per version) | the mesh; usable ground grey, excluded red, kept near base amber |
 //! | `plan/start`, `plan/goal` | Points3D | static | on the terrain surface |
 //! | `prt/tree/<id>` | LineStrips3D | `prt_iteration` (and `plan_time` 0) | each support polygon as it is added, blue |
 //! | `prt/sequence` | LineStrips3D | `prt_iteration` (and `plan_time` 0) | the chosen polygons, green, one strip each |
@@ -14,7 +14,7 @@
 //! | `robot/support` | LineStrips3D | `plan_time` | the support polygon (hull of ground nodes) |
 //! | `executed/members`, `executed/nodes` | LineStrips3D, Points3D | `plan_time` (robot time) | with an executor: the robot as commanded, cyan |
 //! | `executed/status` | TextLog | `plan_time` | its step, status, sequence and terrain versions |
-//! | `terrain/versions` | TextLog | `plan_time` | each later terrain version as it came (`terrain` is replaced by it) |
+//! | `terrain/versions` | TextLog | `plan_time` | each later terrain version as it came (logged at `terrain` at the same time) |
 //! | `plots/member_force/<m>` | Scalars | `plan_time` | axial force, N, tension positive |
 //! | `plots/member_length/<m>` | Scalars | `plan_time` | length, m |
 //! | `plots/friction_ratio` | Scalars | `plan_time` | largest ||f||/(mu N), 1 = cone edge |

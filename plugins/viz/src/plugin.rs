@@ -302,7 +302,10 @@ fn listen(
         drain(&mut logger)?;
         return Ok(logger.counts);
     };
-    scene.terrain(&mesh)?;
+    match state_in {
+        Some(_) => scene.first_terrain_version(&mesh)?,
+        None => scene.terrain(&mesh)?,
+    }
     let terrain = TerrainQuery::new(mesh)?;
     let on_ground = |xy: [f64; 2]| {
         terrain

@@ -76,6 +76,21 @@ impl Scene {
     pub fn terrain(&self, mesh: &TerrainMesh) -> rerun::RecordingStreamResult<()> {
         self.rec
             .log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        self.rec.log_static("terrain", &Self::mesh3d(mesh))
+    }
+
+    /// `terrain` as the first of versions to come (a run with an executor): logged at
+    /// `plan_time` 0 and `prt_iteration` 0 instead of static, so that each later version,
+    /// logged at the robot time it came, is kept beside it in a saved recording.
+    pub fn first_terrain_version(&self, mesh: &TerrainMesh) -> rerun::RecordingStreamResult<()> {
+        self.rec
+            .log_static("/", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())?;
+        self.search_time(0);
+        self.rec.log("terrain", &Self::mesh3d(mesh))
+    }
+
+    /// The Mesh3D of `mesh`, each triangle in its class colour with its flat normal.
+    fn mesh3d(mesh: &TerrainMesh) -> Mesh3D {
         let n = mesh.triangles.len();
         let mut positions = Vec::with_capacity(3 * n);
         let mut normals = Vec::with_capacity(3 * n);
@@ -94,13 +109,10 @@ impl Scene {
             }
         }
         let indices = (0..n as u32).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]);
-        self.rec.log_static(
-            "terrain",
-            &Mesh3D::new(positions)
-                .with_triangle_indices(indices)
-                .with_vertex_normals(normals)
-                .with_vertex_colors(colors),
-        )
+        Mesh3D::new(positions)
+            .with_triangle_indices(indices)
+            .with_vertex_normals(normals)
+            .with_vertex_colors(colors)
     }
 
     /// `plan/start` and `plan/goal`, static, at the given points (metres).
@@ -300,17 +312,17 @@ impl Scene {
         rec.log("executed/status", &rerun::TextLog::new(text))
     }
 
-    /// A later terrain version: `terrain` replaced by it (the view shows the newest map),
-    /// and a line on `terrain/versions` at `plan_time` = the robot time it came, `t`.
+    /// A later terrain version: `terrain` and a line on `terrain/versions` at `plan_time` =
+    /// the robot time it came, `t` (the view shows the version in force at the time shown).
     pub fn terrain_version(
         &self,
         mesh: &TerrainMesh,
         version: u32,
         t: f64,
     ) -> rerun::RecordingStreamResult<()> {
-        self.terrain(mesh)?;
         self.rec.disable_timeline(PRT_TIMELINE);
         self.rec.set_duration_secs(PLAN_TIMELINE, t);
+        self.rec.log("terrain", &Self::mesh3d(mesh))?;
         let text = format!("terrain version {version} at t = {t:.2} s");
         self.rec.log("terrain/versions", &rerun::TextLog::new(text))
     }

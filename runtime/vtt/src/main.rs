@@ -93,6 +93,11 @@ enum Cmd {
         /// Do not echo node log lines.
         #[arg(long)]
         quiet: bool,
+        /// How recorded messages are spaced: `recorded` keeps the time between them, `order`
+        /// sends them as fast as the readers take them; `auto`: `recorded` for a run with a
+        /// robot's state (an online run), else `order`.
+        #[arg(long, value_enum, default_value_t)]
+        pace: vtt::replay::Pace,
     },
     /// The wire types: their layouts as JSON (size, alignment, fields with offsets and C
     /// types), or with --python the `ctypes` module of the Python SDK.
@@ -187,7 +192,8 @@ fn main() -> ExitCode {
             set,
             out,
             quiet,
-        } => replay(&file, graph.as_deref(), &live, &set, out, quiet),
+            pace,
+        } => replay(&file, graph.as_deref(), &live, &set, out, quiet, pace),
         Cmd::Launch {
             graph,
             out,
@@ -317,12 +323,13 @@ fn replay(
     set: &[String],
     out: Option<PathBuf>,
     quiet: bool,
+    pace: vtt::replay::Pace,
 ) -> ExitCode {
     let fail = |e: String| {
         eprintln!("error: {e}");
         ExitCode::from(2)
     };
-    let recorded = match vtt::replay::read(file) {
+    let recorded = match vtt::replay::read(file, pace) {
         Ok(r) => r,
         Err(e) => return fail(e),
     };

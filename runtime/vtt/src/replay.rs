@@ -4,20 +4,26 @@
 //! The player is a thread of the launcher with its own iceoryx2 node: for each recorded topic
 //! that a live node reads and no live node writes, it opens a writer ([`vtt_node::tap::Plug`])
 //! with the recorded history and buffer, waits like any writer for the live readers, sends
-//! the messages in their recorded order as fast as the readers take them, and keeps them
-//! readable until the graph is stopped. Statics servers (nodes with a request-response
-//! output) always run live: they answer questions, which a recording cannot.
+//! the messages in their recorded order, and keeps them readable until the graph is stopped.
+//! Statics servers (nodes with a request-response output) always run live: they answer
+//! questions, which a recording cannot.
+//!
+//! [`Pace`]: a recording of an offline run is played as fast as the readers take it (each
+//! node's output depends only on what it read, which comes in order); one with a robot
+//! (`vtt::RobotState` recorded) is played with the recorded time between messages, since a
+//! replanning node acts on the robot's state at the moment a terrain version comes.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use mcap::records::Record;
 use serde::Serialize;
 use vtt_node::tap::Plug;
 use vtt_node::{transport, Qos};
+use vtt_schemas::{wire_type_name, RobotState};
 
 use crate::background::Background;
 use crate::check::CheckedGraph;
@@ -37,15 +43,52 @@ pub struct RecordedTopic {
     pub qos: Qos,
 }
 
+/// One recorded message.
+pub struct RecordedMessage {
+    /// Its channel id.
+    pub channel: u16,
+    /// When the recorder took it, nanoseconds (MCAP `log_time`).
+    pub log_ns: u64,
+    /// Its bytes as in shared memory.
+    pub bytes: Vec<u8>,
+}
+
+/// How the player spaces the messages it sends (`vtt replay --pace`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Pace {
+    /// `recorded` when the recording holds a robot's state (an online run), else `order`.
+    #[default]
+    Auto,
+    /// Each message no sooner after the one before than it was recorded.
+    Recorded,
+    /// In recorded order, as fast as the readers take them.
+    Order,
+}
+
+impl Pace {
+    /// `Auto` resolved for `recorded`.
+    pub fn resolve(self, recorded: &Recorded) -> Pace {
+        let robot = wire_type_name::<RobotState>();
+        match self {
+            Pace::Auto if recorded.topics.values().any(|t| t.message == robot) => Pace::Recorded,
+            Pace::Auto => Pace::Order,
+            other => other,
+        }
+    }
+}
+
 /// A recording, read into memory.
 #[derive(Default)]
 pub struct Recorded {
     /// Topics by channel id.
     pub topics: BTreeMap<u16, RecordedTopic>,
-    /// Messages in recorded order: channel id and bytes.
-    pub messages: Vec<(u16, Vec<u8>)>,
+    /// Messages in recorded order.
+    pub messages: Vec<RecordedMessage>,
     /// The effective graph it was recorded with.
     pub graph: Option<String>,
+    /// How to play it (resolved: never `Auto` once [`read`] returned).
+    pub pace: Pace,
 }
 
 impl std::fmt::Debug for Recorded {
@@ -88,8 +131,9 @@ fn topic_of(
     })
 }
 
-/// Reads a recording (one cut off by a kill, up to its last whole chunk).
-pub fn read(path: &Path) -> Result<Recorded, String> {
+/// Reads a recording (one cut off by a kill, up to its last whole chunk), to be played
+/// with `pace`.
+pub fn read(path: &Path, pace: Pace) -> Result<Recorded, String> {
     let bytes = std::fs::read(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut out = Recorded::default();
     let mut types = BTreeMap::new();
@@ -108,15 +152,18 @@ pub fn read(path: &Path) -> Result<Recorded, String> {
                 bad_channel.get_or_insert(e);
             }
         },
-        Record::Message { header, data } => {
-            out.messages.push((header.channel_id, data.into_owned()))
-        }
+        Record::Message { header, data } => out.messages.push(RecordedMessage {
+            channel: header.channel_id,
+            log_ns: header.log_time,
+            bytes: data.into_owned(),
+        }),
         Record::Attachment { header, data, .. } if header.name == GRAPH_ATTACHMENT => {
             out.graph = Some(String::from_utf8_lossy(&data).into_owned());
         }
         _ => {}
     })
     .map_err(|e| format!("{}: {e}", path.display()))?;
+    out.pace = pace.resolve(&out);
     match bad_channel {
         Some(e) => Err(e),
         None => Ok(out),
@@ -163,6 +210,8 @@ pub fn live_graph(
 /// What the player sent (in `summary.json` as `replay`).
 #[derive(Debug, Clone, Default, Serialize)]
 pub struct PlayReport {
+    /// How the messages were spaced.
+    pub pace: Pace,
     /// Messages sent per service.
     pub played: BTreeMap<String, u64>,
     /// Why it stopped early, if it did.
@@ -170,7 +219,11 @@ pub struct PlayReport {
 }
 
 /// A running player.
-pub struct Player(Background<PlayReport>);
+pub struct Player {
+    work: Background<PlayReport>,
+    /// Set once every message has been sent.
+    sent: Arc<AtomicBool>,
+}
 
 impl Player {
     /// Starts playing the topics of `recorded` that `cg`'s live nodes read and none writes,
@@ -188,36 +241,50 @@ impl Player {
             .filter(|&(_, r)| r > 0)
             .collect();
         let (prefix, root) = (prefix.to_string(), root.display().to_string());
+        let sent = Arc::new(AtomicBool::new(false));
+        let all_sent = sent.clone();
         let work = move |stop: &AtomicBool| {
-            let mut report = PlayReport::default();
-            report.error = play(&prefix, &root, &recorded, &readers, stop, &mut report).err();
+            let mut report = PlayReport {
+                pace: recorded.pace,
+                ..PlayReport::default()
+            };
+            let flags = (stop, all_sent.as_ref());
+            report.error = play(&prefix, &root, &recorded, &readers, flags, &mut report).err();
             report
         };
-        Background::spawn("vtt-player", work).map(Self)
+        let work = Background::spawn("vtt-player", work)?;
+        Ok(Self { work, sent })
     }
 
     /// True when the player stopped before it was told to: it holds its messages until
     /// then, so it can only have failed (its error is in [`Self::finish`]'s report).
     pub fn stopped_early(&self) -> bool {
-        self.0.ended()
+        self.work.ended()
+    }
+
+    /// True once every recorded message to play has been sent: a replay is not over before
+    /// (at `--pace recorded` it lasts as long as the recorded run).
+    pub fn sent_all(&self) -> bool {
+        self.sent.load(Ordering::Acquire)
     }
 
     /// Stops holding the played messages and reports.
     pub fn finish(self) -> PlayReport {
-        self.0.finish().unwrap_or_else(|| PlayReport {
+        self.work.finish().unwrap_or_else(|| PlayReport {
             error: Some("the player thread panicked".into()),
             ..PlayReport::default()
         })
     }
 }
 
-/// Sends the messages of the channels in `readers`, then holds them until `stop`.
+/// Sends the messages of the channels in `readers`, sets `sent`, then holds them until
+/// `stop`.
 fn play(
     prefix: &str,
     root: &str,
     recorded: &Recorded,
     readers: &BTreeMap<u16, usize>,
-    stop: &AtomicBool,
+    (stop, sent): (&AtomicBool, &AtomicBool),
     report: &mut PlayReport,
 ) -> Result<(), String> {
     let node =
@@ -229,19 +296,40 @@ fn play(
             Plug::open(&node, &t.service, &t.message, t.qos, count).map_err(|e| e.to_string())?;
         plugs.insert(id, (plug, &t.service));
     }
-    for (id, bytes) in &recorded.messages {
+    let mut last: Option<(u64, Instant)> = None;
+    for m in &recorded.messages {
+        let Some((plug, service)) = plugs.get(&m.channel) else {
+            continue;
+        };
+        if recorded.pace == Pace::Recorded {
+            if let Some((log_ns, sent)) = last {
+                let gap = Duration::from_nanos(m.log_ns.saturating_sub(log_ns));
+                sleep_until(sent + gap, stop);
+            }
+            last = Some((m.log_ns, Instant::now()));
+        }
         if stop.load(Ordering::Acquire) {
             return Ok(());
         }
-        if let Some((plug, service)) = plugs.get(id) {
-            let played = report.played.entry((*service).clone()).or_default();
-            plug.send(bytes)
-                .map_err(|e| format!("recorded message {} of `{service}`: {e}", *played + 1))?;
-            *played += 1;
-        }
+        let played = report.played.entry((*service).clone()).or_default();
+        plug.send(&m.bytes)
+            .map_err(|e| format!("recorded message {} of `{service}`: {e}", *played + 1))?;
+        *played += 1;
     }
+    sent.store(true, Ordering::Release);
     while !stop.load(Ordering::Acquire) {
         std::thread::sleep(Duration::from_millis(5));
     }
     Ok(())
+}
+
+/// Sleeps until `until` or until `stop` is set, whichever comes first.
+fn sleep_until(until: Instant, stop: &AtomicBool) {
+    while !stop.load(Ordering::Acquire) {
+        let left = until.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return;
+        }
+        std::thread::sleep(left.min(Duration::from_millis(5)));
+    }
 }

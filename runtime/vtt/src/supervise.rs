@@ -547,7 +547,7 @@ fn follow(
             let up = if p.node.is_service() { p.ready } else { p.done };
             up || exited_ok
         });
-        if finished {
+        if finished && links.player.is_none_or(Player::sent_all) {
             return Outcome::Completed;
         }
     }
