@@ -2,7 +2,7 @@
 //! no input may panic or hang, and whatever loads is a valid mesh (finite vertices, indices in
 //! range). Failing inputs proptest finds are kept in `proptest-regressions/` and replayed.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use proptest::prelude::*;
@@ -18,14 +18,36 @@ const PNG: MapOptions = MapOptions {
     fill_distance: 0.0,
 };
 
-/// Writes `bytes` to a file of its own (tests run in parallel) with extension `ext`.
-fn write(ext: &str, bytes: &[u8]) -> PathBuf {
-    let name = format!("case{}.{ext}", CASE.fetch_add(1, Ordering::Relaxed));
-    let dir = std::env::temp_dir().join(format!("vtt-fuzz-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
+/// A case's file, removed when the case is done.
+struct CaseFile(PathBuf);
+
+impl Drop for CaseFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+impl std::ops::Deref for CaseFile {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl AsRef<Path> for CaseFile {
+    fn as_ref(&self) -> &Path {
+        &self.0
+    }
+}
+
+/// Writes `bytes` to a file of its own (tests run in parallel) with extension `ext`, in
+/// Cargo's scratch directory for this test (under `target/`).
+fn write(ext: &str, bytes: &[u8]) -> CaseFile {
+    let case = CASE.fetch_add(1, Ordering::Relaxed);
+    let name = format!("fuzz-{}-case{case}.{ext}", std::process::id());
+    let p = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     std::fs::write(&p, bytes).unwrap();
-    p
+    CaseFile(p)
 }
 
 const OBJ: &[u8] = b"v 0 0 0\nv 2 0 0\nv 2 2 1\nv 0 2 1\nf 1 2 3\nf 1 3 4\n";
