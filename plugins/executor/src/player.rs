@@ -271,15 +271,23 @@ impl Player {
             .chain(r.from.as_ref())
             .copied()
             .collect();
-        let here = self.pose().copied();
-        let broken = (here.iter().chain(&back)).find_map(fault);
-        let step = self.step;
-        if let Some(behind) = broken {
+        let (step, terrain) = (self.step, self.terrain);
+        let under = self.pose().and_then(fault);
+        let behind = back.iter().find_map(fault);
+        let why = match (under, behind) {
+            (Some(under), _) => Some(format!(
+                "it changed the ground under the robot where it stands ({under})"
+            )),
+            (None, Some(behind)) => Some(format!(
+                "it breaks the rest of the step ({ahead}) and the way back ({behind})"
+            )),
+            (None, None) => None,
+        };
+        if let Some(why) = why {
             self.rolling = None;
             self.status = RobotStatus::Stopped;
             return Err(Halt(format!(
-                "stopped mid-step {step}: terrain version {} breaks the rest of the step ({ahead}) and the way back ({behind})",
-                self.terrain
+                "stopped mid-step {step} on terrain version {terrain}: {why}"
             )));
         }
         let played = r.next;
@@ -486,6 +494,9 @@ mod tests {
         assert_eq!((p.status, p.executed.len()), (RobotStatus::Stopped, 2));
     }
 
+    /// What a frame breaks on the new ground, if anything.
+    type Fault = dyn Fn(&TrajectoryFrame) -> Option<String>;
+
     /// The fault of a frame at or after frame time `t`.
     fn beyond(t: f64) -> impl Fn(&TrajectoryFrame) -> Option<String> {
         move |f: &TrajectoryFrame| (f.t >= t - 1e-9).then(|| format!("ground_contact at {}", f.t))
@@ -541,18 +552,27 @@ mod tests {
 
     #[test]
     fn a_change_that_breaks_the_way_back_too_stops_the_robot_where_it_is() {
-        let mut p = Player::new(10.0, 1.0);
-        steps(&mut p, (0, 3), 1, 1, true);
-        p.advance(0.025).unwrap();
-        p.terrain = 2;
-        let e = p.on_terrain_change(0.025, &beyond(0.0)).unwrap_err();
-        assert!(
-            e.0.contains("stopped mid-step 1") && e.0.contains("way back"),
-            "{e:?}"
-        );
-        assert_eq!(p.status, RobotStatus::Stopped);
-        p.advance(1.0).unwrap();
-        assert_eq!(p.executed.len(), 3, "no frame after the stop");
+        // Ahead and behind broken, the pose the robot holds not; then the pose itself.
+        let ahead_and_behind =
+            |f: &TrajectoryFrame| (f.t >= 0.3 || f.t <= 0.15).then(|| "x".into());
+        let cases: [(&Fault, &str); 2] = [
+            (&ahead_and_behind, "way back"),
+            (&beyond(0.0), "under the robot"),
+        ];
+        for (fault, says) in cases {
+            let mut p = Player::new(10.0, 1.0);
+            steps(&mut p, (0, 3), 1, 1, true);
+            p.advance(0.025).unwrap();
+            p.terrain = 2;
+            let e = p.on_terrain_change(0.025, fault).unwrap_err();
+            assert!(
+                e.0.contains("stopped mid-step 1") && e.0.contains(says),
+                "{e:?}"
+            );
+            assert_eq!(p.status, RobotStatus::Stopped);
+            p.advance(1.0).unwrap();
+            assert_eq!(p.executed.len(), 3, "no frame after the stop");
+        }
     }
 
     #[test]
