@@ -5,7 +5,8 @@
 //! unless a terrain version that comes while it rolls breaks the rest of it (the landing
 //! polygon gone under a pit, a box in the way): then the robot rolls back through the frames
 //! it played, in reverse (each one a static equilibrium), to the polygon it left, or stops
-//! at once where it is when the way back is broken too ([`Player::on_terrain_change`]).
+//! at once where it is when the way back or the pose it holds is broken too
+//! ([`Player::on_terrain_change`]).
 
 use vtt_schemas::{RobotState, RobotStatus, TrajectoryFrame, MAX_MEMBERS, SCHEMA_VERSION};
 
@@ -253,7 +254,8 @@ impl Player {
     /// A newer terrain version came (`self.terrain` already set to it) at wall time `wall`:
     /// when the rest of the rolling step does not hold on it (`fault` names what a frame
     /// breaks), the robot turns and rolls back to the polygon the step left; when the way
-    /// back does not hold either, it stops at once where it stands. `Some` says what it did.
+    /// back does not hold either, or the pose it holds does not, it stops at once where it
+    /// stands (`Err` says why). `Some` says what it did.
     pub fn on_terrain_change(
         &mut self,
         wall: f64,
