@@ -249,12 +249,14 @@ fn a_pit_opened_under_the_landing_foot_mid_step_is_rolled_back_from() {
     let (t0, t1) = (first["t"].as_f64().unwrap(), last["t"].as_f64().unwrap());
     let pit = format!(
         "[[terrain.change]]\nat_s = {}\nkind = \"pit\"\ncenter = [{}, {}]\nsize = [0.8, 0.8]\nheight = 1.0\n",
-        t0 + 0.3 * (t1 - t0),
+        t0 + 0.1 * (t1 - t0),
         foot[0],
         foot[1]
     );
+    // The foot lands 46 % into the step (11.5 s); the pit opens 10 % into it. At speed 10
+    // the change may reach the executor 0.4 s of wall time late and still find the foot up.
     let out = dir.join("out");
-    let o = launch(&online_graph(&dir, 50.0, &pit), &out, &[]);
+    let o = launch(&online_graph(&dir, 10.0, &pit), &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let run = read_json(&out.join("executed.json"));
     assert_eq!(run["status"], "arrived", "{}", run["reason"]);
