@@ -27,6 +27,14 @@ fn poses(frames: &Value) -> Vec<Value> {
     frames.iter().map(|f| f["nodes"].clone()).collect()
 }
 
+/// `graphs/holes.toml` planned without an executor into `dir/offline`, which it returns.
+fn offline_holes(dir: &Path) -> PathBuf {
+    let offline = dir.join("offline");
+    let o = launch(Path::new("graphs/holes.toml"), &offline, &[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    offline
+}
+
 fn verify_executed(out: &Path) -> (bool, String) {
     let v = run_vtt(&["verify", "--executed", out.to_str().unwrap(), "--json"]);
     (
@@ -183,9 +191,7 @@ fn the_old_plan_executed_on_the_changed_terrain_is_refused_by_the_judge() {
     assert!(ok, "{report}");
     // The same record with every frame of version 1 said to run on version 2.
     let mut run = read_json(&out.join("executed.json"));
-    let offline = dir.join("offline");
-    let o = launch(Path::new("graphs/holes.toml"), &offline, &[]);
-    assert!(o.status.success());
+    let offline = offline_holes(&dir);
     let plan = read_json(&offline.join("plan.json"));
     let mut frames = plan["trajectory"]["frames"].as_array().unwrap().clone();
     for f in &mut frames {
@@ -223,10 +229,7 @@ fn the_old_plan_executed_on_the_changed_terrain_is_refused_by_the_judge() {
 #[test]
 fn a_pit_opened_under_the_landing_foot_mid_step_is_rolled_back_from() {
     let dir = scratch("online_rollback");
-    let offline = dir.join("offline");
-    assert!(launch(Path::new("graphs/holes.toml"), &offline, &[])
-        .status
-        .success());
+    let offline = offline_holes(&dir);
     let plan = read_json(&offline.join("plan.json"));
     let k = 4;
     let step: Vec<&Value> = (plan["trajectory"]["frames"].as_array().unwrap().iter())
@@ -302,10 +305,7 @@ fn with_no_change_the_executed_trajectory_is_the_plan() {
     let graph = online_graph(&dir, 1000.0, "");
     let o = launch(&graph, &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let offline = dir.join("offline");
-    assert!(launch(Path::new("graphs/holes.toml"), &offline, &[])
-        .status
-        .success());
+    let offline = offline_holes(&dir);
     let plan = read_json(&out.join("plan.json"));
     let alone = read_json(&offline.join("plan.json"));
     assert_eq!(plan["sequence"], alone["sequence"]);
@@ -535,10 +535,7 @@ fn a_killed_executor_is_named() {
 #[test]
 fn a_pit_opened_ahead_mid_step_is_never_stepped_into() {
     let dir = scratch("online_pit");
-    let offline = dir.join("offline");
-    assert!(launch(Path::new("graphs/holes.toml"), &offline, &[])
-        .status
-        .success());
+    let offline = offline_holes(&dir);
     let seq = read_json(&offline.join("sequence.json"));
     let feet = |i: usize| -> Vec<[f64; 3]> {
         serde_json::from_value(seq["sequence"][i]["feet"].clone()).unwrap()
