@@ -175,14 +175,11 @@ impl Recording {
     pub fn mesh_versions(&self, entity: &str) -> Vec<(f64, usize)> {
         let mut out = Vec::new();
         for c in self.at(entity) {
-            let Some(times) = c.timelines().get(&PLAN_TIMELINE.into()) else {
-                continue;
-            };
             let rows = c.iter_component::<rerun::components::TriangleIndices>(
                 Mesh3D::descriptor_triangle_indices().component,
             );
-            for (t, r) in times.times_raw().iter().zip(rows) {
-                out.push((*t as f64 * 1e-9, r.len()));
+            for (t, r) in plan_seconds(c).into_iter().zip(rows) {
+                out.push((t, r.len()));
             }
         }
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -201,21 +198,24 @@ impl Recording {
     pub fn series(&self, entity: &str) -> Vec<(f64, f64)> {
         let mut out = Vec::new();
         for c in self.at(entity) {
-            let times: Vec<i64> = c
-                .timelines()
-                .get(&PLAN_TIMELINE.into())
-                .map(|t| t.times_raw().to_vec())
-                .unwrap_or_default();
+            let times = plan_seconds(c);
             let values = c.iter_component::<rerun::components::Scalar>(
                 Scalars::descriptor_scalars().component,
             );
             for (k, v) in values.enumerate() {
                 if let (Some(s), Some(&t)) = (v.first(), times.get(k)) {
-                    out.push((t as f64 * 1e-9, s.0 .0));
+                    out.push((t, s.0 .0));
                 }
             }
         }
         out.sort_by(|a, b| a.0.total_cmp(&b.0));
         out
     }
+}
+
+/// The `plan_time` of each row of chunk `c`, seconds; none when it is not on that timeline.
+fn plan_seconds(c: &Chunk) -> Vec<f64> {
+    (c.timelines().get(&PLAN_TIMELINE.into()))
+        .map(|t| t.times_raw().iter().map(|&ns| ns as f64 * 1e-9).collect())
+        .unwrap_or_default()
 }
