@@ -132,6 +132,15 @@ impl Player {
         self.executed.last().map(|e| &e.frame)
     }
 
+    /// The last frame executed with its time on the frames' clock (the robot's clock less
+    /// the time spent rolling steps back), as MPT made it.
+    fn stance(&self) -> Option<TrajectoryFrame> {
+        self.pose().map(|p| TrajectoryFrame {
+            t: p.t - self.shift,
+            ..*p
+        })
+    }
+
     /// Index in S of the polygon the robot stands on when its current step ends.
     pub fn hold_index(&self) -> usize {
         match (self.status, &self.rolling) {
@@ -170,7 +179,7 @@ impl Player {
         let first = &step.frames[0];
         // The step begins when its first frame is due, on the newest terrain known then: as
         // the last step ended when it was ready, now when the robot waited for it.
-        let t0 = self.pose().map_or(first.t, |p| p.t - self.shift);
+        let t0 = self.stance().map_or(first.t, |p| p.t);
         let lead = (first.t - t0) / self.speed;
         let begin = if self.waited {
             wall - lead
@@ -203,10 +212,7 @@ impl Player {
         self.rolling = Some(Rolling {
             frames: step.clone(),
             next: 0,
-            from: self.pose().map(|p| TrajectoryFrame {
-                t: p.t - self.shift,
-                ..*p
-            }),
+            from: self.stance(),
             back: false,
         });
         self.status = RobotStatus::Rolling;
@@ -319,7 +325,7 @@ impl Player {
     /// Rolls the frames `back` (the played ones reversed, then the pose the step left),
     /// timed on from the last frame commanded as the forward frames were spaced.
     fn turn_back(&mut self, back: Vec<TrajectoryFrame>) {
-        let Some(here) = self.pose().map(|p| p.t - self.shift) else {
+        let Some(here) = self.stance().map(|p| p.t) else {
             return;
         };
         let frames: Vec<TrajectoryFrame> = (back.into_iter())
