@@ -100,7 +100,7 @@ macro_rules! layouts {
 
 layouts! {
     TerrainMeshHeader { schema_version, mesh_id, vertex_count, triangle_count, bounds_min,
-        bounds_max, mu, characterized, reserved }
+        bounds_max, mu, characterized, tile_mm }
     TerrainVertex { p }
     TerrainTriangle { v, class }
     PlanRequest { schema_version, reserved, start, goal, seed }

@@ -10,6 +10,16 @@
 use iceoryx2_bb_derive_macros::ZeroCopySend;
 use iceoryx2_bb_elementary_traits::zero_copy_send::ZeroCopySend;
 
+/// A terrain mesh as it lies in shared memory: the header and both slices, read in place.
+pub trait MeshSlices {
+    /// The header of the vertex slice (the mesh's).
+    fn header(&self) -> &TerrainMeshHeader;
+    /// The vertices, metres, world frame.
+    fn vertices(&self) -> &[TerrainVertex];
+    /// The triangles.
+    fn triangles(&self) -> &[TerrainTriangle];
+}
+
 /// Classification of one terrain triangle (paper Sec. III-B).
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -62,8 +72,14 @@ pub struct TerrainMeshHeader {
     pub mu: f64,
     /// 1 when the triangles were characterized (terrain-slope), 0 when all are `Usable`.
     pub characterized: u32,
-    /// Reserved, zero.
-    pub reserved: u32,
+    /// Side of the square tiles the triangles are ordered by, millimetres; 0: not tiled.
+    /// When not 0 the triangles are sorted (stably) by the tile of their centroid, tile
+    /// (ix, iy) = floor((c - bounds_min) / side) clamped to the map, key iy * nx + ix with
+    /// nx = max(1, ceil((bounds_max.x - bounds_min.x) / side)): a consumer finds one tile's
+    /// triangles by binary search and reads only those. A consumer that ignores the field
+    /// reads the same whole mesh. (Was `reserved`, zero: senders of that contract send an
+    /// untiled mesh.)
+    pub tile_mm: u32,
 }
 
 /// One mesh vertex, world frame, metres, z up.

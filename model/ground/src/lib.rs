@@ -5,7 +5,8 @@
 //! - [`mesh::TerrainMesh`]: vertices, counter-clockwise triangles and a class per triangle,
 //!   with its wire form ([`TerrainMesh::to_wire`], [`TerrainMesh::from_wire`]) and OBJ output.
 //! - [`query::TerrainQuery`]: height, normal, class and member-clearance questions answered
-//!   with a parry3d BVH.
+//!   with a parry3d BVH, over the whole mesh or per tile of a map too large for one
+//!   ([`tiles`]).
 //!
 //! World frame, metres, z up, everywhere.
 
@@ -13,6 +14,7 @@ pub mod error;
 mod memo;
 pub mod mesh;
 pub mod query;
+pub mod tiles;
 
 pub use error::TerrainError;
 pub use mesh::TerrainMesh;

@@ -34,6 +34,19 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
+/// (b - a) x (c - a) of the corners [a, b, c]: twice the area along the normal.
+pub(crate) fn cross_of([a, b, c]: [[f64; 3]; 3]) -> [f64; 3] {
+    cross(sub(b, a), sub(c, a))
+}
+
+/// Unit normal of the triangle with corners [a, b, c] in that order (counter-clockwise seen
+/// from the side it points to).
+pub(crate) fn unit_normal(corners: [[f64; 3]; 3]) -> [f64; 3] {
+    let n = cross_of(corners);
+    let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    [n[0] / l, n[1] / l, n[2] / l]
+}
+
 impl TerrainMesh {
     /// Builds and validates a mesh: finite coordinates, indices in range, no degenerate
     /// triangle, size caps. Triangles facing down are flipped to face up. All triangles start
@@ -144,10 +157,7 @@ impl TerrainMesh {
 
     /// Unit normal of triangle `t` (pointing up).
     pub fn normal(&self, t: usize) -> [f64; 3] {
-        let [a, b, c] = self.corners(t);
-        let n = cross(sub(b, a), sub(c, a));
-        let l = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        [n[0] / l, n[1] / l, n[2] / l]
+        unit_normal(self.corners(t))
     }
 
     /// Incline of triangle `t` against the horizontal, radians in [0, pi/2].
@@ -180,24 +190,31 @@ impl TerrainMesh {
 
     /// The mesh as Wavefront OBJ text (metres, z up), with one group per triangle class.
     pub fn to_obj(&self) -> String {
-        use std::fmt::Write as _;
-        let mut w = String::from("# vtt terrain: metres, z up\n");
+        let mut w = Vec::new();
+        self.write_obj(&mut w)
+            .expect("writing to memory does not fail");
+        String::from_utf8(w).expect("OBJ text is ASCII")
+    }
+
+    /// [`Self::to_obj`] written to `w` as it is made (a square kilometre's is 1.4 GB).
+    pub fn write_obj(&self, w: &mut dyn std::io::Write) -> std::io::Result<()> {
+        writeln!(w, "# vtt terrain: metres, z up")?;
         for v in &self.vertices {
-            let _ = writeln!(w, "v {} {} {}", v[0], v[1], v[2]);
+            writeln!(w, "v {} {} {}", v[0], v[1], v[2])?;
         }
         for (class, name) in [
             (TriangleClass::Usable, "usable"),
             (TriangleClass::ExcludedSteep, "excluded_steep"),
             (TriangleClass::KeptNearBase, "kept_near_base"),
         ] {
-            let _ = writeln!(w, "g {name}");
+            writeln!(w, "g {name}")?;
             for (t, tri) in self.triangles.iter().enumerate() {
                 if self.classes[t] == class {
-                    let _ = writeln!(w, "f {} {} {}", tri[0] + 1, tri[1] + 1, tri[2] + 1);
+                    writeln!(w, "f {} {} {}", tri[0] + 1, tri[1] + 1, tri[2] + 1)?;
                 }
             }
         }
-        w
+        Ok(())
     }
 
     /// The header of this mesh on the wire.
@@ -212,7 +229,7 @@ impl TerrainMesh {
             bounds_max: hi,
             mu,
             characterized: characterized as u32,
-            reserved: 0,
+            tile_mm: 0,
         }
     }
 

@@ -1,4 +1,5 @@
-//! Geometric questions about a terrain, answered with a parry3d TriMesh and its BVH.
+//! Geometric questions about a terrain, answered with a parry3d TriMesh and its BVH: one
+//! over the whole mesh, or one per tile of a tiled map ([`crate::tiles`]).
 
 use glam::DVec3;
 use parry3d::math::{Pose, Vector};
@@ -7,7 +8,13 @@ use parry3d::shape::{Segment, TriMesh};
 use vtt_robot::constraints::{golden_min, Clearance};
 use vtt_schemas::TriangleClass;
 
+use std::rc::Rc;
+
+use vtt_schemas::MeshSlices;
+
 use crate::memo::ClearanceMemo;
+use crate::tiles::{Overview, Piece, TileLayout, Tiles};
+
 use crate::{TerrainError, TerrainMesh};
 
 /// Where a vertical line meets the terrain's top surface.
@@ -25,11 +32,50 @@ pub struct SurfacePoint {
 
 /// A terrain prepared for queries. World frame, metres, z up.
 pub struct TerrainQuery {
-    mesh: TerrainMesh,
-    shape: TriMesh,
+    ground: Backing,
     top: f64,
     bottom: f64,
     clearances: ClearanceMemo,
+}
+
+/// What a tiled map's queries have cost so far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TileStats {
+    /// The tiles.
+    pub layout: TileLayout,
+    /// BVHs held now.
+    pub held: usize,
+    /// BVHs built so far (one built again after it was dropped counts again).
+    pub built: u64,
+    /// Seconds spent building them.
+    pub build_s: f64,
+}
+
+/// What the queries are answered on.
+enum Backing {
+    /// One mesh and one BVH over all of it.
+    Whole {
+        mesh: TerrainMesh,
+        piece: Box<Piece>,
+    },
+    /// A tiled mesh read in place, a BVH per tile built when asked.
+    Tiled(Tiles),
+}
+
+/// The piece a query is answered on: the whole mesh's, or a tile's held in the cache.
+enum PieceRef<'a> {
+    Whole(&'a Piece),
+    Tile(Rc<Piece>),
+}
+
+impl std::ops::Deref for PieceRef<'_> {
+    type Target = Piece;
+    fn deref(&self) -> &Piece {
+        match self {
+            Self::Whole(p) => p,
+            Self::Tile(p) => p,
+        }
+    }
 }
 
 impl TerrainQuery {
@@ -43,38 +89,148 @@ impl TerrainQuery {
         let shape = TriMesh::new(verts, mesh.triangles.clone())
             .map_err(|e| TerrainError::Mesh(format!("parry3d refused the mesh: {e:?}")))?;
         let (lo, hi) = mesh.bounds();
-        Ok(Self {
-            mesh,
-            shape,
+        let piece = Box::new(Piece {
+            shape: Some(shape),
+            global: Vec::new(),
+        });
+        Ok(Self::on(Backing::Whole { mesh, piece }, lo, hi))
+    }
+
+    /// The query for a mesh as it arrived: a tiled one (header `tile_mm` > 0) is read in place
+    /// and a BVH built per tile asked about, at most `tiles` held at once; any other is
+    /// rebuilt whole ([`TerrainMesh::from_wire`], then [`Self::new`]).
+    pub fn from_slices(wire: Box<dyn MeshSlices>, tiles: usize) -> Result<Self, TerrainError> {
+        let h = *wire.header();
+        if h.tile_mm == 0 {
+            let mesh = TerrainMesh::from_wire(&h, wire.vertices(), wire.triangles())?;
+            return Self::new(mesh);
+        }
+        let tiled = Tiles::new(wire, tiles)?;
+        Ok(Self::on(Backing::Tiled(tiled), h.bounds_min, h.bounds_max))
+    }
+
+    fn on(ground: Backing, lo: [f64; 3], hi: [f64; 3]) -> Self {
+        Self {
+            ground,
             top: hi[2] + 1.0,
             bottom: lo[2] - 1.0,
             clearances: ClearanceMemo::default(),
-        })
+        }
     }
 
-    /// The mesh queried.
-    pub fn mesh(&self) -> &TerrainMesh {
-        &self.mesh
+    /// The whole mesh, when it is held whole (`None` for a tiled map).
+    pub fn mesh(&self) -> Option<&TerrainMesh> {
+        match &self.ground {
+            Backing::Whole { mesh, .. } => Some(mesh),
+            Backing::Tiled(_) => None,
+        }
     }
 
-    /// The parry3d shape (for distance and contact queries).
-    pub fn shape(&self) -> &TriMesh {
-        &self.shape
+    /// Axis-aligned bounds of the map (min, max), metres.
+    pub fn bounds(&self) -> ([f64; 3], [f64; 3]) {
+        match &self.ground {
+            Backing::Whole { mesh, .. } => mesh.bounds(),
+            Backing::Tiled(t) => {
+                let h = t.header();
+                (h.bounds_min, h.bounds_max)
+            }
+        }
+    }
+
+    /// Of a tiled map: its layout and what was built; `None` for a whole mesh.
+    pub fn tiles(&self) -> Option<TileStats> {
+        match &self.ground {
+            Backing::Whole { .. } => None,
+            Backing::Tiled(t) => {
+                let (built, build_s) = t.built();
+                Some(TileStats {
+                    layout: *t.layout(),
+                    held: t.held(),
+                    built,
+                    build_s,
+                })
+            }
+        }
+    }
+
+    /// Of a tiled map, the first triangle read that broke the wire contract (left out of
+    /// the ground), said in words.
+    pub fn fault(&self) -> Option<String> {
+        match &self.ground {
+            Backing::Whole { .. } => None,
+            Backing::Tiled(t) => t.fault(),
+        }
+    }
+
+    /// [`Self::fault`] as an error: `Ok` while every triangle read kept the contract.
+    pub fn check(&self) -> Result<(), TerrainError> {
+        self.fault()
+            .map_or(Ok(()), |f| Err(TerrainError::Mesh(format!("terrain: {f}"))))
+    }
+
+    /// Of a tiled map, a line on its tiles: how many, how many BVHs built and held.
+    pub fn tiles_note(&self) -> Option<String> {
+        let s = self.tiles()?;
+        let [nx, ny] = s.layout.count;
+        Some(format!(
+            "terrain in {} tiles of {} m: {} built in {:.3} s, {} held",
+            nx * ny,
+            s.layout.side,
+            s.built,
+            s.build_s,
+            s.held
+        ))
+    }
+
+    /// Of a tiled map: the tile holding (x, y) at full resolution (its key and mesh).
+    pub fn tile_mesh(&self, x: f64, y: f64) -> Option<Result<(usize, TerrainMesh), TerrainError>> {
+        match &self.ground {
+            Backing::Whole { .. } => None,
+            Backing::Tiled(t) => Some(t.tile_mesh(x, y)),
+        }
+    }
+
+    /// Of a tiled map: a coarse picture on a grid of `cell` metres ([`Overview`]).
+    pub fn overview(&self, cell: f64) -> Option<Overview> {
+        match &self.ground {
+            Backing::Whole { .. } => None,
+            Backing::Tiled(t) => Some(t.overview(cell)),
+        }
+    }
+
+    /// The piece that answers queries at (x, y).
+    fn piece_at(&self, x: f64, y: f64) -> PieceRef<'_> {
+        match &self.ground {
+            Backing::Whole { piece, .. } => PieceRef::Whole(piece),
+            Backing::Tiled(t) => PieceRef::Tile(t.piece_at(x, y)),
+        }
+    }
+
+    /// Unit normal (pointing up) and class of triangle `t` of the whole mesh.
+    fn facet(&self, t: usize) -> ([f64; 3], TriangleClass) {
+        match &self.ground {
+            Backing::Whole { mesh, .. } => (mesh.normal(t), mesh.classes[t]),
+            Backing::Tiled(tiles) => (tiles.normal(t), tiles.class(t)),
+        }
     }
 
     /// The highest surface point above (x, y), or `None` outside the terrain.
     pub fn surface_at(&self, x: f64, y: f64) -> Option<SurfacePoint> {
         let ray = Ray::new(Vector::new(x, y, self.top), Vector::new(0.0, 0.0, -1.0));
-        let hit = self
-            .shape
-            .cast_local_ray_and_get_normal(&ray, self.top - self.bottom, true)?;
-        let triangle = hit.subshape as usize;
+        let piece = self.piece_at(x, y);
+        let hit = piece.shape.as_ref()?.cast_local_ray_and_get_normal(
+            &ray,
+            self.top - self.bottom,
+            true,
+        )?;
+        let triangle = piece.global(hit.subshape);
         let z = self.top - hit.time_of_impact;
+        let (normal, class) = self.facet(triangle);
         Some(SurfacePoint {
             p: [x, y, z],
-            normal: self.mesh.normal(triangle),
+            normal,
             triangle,
-            class: self.mesh.classes[triangle],
+            class,
         })
     }
 
@@ -154,7 +310,9 @@ impl TerrainQuery {
         }
         let above = -h / n.z.max(1e-6) + 1e-9;
         let proj = self
+            .piece_at(q.x, q.y)
             .shape
+            .as_ref()?
             .project_local_point_with_max_dist(vector(q), false, above)?;
         let out = dvec(proj.point) - q;
         let d = out.length();
@@ -165,10 +323,15 @@ impl TerrainQuery {
     fn crossings(&self, a: DVec3, b: DVec3) -> Vec<f64> {
         let d = b - a;
         let mut out = Vec::new();
+        let mid = a.lerp(b, 0.5);
+        let piece = self.piece_at(mid.x, mid.y);
+        let Some(shape) = piece.shape.as_ref() else {
+            return out;
+        };
         let mut from = 0.0;
         while out.len() < MAX_CROSSINGS {
             let ray = Ray::new(vector(a + d * from), vector(d));
-            match self.shape.cast_local_ray(&ray, 1.0 - from, false) {
+            match shape.cast_local_ray(&ray, 1.0 - from, false) {
                 Some(t) if from + t < 1.0 => {
                     out.push(from + t);
                     from += t + 1e-9;
@@ -186,7 +349,9 @@ impl TerrainQuery {
     fn clear_distance(&self, a: DVec3, b: DVec3) -> Option<Clearance> {
         let seg = Segment::new(vector(a), vector(b));
         let id = Pose::identity();
-        match closest_points(&id, &self.shape, &id, &seg, EXACT_WITHIN_M).ok()? {
+        let mid = a.lerp(b, 0.5);
+        let piece = self.piece_at(mid.x, mid.y);
+        match closest_points(&id, piece.shape.as_ref()?, &id, &seg, EXACT_WITHIN_M).ok()? {
             ClosestPoints::WithinMargin(on_terrain, on_segment) => {
                 let (pt, ps) = (dvec(on_terrain), dvec(on_segment));
                 let gap = ps - pt;

@@ -159,7 +159,7 @@ pub fn check_size(nx: u64, ny: u64) -> Result<(usize, usize), String> {
     }
     if nx.saturating_mul(ny) > MAX_VERTICES as u64 {
         return Err(format!(
-            "a {nx} x {ny} grid exceeds the cap of {MAX_VERTICES} samples (a map this large needs tiles, not yet supported: crop it or coarsen it)"
+            "a {nx} x {ny} grid exceeds the cap of {MAX_VERTICES} samples; crop it or coarsen it"
         ));
     }
     Ok((nx as usize, ny as usize))

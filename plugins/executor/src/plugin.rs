@@ -6,7 +6,7 @@
 
 use std::time::{Duration, Instant};
 
-use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_ground::TerrainQuery;
 use vtt_node::mesh::MeshInputs;
 use vtt_node::{
     topics, Event, Flow, Input, Lifetime, NodeContext, Output, PluginDescriptor, SdkError,
@@ -45,7 +45,7 @@ pub fn descriptor() -> PluginDescriptor {
             .chain(vtt_node::mesh::ports())
             .collect(),
         outputs: vec![topics::STATE.decl()],
-        params: ExecutorParams::decls(),
+        params: [ExecutorParams::decls(), vtt_node::mesh::MeshParams::decls()].concat(),
     }
 }
 
@@ -89,22 +89,24 @@ impl Run<'_> {
             }
         }
         while let Some(m) = self.mesh_in.poll_newer(self.player.terrain)? {
-            self.player.terrain = m.version();
+            let version = m.version();
+            self.player.terrain = version;
             if self.player.status == RobotStatus::Rolling {
-                let ground = TerrainQuery::new(m.build(TerrainMesh::from_wire)?)?;
+                let tiles = self.mesh_in.tile_cache();
+                let ground = m.into_built(|w| TerrainQuery::from_slices(w, tiles))?;
                 self.judge_rest(&ground)?;
             }
             let t = self.player.pose().map_or(0.0, |p| p.t);
             self.known.push(Known {
-                version: m.version(),
+                version,
                 wall_s: self.wall(),
                 t,
                 hold: self.player.hold_index(),
                 checked_wall_s: None,
             });
             self.ctx.info(&format!(
-                "executor-sim: terrain version {} at t = {t:.2} s; standing on polygon {} of S when this step ends until frames checked on it come",
-                m.version(), self.player.hold_index()
+                "executor-sim: terrain version {version} at t = {t:.2} s; standing on polygon {} of S when this step ends until frames checked on it come",
+                self.player.hold_index()
             ));
         }
         self.note_checked();

@@ -7,7 +7,7 @@
 use std::time::{Duration, Instant};
 
 use glam::DVec3;
-use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_ground::TerrainQuery;
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::topics;
@@ -97,7 +97,12 @@ pub fn descriptor() -> PluginDescriptor {
             .chain(statics::ports())
             .collect(),
         outputs: vec![topics::TRAJECTORY.decl(), topics::REFUSAL.decl()],
-        params: [NodeParams::decls(), statics::ClientParams::decls()].concat(),
+        params: [
+            NodeParams::decls(),
+            statics::ClientParams::decls(),
+            vtt_node::mesh::MeshParams::decls(),
+        ]
+        .concat(),
     }
 }
 
@@ -447,6 +452,17 @@ fn revise_on_flat(
 /// The terrain MPT transforms on: its version and the mesh.
 type Ground = (u32, TerrainQuery);
 
+/// The first terrain to come (within 30 s), built.
+fn first_ground(ctx: &NodeContext, mesh_in: &MeshInputs) -> Result<Ground, SdkError> {
+    let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
+    let tiles = mesh_in.tile_cache();
+    let version = mesh.version();
+    Ok((
+        version,
+        mesh.into_built(|w| TerrainQuery::from_slices(w, tiles))?,
+    ))
+}
+
 /// The newest whole mesh of `mesh_in` after version `after`, built, if one has come.
 fn newer_ground(
     mesh_in: &MeshInputs,
@@ -456,7 +472,7 @@ fn newer_ground(
         None => Ok(None),
         Some(m) => Ok(Some((
             m.version(),
-            TerrainQuery::new(m.build(TerrainMesh::from_wire)?)?,
+            m.into_built(|w| TerrainQuery::from_slices(w, mesh_in.tile_cache()))?,
         ))),
     }
 }
@@ -570,12 +586,7 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let pp = node.primitive();
     let mut prims = Primitives::generate(&robot, &cons, &pp)?;
     ctx.info(&rolls_summary(&robot, &prims));
-    let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
-    let mut ground: Ground = (
-        mesh.version(),
-        TerrainQuery::new(mesh.build(TerrainMesh::from_wire)?)?,
-    );
-    drop(mesh);
+    let mut ground = first_ground(ctx, &mesh_in)?;
     let ctx_ref: &NodeContext = ctx;
     let mut oracle =
         RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));
@@ -597,7 +608,9 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
     let mut feedback = Feedback::new(ctx_ref, inbox, (&seq_in, &refusal_out), bounds);
     let mut made = Made::default();
     loop {
-        seq = pass.transform(&mut made, &mut feedback, (&ground, &mut oracle), seq, clock)?;
+        let made_now = pass.transform(&mut made, &mut feedback, (&ground, &mut oracle), seq, clock);
+        ground.1.check()?;
+        seq = made_now?;
         let mpt_s = clock.elapsed().as_secs_f64();
         let result = MptResult {
             frames: made.traj.frames.clone(),
@@ -615,6 +628,9 @@ pub fn run(ctx: &mut NodeContext) -> Result<(), Box<dyn std::error::Error>> {
         }
         plan.refusals = made.refusals.clone();
         write_plan(ctx_ref, plan, &result)?;
+        if let Some(note) = ground.1.tiles_note() {
+            ctx_ref.info(&format!("mpt-primitive: {note}"));
+        }
         ctx_ref.report_done();
         let (next, newer) = next_online(&mut feedback, &mesh_in, seq.version, ground.0)?;
         if let Some(g) = newer {

@@ -57,7 +57,7 @@ impl PaperSearch {
             tree: vec![root],
             iterations: 0,
             goal: problem.goal,
-            bounds: ex.validity.terrain.mesh().bounds(),
+            bounds: ex.validity.terrain.bounds(),
             mixing_factor: params.mixing_factor,
             search,
         })

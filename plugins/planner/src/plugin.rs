@@ -8,7 +8,7 @@
 use std::time::Duration;
 
 use glam::DVec2;
-use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_ground::TerrainQuery;
 use vtt_node::mesh::MeshInputs;
 use vtt_node::statics::{self, StaticsClient};
 use vtt_node::topics;
@@ -82,6 +82,7 @@ pub fn descriptor(p: &dyn Planner) -> PluginDescriptor {
     params.extend(SearchParams::decls());
     params.extend(NodeParams::decls());
     params.extend(statics::ClientParams::decls());
+    params.extend(vtt_node::mesh::MeshParams::decls());
     PluginDescriptor {
         name: p.name().into(),
         kind: "planner".into(),
@@ -147,11 +148,11 @@ pub fn run(ctx: &mut NodeContext, planner: &dyn Planner) -> Result<(), Box<dyn s
     let plan_cfg: PlanConfig = ctx.section("plan")?;
     let terrain_cfg: vtt_schemas::config::TerrainConfig = ctx.section("terrain")?;
     let mesh = mesh_in.receive(ctx, Duration::from_secs(30))?;
+    let tiles = mesh_in.tile_cache();
     let mut ground: Ground = (
         mesh.version(),
-        TerrainQuery::new(mesh.build(TerrainMesh::from_wire)?)?,
+        mesh.into_built(|w| TerrainQuery::from_slices(w, tiles))?,
     );
-    drop(mesh);
     let ctx_ref: &NodeContext = ctx;
     let mut oracle =
         RemoteStatics::new(cons.mu, robot.topology.members.len(), client.asker(ctx_ref));

@@ -166,7 +166,7 @@ impl PrtSearch {
         Ok(Self {
             s,
             goal: problem.goal,
-            bounds: ex.validity.terrain.mesh().bounds(),
+            bounds: ex.validity.terrain.bounds(),
             params,
             search,
             first: true,

@@ -9,7 +9,7 @@
 //! session's root (the stance polygon) keeps the id it had, and its tree polygon `i > 0` is
 //! sent as `base + i - 1`, `base` the first id no session has used.
 
-use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_ground::TerrainQuery;
 use vtt_node::mesh::MeshInputs;
 use vtt_node::{Event, Input, NodeContext, Output, SdkError};
 use vtt_robot::constraints::describe;
@@ -200,6 +200,7 @@ impl Shared<'_> {
             if let Some(e) = send_error.take() {
                 return Err(e.into());
             }
+            self.tiles_hold(&ground.1)?;
             let plan = result.map_err(|e| self.failure(origin, e))?;
             let tree = search.tree();
             self.next_id = self
@@ -227,6 +228,16 @@ impl Shared<'_> {
 }
 
 impl Shared<'_> {
+    /// Of a tiled map: logs what its tiles have cost so far, and fails with the fault of a
+    /// triangle read that broke the wire contract (the true cause of a search that failed).
+    fn tiles_hold(&self, terrain: &TerrainQuery) -> Result<(), vtt_ground::TerrainError> {
+        if let Some(note) = terrain.tiles_note() {
+            self.ctx
+                .info(&format!("{}: {note}", self.ctx.spec().plugin));
+        }
+        terrain.check()
+    }
+
     /// Sends `seq` (wire ids) as the next version, checked on terrain version `terrain`;
     /// `counts`: tree size, iterations and statics calls of the search that found it;
     /// `online`: it replaces the steps from `origin`'s root on after a terrain change.
@@ -303,8 +314,9 @@ impl Shared<'_> {
                 else {
                     return Ok(None);
                 };
-                let mesh = TerrainQuery::new(m.build(TerrainMesh::from_wire)?)?;
-                Ok(Some(Woke::Mesh(Box::new((m.version(), mesh)))))
+                let version = m.version();
+                let mesh = m.into_built(|w| TerrainQuery::from_slices(w, mesh_in.tile_cache()))?;
+                Ok(Some(Woke::Mesh(Box::new((version, mesh)))))
             },
         )
     }

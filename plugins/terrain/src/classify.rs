@@ -68,8 +68,12 @@ pub fn characterize_where(
             (c[0][2] + c[1][2] + c[2][2]) / 3.0,
         ]
     };
-    let usable: Vec<[f64; 3]> = (0..n).filter(|&t| !steep[t]).map(centroid).collect();
-    let grid = Buckets::new(&usable, radius);
+    // Usable triangles by index (4 bytes each, their centroids computed when asked: a
+    // square kilometre has 32 million).
+    let usable = (0..n)
+        .filter(|&t| !steep[t])
+        .map(|t| (t as u32, centroid(t)));
+    let grid = Buckets::new(usable, radius);
     let mut classes = mesh.classes.clone();
     classes.resize(n, TriangleClass::Usable);
     let mut picked = 0;
@@ -87,7 +91,7 @@ pub fn characterize_where(
         let top = z.iter().copied().fold(f64::MIN, f64::max);
         let bottom = z.iter().copied().fold(f64::MAX, f64::min);
         let kept = grid
-            .highest_below(&usable, [c[0], c[1], bottom], radius)
+            .highest_below(&|t| centroid(t as usize), [c[0], c[1], bottom], radius)
             .is_some_and(|base| top - base <= band);
         classes[t] = if kept {
             TriangleClass::KeptNearBase
@@ -99,16 +103,17 @@ pub fn characterize_where(
     picked
 }
 
-/// Points bucketed on a square grid of cell `cell` for radius queries.
+/// Points, by index, bucketed on a square grid of cell `cell` for radius queries.
 struct Buckets {
     cell: f64,
-    map: std::collections::HashMap<(i64, i64), Vec<usize>>,
+    map: std::collections::HashMap<(i64, i64), Vec<u32>>,
 }
 
 impl Buckets {
-    fn new(points: &[[f64; 3]], cell: f64) -> Self {
-        let mut map: std::collections::HashMap<(i64, i64), Vec<usize>> = Default::default();
-        for (i, p) in points.iter().enumerate() {
+    /// Buckets of the points (index, position).
+    fn new(points: impl Iterator<Item = (u32, [f64; 3])>, cell: f64) -> Self {
+        let mut map: std::collections::HashMap<(i64, i64), Vec<u32>> = Default::default();
+        for (i, p) in points {
             map.entry(Self::key(p[0], p[1], cell)).or_default().push(i);
         }
         Self { cell, map }
@@ -118,15 +123,16 @@ impl Buckets {
         ((x / cell).floor() as i64, (y / cell).floor() as i64)
     }
 
-    /// Highest z, at most `q`'s, of the points within horizontal distance `r` of `q`'s (x, y).
-    fn highest_below(&self, points: &[[f64; 3]], q: [f64; 3], r: f64) -> Option<f64> {
+    /// Highest z, at most `q`'s, of the points (`point` of an index) within horizontal
+    /// distance `r` of `q`'s (x, y).
+    fn highest_below(&self, point: &dyn Fn(u32) -> [f64; 3], q: [f64; 3], r: f64) -> Option<f64> {
         let [x, y, z] = q;
         let (kx, ky) = Self::key(x, y, self.cell);
         let mut best: Option<f64> = None;
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for &i in self.map.get(&(kx + dx, ky + dy)).into_iter().flatten() {
-                    let p = points[i];
+                    let p = point(i);
                     if p[2] <= z && (p[0] - x).powi(2) + (p[1] - y).powi(2) <= r * r {
                         best = Some(best.map_or(p[2], |b| b.max(p[2])));
                     }

@@ -8,6 +8,8 @@ use vtt_node::{topics, Lifetime, NodeContext, PluginDescriptor, Qos, SdkError};
 use vtt_robot::{ConstraintsConfig, PlanConfig, RobotConfig};
 use vtt_schemas::{TerrainMeshHeader, TerrainTriangle, TerrainVertex};
 
+use vtt_ground::tiles::{order_by_tile, TileLayout};
+
 use crate::classify::{characterize, SlopeRule};
 use crate::versions::{write_obj, Versions, Watch};
 use crate::{generate, load, TerrainConfig, TerrainError, TerrainMesh};
@@ -57,8 +59,38 @@ pub fn build(
     build_map(cfg, plan, graph_dir).map(|m| m.mesh)
 }
 
-/// [`build`], with a line on where the terrain lies and where it came from.
+/// [`build`], with a line on where the terrain lies and where it came from. A map of more
+/// than `tile_above` triangles comes with its triangles in tile order ([`tile_mm`]).
 pub fn build_map(
+    cfg: &TerrainConfig,
+    plan: &PlanConfig,
+    graph_dir: &Path,
+) -> Result<load::Map, TerrainError> {
+    let mut map = source_map(cfg, plan, graph_dir)?;
+    let tile_mm = tile_mm(cfg, &map.mesh);
+    if tile_mm > 0 {
+        let (lo, hi) = map.mesh.bounds();
+        let layout = TileLayout::new(lo, hi, f64::from(tile_mm) / 1e3);
+        order_by_tile(&mut map.mesh, &layout)?;
+        map.about += &format!(
+            "; sent in {} x {} tiles of {} m",
+            layout.count[0], layout.count[1], layout.side
+        );
+    }
+    Ok(map)
+}
+
+/// The tile side a mesh is sent with, millimetres: `tile_m` when it has more than
+/// `tile_above` triangles, else 0 (sent whole).
+pub fn tile_mm(cfg: &TerrainConfig, mesh: &TerrainMesh) -> u32 {
+    match mesh.triangles.len() as u64 > cfg.tile_above {
+        true => (cfg.tile_m * 1e3).round() as u32,
+        false => 0,
+    }
+}
+
+/// The map `[terrain]` names, generated or loaded.
+fn source_map(
     cfg: &TerrainConfig,
     plan: &PlanConfig,
     graph_dir: &Path,
@@ -127,7 +159,8 @@ pub fn run(ctx: &mut NodeContext, characterized: bool) -> Result<(), Box<dyn std
         characterize(&mut mesh, rule);
     }
     let publish = |mesh: &TerrainMesh, version: u32| -> Result<(), SdkError> {
-        let header = mesh.wire_header(version, cons.mu, characterized);
+        let mut header = mesh.wire_header(version, cons.mu, characterized);
+        header.tile_mm = tile_mm(&cfg, mesh);
         v_out.send_from_fn(&header, mesh.vertices.len(), |i| mesh.wire_vertex(i))?;
         t_out.send_from_fn(&header, mesh.triangles.len(), |t| mesh.wire_triangle(t))
     };

@@ -179,6 +179,6 @@ impl Versions<'_> {
 /// `terrain-v<version>.obj` into the out dir.
 pub fn write_obj(ctx: &NodeContext, mesh: &TerrainMesh, version: u32) -> Result<(), String> {
     let obj = ctx.out_dir().join(vtt_node::files::terrain_obj(version));
-    vtt_node::files::write_atomic(&obj, mesh.to_obj().as_bytes())
+    vtt_node::files::write_atomic_with(&obj, |w| mesh.write_obj(w))
         .map_err(|e| format!("{}: {e}", obj.display()))
 }

@@ -4,7 +4,8 @@
 //! # Entity paths (a contract: blueprints and scripts rely on them)
 //! | path | archetype | timeline | what |
 //! |---|---|---|---|
-//! | `terrain` | Mesh3D | static (with an executor: `plan_time`, one row per version) | the mesh; usable ground grey, excluded red, kept near base amber |
+//! | `terrain` | Mesh3D | static (with an executor: `plan_time`, one row per version) | the mesh; usable ground grey, excluded red, kept near base amber; a tiled map: a coarse overview (at most 250 000 samples) |
+//! | `terrain/tiles/<key>` | Mesh3D | static | a tiled map: each tile the sequence stands on, at full resolution |
 //! | `plan/start`, `plan/goal` | Points3D | static | on the terrain surface |
 //! | `prt/tree/<id>` | LineStrips3D | `prt_iteration` (and `plan_time` 0) | each support polygon as it is added, blue |
 //! | `prt/sequence` | LineStrips3D | `prt_iteration` (and `plan_time` 0) | the chosen polygons, green, one strip each |
@@ -28,6 +29,7 @@
 //! The Rerun SDK here is 0.36.3; a viewer must be the same version
 //! (`pip install rerun-sdk==0.36.3`).
 
+pub mod ground;
 pub mod inspect;
 pub mod layout;
 pub mod plugin;

@@ -1,9 +1,10 @@
 //! The `viz-rerun` process: listens to the graph and logs to Rerun (see [`crate::scene`]).
 
+use std::collections::BTreeSet;
 use std::net::{TcpStream, ToSocketAddrs};
 use std::time::Duration;
 
-use vtt_ground::{TerrainMesh, TerrainQuery};
+use vtt_ground::TerrainQuery;
 use vtt_node::mesh::MeshInputs;
 use vtt_node::topics;
 use vtt_node::{Event, Flow, Input, Lifetime, NodeContext, PluginDescriptor, SdkError, Wakeable};
@@ -12,6 +13,7 @@ use vtt_schemas::{
     RobotState, RobotStatus, StepRefusal, SupportPolygon, TrajectoryFrame, SCHEMA_VERSION,
 };
 
+use crate::ground;
 use crate::scene::Scene;
 use crate::sink::{Mode, Server};
 use crate::web::WebViewer;
@@ -64,7 +66,7 @@ pub fn descriptor() -> PluginDescriptor {
             ])
             .collect(),
         outputs: vec![],
-        params: VizParams::decls(),
+        params: [VizParams::decls(), vtt_node::mesh::MeshParams::decls()].concat(),
     }
 }
 
@@ -275,11 +277,7 @@ fn listen(
         refusal: refusal_in,
         state: state_in,
     } = *inputs;
-    let mesh = match mesh_in.receive_as(ctx, Duration::from_secs(30), TerrainMesh::from_wire) {
-        Ok(mesh) => Some(mesh),
-        Err(vtt_node::SdkError::StopRequested) => None,
-        Err(e) => return Err(e.into()),
-    };
+    let terrain = first_terrain(ctx, mesh_in)?;
     let mut logger = Logger {
         ctx,
         scene,
@@ -289,6 +287,8 @@ fn listen(
         expected_tree: None,
         online: state_in.is_some(),
         robot_t: 0.0,
+        terrain: terrain.as_ref(),
+        drawn: BTreeSet::new(),
     };
     // On a stop, even one before the terrain came (a graph that failed early), what did arrive
     // is still logged, or refused where it is malformed, before the viewer stops.
@@ -298,15 +298,16 @@ fn listen(
         logger.refusals(refusal_in)?;
         logger.trajectory(traj_in).map(drop)
     };
-    let Some(mesh) = mesh else {
+    let Some(terrain) = &terrain else {
         drain(&mut logger)?;
         return Ok(logger.counts);
     };
+    let picture = ground::picture(terrain)?;
     match state_in {
-        Some(_) => scene.first_terrain_version(&mesh)?,
-        None => scene.terrain(&mesh)?,
+        Some(_) => scene.first_terrain_version(&picture)?,
+        None => scene.terrain(&picture)?,
     }
-    let terrain = TerrainQuery::new(mesh)?;
+    drop(picture);
     let on_ground = |xy: [f64; 2]| {
         terrain
             .surface_at(xy[0], xy[1])
@@ -342,6 +343,22 @@ fn listen(
     Ok(logger.counts)
 }
 
+/// The first terrain to come, as a query; `None` when the node is stopped before it came.
+fn first_terrain(
+    ctx: &NodeContext,
+    mesh_in: &MeshInputs,
+) -> Result<Option<TerrainQuery>, SdkError> {
+    let tiles = mesh_in.tile_cache();
+    let received = mesh_in
+        .receive(ctx, Duration::from_secs(30))
+        .and_then(|m| m.into_built(|w| TerrainQuery::from_slices(w, tiles)));
+    match received {
+        Ok(terrain) => Ok(Some(terrain)),
+        Err(SdkError::StopRequested) => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
 /// The topics `listen` reads.
 #[derive(Clone, Copy)]
 struct Inputs<'a> {
@@ -369,6 +386,10 @@ struct Logger<'a> {
     online: bool,
     /// Robot time of the last state, seconds.
     robot_t: f64,
+    /// The terrain in force, once it came.
+    terrain: Option<&'a TerrainQuery>,
+    /// Tiles of a tiled map drawn at full resolution, by key.
+    drawn: BTreeSet<usize>,
 }
 
 type LogResult<T> = Result<T, Box<dyn std::error::Error>>;
@@ -414,6 +435,7 @@ impl Logger<'_> {
                         let s: Vec<SupportPolygon> = self.seq.iter().flatten().copied().collect();
                         self.scene.sequence(&s)?;
                         self.counts.sequence = s.len();
+                        self.tiles_along(&s)?;
                     }
                 }
             }
@@ -476,9 +498,23 @@ impl Logger<'_> {
     /// Logs a terrain version newer than `version`, if one came.
     fn mesh(&mut self, mesh_in: &MeshInputs, version: &mut u32) -> LogResult<()> {
         if let Some(m) = mesh_in.poll_newer(*version)? {
-            let mesh = m.build(TerrainMesh::from_wire)?;
             *version = m.version();
-            self.scene.terrain_version(&mesh, *version, self.robot_t)?;
+            let tiles = mesh_in.tile_cache();
+            let terrain = m.into_built(|w| TerrainQuery::from_slices(w, tiles))?;
+            let picture = ground::picture(&terrain)?;
+            self.scene
+                .terrain_version(&picture, *version, self.robot_t)?;
+        }
+        Ok(())
+    }
+
+    /// Logs the tiles of a tiled map that `seq` stands on and were not drawn yet.
+    fn tiles_along(&mut self, seq: &[SupportPolygon]) -> LogResult<()> {
+        let Some(terrain) = self.terrain else {
+            return Ok(());
+        };
+        for (key, mesh) in ground::tiles_along(terrain, seq, &mut self.drawn)? {
+            self.scene.tile(key, &mesh)?;
         }
         Ok(())
     }

@@ -115,6 +115,12 @@ impl Scene {
             .with_vertex_colors(colors)
     }
 
+    /// `terrain/tiles/<key>`, static: one tile of a tiled map at full resolution.
+    pub fn tile(&self, key: usize, mesh: &TerrainMesh) -> rerun::RecordingStreamResult<()> {
+        self.rec
+            .log_static(format!("terrain/tiles/{key}"), &Self::mesh3d(mesh))
+    }
+
     /// `plan/start` and `plan/goal`, static, at the given points (metres).
     pub fn plan_ends(&self, start: [f64; 3], goal: [f64; 3]) -> rerun::RecordingStreamResult<()> {
         for (path, p, label) in [("plan/start", start, "start"), ("plan/goal", goal, "goal")] {

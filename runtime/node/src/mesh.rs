@@ -48,6 +48,8 @@ pub struct MeshInputs {
     triangles: SliceInput<TerrainTriangle, TerrainMeshHeader>,
     /// Halves read by [`Self::poll_newer`] whose other half had not come yet.
     pending: RefCell<Halves>,
+    /// The node's [`MeshParams::tile_cache`].
+    tile_cache: usize,
 }
 
 /// The newest vertex and triangle halves read, not yet paired.
@@ -63,7 +65,13 @@ impl MeshInputs {
             vertices: ctx.slice_input(VERTICES_PORT, Qos::LATEST)?,
             triangles: ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?,
             pending: RefCell::new((None, None)),
+            tile_cache: MeshParams::from_params(&ctx.spec().params)?.tile_cache as usize,
         })
+    }
+
+    /// Tiles of a tiled map this node keeps built at once (its `tile_cache` param).
+    pub fn tile_cache(&self) -> usize {
+        self.tile_cache
     }
 
     /// The two inputs, to wait on with other ports (a new terrain version wakes them).
@@ -150,10 +158,43 @@ impl MeshInputs {
     }
 }
 
+impl vtt_schemas::MeshSlices for WireMesh {
+    fn header(&self) -> &TerrainMeshHeader {
+        self.vertices.header()
+    }
+    fn vertices(&self) -> &[TerrainVertex] {
+        self.vertices.items()
+    }
+    fn triangles(&self) -> &[TerrainTriangle] {
+        self.triangles.items()
+    }
+}
+
+crate::params! {
+    /// The params every node that reads the terrain mesh declares.
+    pub struct MeshParams {
+        /// tiles of a tiled map whose BVH this node keeps built at once (least recently used goes first)
+        pub tile_cache: u32 = 32, range(1, 4096);
+    }
+}
+
 impl WireMesh {
     /// Its version ([`TerrainMeshHeader::mesh_id`]).
     pub fn version(&self) -> u32 {
         self.vertices.header().mesh_id
+    }
+
+    /// The mesh handed whole to `build`, which may keep it and read it in place for as long
+    /// as it lives (a ground model's query over a tiled map); a mesh `build` refuses is
+    /// [`SdkError::BadMessage`] with its reason.
+    pub fn into_built<T, E: std::fmt::Display>(
+        self,
+        build: impl FnOnce(Box<dyn vtt_schemas::MeshSlices>) -> Result<T, E>,
+    ) -> Result<T, SdkError> {
+        build(Box::new(self)).map_err(|e| SdkError::BadMessage {
+            port: format!("{VERTICES_PORT}/{TRIANGLES_PORT}"),
+            reason: e.to_string(),
+        })
     }
 
     /// The mesh rebuilt in place by `build` (a ground model's `from_wire`); a mesh `build`

@@ -29,7 +29,7 @@ class TerrainMeshHeader(ctypes.Structure):
         ("bounds_max", (ctypes.c_double * 3)),
         ("mu", ctypes.c_double),
         ("characterized", ctypes.c_uint32),
-        ("reserved", ctypes.c_uint32),
+        ("tile_mm", ctypes.c_uint32),
     ]
 
     @staticmethod

@@ -8,10 +8,15 @@ pub const GENERATORS: [&str; 10] = [
     "holes", "spikes", "hills", "flat", "ramp", "fbm", "stairs", "rubble", "wall_gap", "trench",
 ];
 
-/// Largest number of vertices a terrain may have, from any source.
-pub const MAX_VERTICES: usize = 4_000_000;
+/// Largest number of vertices a terrain may have, from any source: a square kilometre at
+/// 0.25 m (4 001 x 4 001 samples) and a little more.
+pub const MAX_VERTICES: usize = 17_000_000;
 /// Largest number of triangles a terrain may have, from any source.
-pub const MAX_TRIANGLES: usize = 8_000_000;
+pub const MAX_TRIANGLES: usize = 34_000_000;
+/// Side of the tiles a large map is sent in unless `tile_m` says otherwise, metres.
+pub const DEFAULT_TILE_M: f64 = 64.0;
+/// Triangles above which a map is sent in tiles unless `tile_above` says otherwise.
+pub const DEFAULT_TILE_ABOVE: u64 = 1_000_000;
 
 /// Where the terrain comes from: a seeded generator or a file. Sizes in metres.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -89,6 +94,12 @@ pub struct TerrainConfig {
     /// reading is published as the next terrain version.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub watch: bool,
+    /// A map of more than `tile_above` triangles is sent in square tiles of this side,
+    /// metres (at least 4): its triangles ordered by tile, and every node that reads it builds
+    /// the BVH of only the tiles it asks about.
+    pub tile_m: f64,
+    /// Triangles above which the map is sent in tiles (below, one mesh as a whole).
+    pub tile_above: u64,
 }
 
 impl Default for TerrainConfig {
@@ -126,6 +137,8 @@ impl Default for TerrainConfig {
             fill_distance: 0.0,
             change: Vec::new(),
             watch: false,
+            tile_m: DEFAULT_TILE_M,
+            tile_above: DEFAULT_TILE_ABOVE,
         }
     }
 }
@@ -143,6 +156,18 @@ impl TerrainConfig {
             return Err(format!(
                 "`fill_distance` must be >= 0 metres, got {}",
                 self.fill_distance
+            ));
+        }
+        Ok(())
+    }
+
+    /// `tile_m` in [8, 4e6] metres (a tile holds at least its 4 m halo and triangles up to
+    /// 4 m wide from the tiles beside it).
+    fn validate_tiles(&self) -> Result<(), String> {
+        if !(self.tile_m.is_finite() && (8.0..=4.0e6).contains(&self.tile_m)) {
+            return Err(format!(
+                "`tile_m` must be 8 .. 4000000 metres, got {}",
+                self.tile_m
             ));
         }
         Ok(())
@@ -195,7 +220,7 @@ impl TerrainConfig {
                 return Err(format!("`{name}` must be >= 0, got {v}"));
             }
         }
-        self.validate_points()?;
+        self.validate_points().and_then(|_| self.validate_tiles())?;
         super::change::validate_changes(&self.change)?;
         if self.watch && self.file.is_none() {
             return Err("`watch` needs a `file` to watch".into());
