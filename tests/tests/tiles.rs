@@ -1,8 +1,8 @@
 //! A map too large to send whole travels in tiles: a 200 m x 200 m fBm map (1.28 million
-//! triangles, past `tile_above`) is sent ordered by 64 m tiles, the planner and MPT build the
+//! triangles, past `tile_above`) is sent ordered by 32 m tiles, the planner and MPT build the
 //! BVH of only the tiles they query, and through real processes the plan is the one the same
 //! map sent whole gives, bit for bit, even with room for only a few tiles at a time (MPT:
-//! two). It verifies against the map rebuilt from the graph.
+//! three). It verifies against the map rebuilt from the graph.
 
 use std::path::Path;
 
@@ -28,14 +28,18 @@ fn log(out: &Path, node: &str) -> String {
     std::fs::read_to_string(out.join(format!("logs/{node}.log"))).unwrap()
 }
 
-/// Tiles built, from a node's line `terrain in 16 tiles of 64 m: N built in ...`.
-fn built(log: &str) -> usize {
+/// Tiles built and held, from a node's last line `terrain in 49 tiles of 32 m: N built in
+/// S s, M held`.
+fn tiles(log: &str) -> (usize, usize) {
     let line = log
         .lines()
-        .rfind(|l| l.contains("terrain in 16 tiles of 64 m"))
-        .unwrap();
-    let after = line.split("64 m: ").nth(1).unwrap();
-    after.split(' ').next().unwrap().parse().unwrap()
+        .rfind(|l| l.contains("terrain in 49 tiles of 32 m: "));
+    let words: Vec<&str> = line.unwrap().split(' ').collect();
+    let before = |w: &str| words[words.iter().position(|&x| x.starts_with(w)).unwrap() - 1];
+    (
+        before("built").parse().unwrap(),
+        before("held").parse().unwrap(),
+    )
 }
 
 #[test]
@@ -46,19 +50,19 @@ fn a_200_m_map_in_tiles_plans_as_the_whole_map_and_verifies() {
         "--set",
         "node.planner.params.tile_cache=8",
         "--set",
-        "node.mpt.params.tile_cache=2",
+        "node.mpt.params.tile_cache=3",
     ];
     let o = launch_200(&tiled, &small_cache);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = launch_200(&whole, &["--set", "terrain.tile_above=100000000"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(log(&tiled, "terrain").contains("sent in 4 x 4 tiles of 64 m"));
+    assert!(log(&tiled, "terrain").contains("sent in 7 x 7 tiles of 32 m"));
     assert!(!log(&whole, "terrain").contains("tiles"));
-    // MPT reads the ground along the route only: fewer tiles than the map has, and with
-    // room for two it builds some of them again as the route goes on.
-    let (planner, mpt) = (built(&log(&tiled, "planner")), built(&log(&tiled, "mpt")));
-    assert!((3..16).contains(&mpt), "MPT built {mpt} tiles");
-    assert!(planner >= 3, "the planner built {planner} tiles");
+    // Each node holds no more tiles than its cache has room for, and builds again the ones
+    // it dropped.
+    let (planner, mpt) = (tiles(&log(&tiled, "planner")), tiles(&log(&tiled, "mpt")));
+    assert!(planner.1 <= 8 && planner.0 > 8, "planner: {planner:?}");
+    assert!(mpt.1 <= 3 && mpt.0 > 3, "MPT: {mpt:?}");
     let lengths = |out: &Path| std::fs::read(out.join("lengths.csv")).unwrap();
     assert!(lengths(&tiled) == lengths(&whole), "lengths.csv differs");
     let (a, b) = (

@@ -23,8 +23,6 @@ pub const HALO_M: f64 = 4.0;
 pub const MAX_TRIANGLE_M: f64 = HALO_M;
 /// Smallest tile side, metres (a tile's neighbours hold every triangle its halo meets).
 pub const MIN_TILE_M: f64 = HALO_M + MAX_TRIANGLE_M;
-/// Tiles one consumer keeps built unless its `tile_cache` param says otherwise.
-pub const DEFAULT_TILE_CACHE: usize = 32;
 
 /// Square tiles over a map's xy bounds: tile (ix, iy) covers
 /// [origin + (ix, iy) side, origin + (ix + 1, iy + 1) side); points past the edge belong to

@@ -174,7 +174,7 @@ crate::params! {
     /// The params every node that reads the terrain mesh declares.
     pub struct MeshParams {
         /// tiles of a tiled map whose BVH this node keeps built at once (least recently used goes first)
-        pub tile_cache: u32 = 32, range(1, 4096);
+        pub tile_cache: u32 = 64, range(1, 4096);
     }
 }
 

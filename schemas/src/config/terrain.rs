@@ -14,7 +14,7 @@ pub const MAX_VERTICES: usize = 17_000_000;
 /// Largest number of triangles a terrain may have, from any source.
 pub const MAX_TRIANGLES: usize = 34_000_000;
 /// Side of the tiles a large map is sent in unless `tile_m` says otherwise, metres.
-pub const DEFAULT_TILE_M: f64 = 64.0;
+pub const DEFAULT_TILE_M: f64 = 32.0;
 /// Triangles above which a map is sent in tiles unless `tile_above` says otherwise.
 pub const DEFAULT_TILE_ABOVE: u64 = 1_000_000;
 
