@@ -1,20 +1,17 @@
 //! Geometric questions about a terrain, answered with a parry3d TriMesh and its BVH: one
 //! over the whole mesh, or one per tile of a tiled map ([`crate::tiles`]).
 
+use std::rc::Rc;
+
 use glam::DVec3;
 use parry3d::math::{Pose, Vector};
 use parry3d::query::{closest_points, ClosestPoints, PointQuery, Ray, RayCast};
 use parry3d::shape::{Segment, TriMesh};
 use vtt_robot::constraints::{golden_min, Clearance};
-use vtt_schemas::TriangleClass;
-
-use std::rc::Rc;
-
-use vtt_schemas::MeshSlices;
+use vtt_schemas::{MeshSlices, TriangleClass};
 
 use crate::memo::ClearanceMemo;
 use crate::tiles::{Overview, Piece, TileLayout, Tiles};
-
 use crate::{TerrainError, TerrainMesh};
 
 /// Where a vertical line meets the terrain's top surface.

@@ -65,7 +65,7 @@ impl MeshInputs {
             vertices: ctx.slice_input(VERTICES_PORT, Qos::LATEST)?,
             triangles: ctx.slice_input(TRIANGLES_PORT, Qos::LATEST)?,
             pending: RefCell::new((None, None)),
-            tile_cache: MeshParams::from_params(&ctx.spec().params)?.tile_cache as usize,
+            tile_cache: tile_cache(&ctx.spec().params)? as usize,
         })
     }
 
@@ -170,11 +170,23 @@ impl vtt_schemas::MeshSlices for WireMesh {
     }
 }
 
+/// Tiles a mesh reader keeps built unless its `tile_cache` param says otherwise.
+pub const DEFAULT_TILE_CACHE: u32 = 64;
+
 crate::params! {
     /// The params every node that reads the terrain mesh declares.
     pub struct MeshParams {
         /// tiles of a tiled map whose BVH this node keeps built at once (least recently used goes first)
-        pub tile_cache: u32 = 64, range(1, 4096);
+        pub tile_cache: u32 = DEFAULT_TILE_CACHE, range(1, 4096);
+    }
+}
+
+/// The node's `tile_cache`, or [`DEFAULT_TILE_CACHE`] for a plugin that does not declare
+/// [`MeshParams`].
+fn tile_cache(params: &crate::Params) -> Result<u32, SdkError> {
+    match params.contains_key("tile_cache") {
+        true => Ok(MeshParams::from_params(params)?.tile_cache),
+        false => Ok(DEFAULT_TILE_CACHE),
     }
 }
 
