@@ -15,8 +15,9 @@ use vtt_schemas::config::TerrainConfig;
 use crate::grid::Grid;
 use crate::points::{Binned, PointOptions};
 
-/// Largest terrain file accepted, bytes.
-pub const MAX_FILE_BYTES: u64 = 1 << 30;
+/// Largest terrain file accepted, bytes (a square kilometre's `terrain.obj` at 0.25 m is
+/// 1.4 GB).
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
 
 /// What the loaders need besides the file: `[terrain]`'s `resolution` (PNG metres per pixel,
 /// point-cloud grid spacing), `z_scale` (PNG), `point_percentile` and `fill_distance`
