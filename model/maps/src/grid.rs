@@ -63,36 +63,109 @@ impl Grid {
         if self.gaps() == 0 {
             return TerrainMesh::from_grid(&xs, &ys, &self.z);
         }
-        let nx = self.nx;
         let mut index = vec![u32::MAX; self.z.len()];
         let mut vertices = Vec::new();
         let mut triangles = Vec::new();
+        self.each_triangle(|tri| {
+            triangles.push(tri.map(|k| {
+                if index[k] == u32::MAX {
+                    index[k] = vertices.len() as u32;
+                    vertices.push([xs[k % self.nx], ys[k / self.nx], self.z[k]]);
+                }
+                index[k]
+            }));
+        });
+        if triangles.is_empty() {
+            return Err(self.no_ground());
+        }
+        TerrainMesh::new(vertices, triangles)
+    }
+
+    fn no_ground(&self) -> TerrainError {
+        TerrainError::Mesh(format!(
+            "no ground: {} of {} samples have no data, and no three neighbours all have data",
+            self.gaps(),
+            self.z.len()
+        ))
+    }
+
+    /// Each triangle [`Self::to_mesh`] makes, as its three sample indices in its order: two
+    /// per cell, where all three samples have data.
+    fn each_triangle(&self, mut f: impl FnMut([usize; 3])) {
+        let nx = self.nx;
         for j in 0..self.ny - 1 {
             for i in 0..nx - 1 {
                 let a = j * nx + i;
                 let (b, c, d) = (a + 1, a + nx, a + nx + 1);
                 for tri in [[a, b, d], [a, d, c]] {
-                    if tri.iter().any(|&k| self.z[k].is_nan()) {
-                        continue;
+                    if tri.iter().all(|&k| !self.z[k].is_nan()) {
+                        f(tri);
                     }
-                    triangles.push(tri.map(|k| {
-                        if index[k] == u32::MAX {
-                            index[k] = vertices.len() as u32;
-                            vertices.push([xs[k % nx], ys[k / nx], self.z[k]]);
-                        }
-                        index[k]
-                    }));
                 }
             }
         }
-        if triangles.is_empty() {
-            return Err(TerrainError::Mesh(format!(
-                "no ground: {} of {} samples have no data, and no three neighbours all have data",
-                self.gaps(),
-                self.z.len()
-            )));
+    }
+
+    /// Position of sample `k`, metres.
+    fn sample(&self, k: usize) -> [f64; 3] {
+        let (i, j) = (k % self.nx, k / self.nx);
+        [
+            self.x0 + i as f64 * self.dx,
+            self.y0 + j as f64 * self.dy,
+            self.z[k],
+        ]
+    }
+
+    /// The bounds (min, max) and triangle count of [`Self::to_mesh`]'s mesh, without making it;
+    /// the same error when it would have no triangle.
+    pub fn extent(&self) -> Result<([f64; 3], [f64; 3], usize), TerrainError> {
+        if let Some(k) = self.z.iter().position(|z| z.is_infinite()) {
+            let why = format!("sample {k} is not finite: {}", self.z[k]);
+            return Err(TerrainError::Mesh(why));
         }
-        TerrainMesh::new(vertices, triangles)
+        let (mut lo, mut hi, mut count) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3], 0);
+        self.each_triangle(|tri| {
+            count += 1;
+            for p in tri.map(|k| self.sample(k)) {
+                for a in 0..3 {
+                    (lo[a], hi[a]) = (lo[a].min(p[a]), hi[a].max(p[a]));
+                }
+            }
+        });
+        match count {
+            0 => Err(self.no_ground()),
+            n => Ok((lo, hi, n)),
+        }
+    }
+
+    /// `off_ground` on [`Self::to_mesh`]'s mesh ([`crate::ground::off_ground`]), answered from
+    /// the cells around `p`.
+    pub fn off_ground(&self, p: [f64; 2]) -> Option<String> {
+        let (lo, hi, _) = self.extent().ok()?;
+        if let Some(out) = crate::ground::outside(lo, hi, p) {
+            return Some(out);
+        }
+        let cell = |v: f64, o: f64, d: f64, n: usize| {
+            ((v - o) / d).floor().clamp(0.0, n as f64 - 2.0) as usize
+        };
+        let (ci, cj) = (
+            cell(p[0], self.x0, self.dx, self.nx),
+            cell(p[1], self.y0, self.dy, self.ny),
+        );
+        let nx = self.nx;
+        for j in cj.saturating_sub(1)..=(cj + 1).min(self.ny - 2) {
+            for i in ci.saturating_sub(1)..=(ci + 1).min(nx - 2) {
+                let a = j * nx + i;
+                let (b, c, d) = (a + 1, a + nx, a + nx + 1);
+                for tri in [[a, b, d], [a, d, c]] {
+                    let has_data = tri.iter().all(|&k| !self.z[k].is_nan());
+                    if has_data && crate::ground::contains(tri.map(|k| self.sample(k)), p) {
+                        return None;
+                    }
+                }
+            }
+        }
+        Some(crate::ground::GAP.into())
     }
 
     /// Fills each gap within `distance` (metres) of a sample with data with the height of the

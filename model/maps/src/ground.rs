@@ -6,18 +6,29 @@ use vtt_ground::TerrainMesh;
 /// not: outside the map's extent, or over a gap in it.
 pub fn off_ground(mesh: &TerrainMesh, p: [f64; 2]) -> Option<String> {
     let (lo, hi) = mesh.bounds();
-    if p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1] {
-        return Some(format!(
-            "outside the map (x {:.3} .. {:.3}, y {:.3} .. {:.3} m)",
-            lo[0], hi[0], lo[1], hi[1]
-        ));
+    if let Some(out) = outside(lo, hi, p) {
+        return Some(out);
     }
     let under = (0..mesh.triangles.len()).any(|t| contains(mesh.corners(t), p));
-    (!under).then(|| "over no ground (a gap in the map: nodata or unseen)".into())
+    (!under).then(|| GAP.into())
+}
+
+/// Why a point over a gap has no ground.
+pub(crate) const GAP: &str = "over no ground (a gap in the map: nodata or unseen)";
+
+/// Why `p` is off a map of bounds (min, max), when it is outside them.
+pub(crate) fn outside(lo: [f64; 3], hi: [f64; 3], p: [f64; 2]) -> Option<String> {
+    let out = p[0] < lo[0] || p[0] > hi[0] || p[1] < lo[1] || p[1] > hi[1];
+    out.then(|| {
+        format!(
+            "outside the map (x {:.3} .. {:.3}, y {:.3} .. {:.3} m)",
+            lo[0], hi[0], lo[1], hi[1]
+        )
+    })
 }
 
 /// True when the triangle's projection on the ground plane holds `p` (edges included).
-fn contains([a, b, c]: [[f64; 3]; 3], p: [f64; 2]) -> bool {
+pub(crate) fn contains([a, b, c]: [[f64; 3]; 3], p: [f64; 2]) -> bool {
     let side =
         |u: [f64; 3], v: [f64; 3]| (v[0] - u[0]) * (p[1] - u[1]) - (v[1] - u[1]) * (p[0] - u[0]);
     let (s1, s2, s3) = (side(a, b), side(b, c), side(c, a));

@@ -10,4 +10,4 @@ pub mod load;
 pub mod points;
 
 pub use grid::Grid;
-pub use load::{load, load_map, Map, MapOptions};
+pub use load::{load, load_map, survey, Map, MapOptions, Survey};

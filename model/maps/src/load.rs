@@ -70,6 +70,69 @@ pub fn load(path: &Path, opts: &MapOptions) -> Result<TerrainMesh, TerrainError>
 /// Loads a terrain file, with a line about it.
 pub fn load_map(path: &Path, opts: &MapOptions) -> Result<Map, TerrainError> {
     let name = path.display().to_string();
+    let (ground, kind) = read(path, opts)?;
+    let mesh = match ground {
+        Surveyed::Mesh(m) => m,
+        Surveyed::Grid(g) => g.to_mesh().map_err(|e| mesh_err(&name, e))?,
+    };
+    let (lo, hi) = mesh.bounds();
+    let about = format!("{kind}; {}", extent(lo, hi, mesh.triangles.len()));
+    Ok(Map { mesh, about })
+}
+
+/// A map read as `vtt check` needs it: where it lies and whether a point has ground under
+/// it, a raster's or a cloud's without its mesh (a square kilometre's is 0.8 GB).
+#[derive(Debug, Clone)]
+pub struct Survey {
+    /// The line [`load_map`] gives.
+    pub about: String,
+    ground: Surveyed,
+}
+
+/// A file as read: a grid (rasters, clouds) or a mesh.
+#[derive(Debug, Clone)]
+enum Surveyed {
+    Grid(Grid),
+    Mesh(TerrainMesh),
+}
+
+impl Survey {
+    /// `None` when the map's mesh has ground under `p` (x, y, metres); else why not
+    /// ([`crate::ground::off_ground`]).
+    pub fn off_ground(&self, p: [f64; 2]) -> Option<String> {
+        match &self.ground {
+            Surveyed::Mesh(m) => crate::ground::off_ground(m, p),
+            Surveyed::Grid(g) => g.off_ground(p),
+        }
+    }
+}
+
+/// Reads a terrain file for [`Survey::off_ground`] and its line, as [`load_map`] would.
+pub fn survey(path: &Path, opts: &MapOptions) -> Result<Survey, TerrainError> {
+    let name = path.display().to_string();
+    let (ground, kind) = read(path, opts)?;
+    let (lo, hi, triangles) = match &ground {
+        Surveyed::Mesh(m) => {
+            let (lo, hi) = m.bounds();
+            (lo, hi, m.triangles.len())
+        }
+        Surveyed::Grid(g) => g.extent().map_err(|e| mesh_err(&name, e))?,
+    };
+    let about = format!("{kind}; {}", extent(lo, hi, triangles));
+    Ok(Survey { about, ground })
+}
+
+/// A mesh that cannot be made, as the file's error.
+fn mesh_err(name: &str, e: TerrainError) -> TerrainError {
+    match e {
+        TerrainError::Mesh(reason) => format_err(name, reason),
+        e => e,
+    }
+}
+
+/// Reads a terrain file: a grid or a mesh, and what it was.
+fn read(path: &Path, opts: &MapOptions) -> Result<(Surveyed, String), TerrainError> {
+    let name = path.display().to_string();
     let meta = std::fs::metadata(path).map_err(|e| TerrainError::Io {
         path: name.clone(),
         source: e,
@@ -85,29 +148,27 @@ pub fn load_map(path: &Path, opts: &MapOptions) -> Result<Map, TerrainError> {
         .and_then(|e| e.to_str())
         .map(|e| e.to_ascii_lowercase())
         .unwrap_or_default();
+    let mesh = |m: Result<TerrainMesh, TerrainError>, kind: &str| {
+        m.map(|m| (Surveyed::Mesh(m), kind.to_string()))
+    };
     let loaded = match ext.as_str() {
-        "obj" => load_obj(path).map(|m| m.map(|m| (m, "OBJ mesh".to_string()))),
-        "stl" => load_stl(path).map(|m| m.map(|m| (m, "STL mesh".to_string()))),
-        "asc" => read_asc(path).and_then(|g| gridded("ESRI ASCII grid", g)),
-        "png" => load_png(path, opts.resolution, opts.z_scale)
-            .map(|m| m.map(|m| (m, "PNG heightmap".to_string()))),
-        "tif" | "tiff" => crate::geotiff::read(path).and_then(|g| gridded("GeoTIFF", g)),
+        "obj" => load_obj(path).map(|m| mesh(m, "OBJ mesh")),
+        "stl" => load_stl(path).map(|m| mesh(m, "STL mesh")),
+        "asc" => read_asc(path).map(|g| gridded("ESRI ASCII grid", g)),
+        "png" => load_png(path, opts.resolution, opts.z_scale).map(|m| mesh(m, "PNG heightmap")),
+        "tif" | "tiff" => crate::geotiff::read(path).map(|g| gridded("GeoTIFF", g)),
         "las" | "laz" => crate::points::read_las(path, &points(opts))
-            .and_then(|(g, b)| cloud(&ext.to_ascii_uppercase(), g, b, opts)),
+            .map(|(g, b)| cloud(&ext.to_ascii_uppercase(), g, b, opts)),
         "ply" => {
-            crate::points::read_ply(path, &points(opts)).and_then(|(g, b)| cloud("PLY", g, b, opts))
+            crate::points::read_ply(path, &points(opts)).map(|(g, b)| cloud("PLY", g, b, opts))
         }
         _ => Err(format!(
             "unknown terrain format {ext:?} (use .obj, .stl, .asc, .png, .tif, .las, .laz or .ply)"
         )),
     };
     match loaded {
-        Ok(Ok((mesh, kind))) => {
-            let about = format!("{kind}; {}", extent(&mesh));
-            Ok(Map { mesh, about })
-        }
-        Ok(Err(TerrainError::Mesh(reason))) => Err(format_err(&name, reason)),
-        Ok(Err(e)) => Err(e),
+        Ok(Ok(read)) => Ok(read),
+        Ok(Err(e)) => Err(mesh_err(&name, e)),
         Err(reason) => Err(format_err(&name, reason)),
     }
 }
@@ -120,8 +181,8 @@ fn points(opts: &MapOptions) -> PointOptions {
     }
 }
 
-/// A raster's mesh, described: samples, spacing, gaps.
-fn gridded(kind: &str, g: Grid) -> Result<Result<(TerrainMesh, String), TerrainError>, String> {
+/// A raster's grid, described: samples, spacing, gaps.
+fn gridded(kind: &str, g: Grid) -> Result<(Surveyed, String), TerrainError> {
     let about = format!(
         "{kind} of {} x {} samples at {} x {} m, {} without data (not ground)",
         g.nx,
@@ -130,35 +191,28 @@ fn gridded(kind: &str, g: Grid) -> Result<Result<(TerrainMesh, String), TerrainE
         g.dy,
         g.gaps()
     );
-    Ok(g.to_mesh().map(|m| (m, about)))
+    Ok((Surveyed::Grid(g), about))
 }
 
-/// A point cloud's mesh, described: points, samples seen, filled and empty.
+/// A point cloud's grid, described: points, samples seen, filled and empty.
 fn cloud(
     kind: &str,
     g: Grid,
     b: Binned,
     opts: &MapOptions,
-) -> Result<Result<(TerrainMesh, String), TerrainError>, String> {
+) -> Result<(Surveyed, String), TerrainError> {
     let about = format!(
         "{kind} point cloud of {} points ({} left out as noise) on {} x {} samples at {} m, height the {}th percentile per sample: {} seen, {} filled within {} m, {} unseen (not ground)",
         b.points, b.noise, g.nx, g.ny, g.dx, opts.point_percentile, b.seen, b.filled, opts.fill_distance, b.empty
     );
-    Ok(g.to_mesh().map(|m| (m, about)))
+    Ok((Surveyed::Grid(g), about))
 }
 
-/// Where a mesh lies: its bounds and size.
-fn extent(m: &TerrainMesh) -> String {
-    let (lo, hi) = m.bounds();
+/// Where a mesh lies: its bounds (min, max) and size.
+fn extent(lo: [f64; 3], hi: [f64; 3], triangles: usize) -> String {
     format!(
         "x {:.3} .. {:.3}, y {:.3} .. {:.3}, z {:.3} .. {:.3} m; {} triangles",
-        lo[0],
-        hi[0],
-        lo[1],
-        hi[1],
-        lo[2],
-        hi[2],
-        m.triangles.len()
+        lo[0], hi[0], lo[1], hi[1], lo[2], hi[2], triangles
     )
 }
 

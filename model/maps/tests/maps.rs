@@ -406,3 +406,70 @@ fn a_ply_cloud_gives_the_surface_and_leaves_the_gap_out() {
     let cut = &single[..single.len() - 30];
     assert!(err("cut.ply", cut.as_bytes()).contains("PLY"));
 }
+
+/// `vtt check`'s survey of a raster answers as the mesh would, without making it: the same
+/// line, and the same answer at 3 000 points over, between and off the samples of a grid with
+/// a hole, a ragged edge and an island of one triangle.
+#[test]
+fn a_survey_of_a_raster_says_what_its_mesh_would() {
+    let (nx, ny) = (23, 17);
+    let z: Vec<f64> = (0..nx * ny)
+        .map(|k| {
+            let (i, j) = (k % nx, k / nx);
+            let hole = (i as f64 - 8.0).hypot(j as f64 - 7.0) < 3.2;
+            let ragged = i + j / 3 > 24 || (j == 0 && i % 4 == 1);
+            let island = (i, j) == (2, 13) || (i, j) == (3, 13) || (i, j) == (3, 14);
+            let around_island = (1..=4).contains(&i) && (12..=15).contains(&j) && !island;
+            match hole || ragged || around_island {
+                true => f64::NAN,
+                false => 0.1 * i as f64 - 0.05 * j as f64,
+            }
+        })
+        .collect();
+    let grid = vtt_maps::Grid {
+        nx,
+        ny,
+        x0: EAST,
+        y0: NORTH,
+        dx: CELL,
+        dy: 0.75,
+        z,
+    };
+    let path = std::env::temp_dir().join(format!("vtt-maps-s-{}.tif", std::process::id()));
+    vtt_maps::geotiff::write(&path, &grid).unwrap();
+    let (map, survey) = (
+        load_map(&path, &opts()).unwrap(),
+        vtt_maps::survey(&path, &opts()).unwrap(),
+    );
+    assert_eq!(survey.about, map.about);
+    let mut k = 0u64;
+    let mut unit = || {
+        k = k
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (k >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut gaps, mut ground) = (0, 0);
+    for _ in 0..3000 {
+        let p = [EAST - 1.0 + 13.0 * unit(), NORTH - 1.0 + 14.5 * unit()];
+        let want = vtt_maps::ground::off_ground(&map.mesh, p);
+        assert_eq!(survey.off_ground(p), want, "at {p:?}");
+        gaps += want.as_deref().is_some_and(|w| w.contains("gap")) as usize;
+        ground += want.is_none() as usize;
+    }
+    assert!(
+        gaps > 100 && ground > 1000,
+        "{gaps} over gaps, {ground} on ground"
+    );
+    // Exactly on samples and cell edges too.
+    for j in 0..ny {
+        for i in 0..nx {
+            let p = [EAST + i as f64 * CELL, NORTH + j as f64 * 0.75];
+            assert_eq!(
+                survey.off_ground(p),
+                vtt_maps::ground::off_ground(&map.mesh, p),
+                "at {p:?}"
+            );
+        }
+    }
+}

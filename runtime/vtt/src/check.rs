@@ -218,7 +218,7 @@ fn check_map(graph: &Graph, errors: &mut Vec<GraphError>) -> Option<String> {
     let t = &graph.file.terrain;
     let file = t.file.as_ref().filter(|_| t.validate().is_ok())?;
     let opts = vtt_maps::MapOptions::of(t);
-    let map = match vtt_maps::load_map(&graph.dir().join(file), &opts) {
+    let map = match vtt_maps::survey(&graph.dir().join(file), &opts) {
         Ok(m) => m,
         Err(e) => {
             let steps = [Step::Key("terrain".into()), Step::Key("file".into())];
@@ -228,7 +228,7 @@ fn check_map(graph: &Graph, errors: &mut Vec<GraphError>) -> Option<String> {
     };
     let plan = &graph.file.plan;
     for (name, p) in [("start", plan.start), ("goal", plan.goal)] {
-        if let Some(why) = vtt_maps::ground::off_ground(&map.mesh, p) {
+        if let Some(why) = map.off_ground(p) {
             let steps = [Step::Key("plan".into()), Step::Key(name.into())];
             errors.push(graph.error(&steps, format!("{p:?} is {why}")));
         }
