@@ -3,12 +3,11 @@
 
 use std::path::Path;
 
+use vtt_ground::tiles::{order_by_tile, TileLayout};
 use vtt_node::mesh::{self, TRIANGLES_PORT, VERTICES_PORT};
 use vtt_node::{topics, Lifetime, NodeContext, PluginDescriptor, Qos, SdkError};
 use vtt_robot::{ConstraintsConfig, PlanConfig, RobotConfig};
 use vtt_schemas::{TerrainMeshHeader, TerrainTriangle, TerrainVertex};
-
-use vtt_ground::tiles::{order_by_tile, TileLayout};
 
 use crate::classify::{characterize, SlopeRule};
 use crate::versions::{write_obj, Versions, Watch};
