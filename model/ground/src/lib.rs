@@ -1,6 +1,6 @@
 //! The terrain as every stage sees it, shared by the terrain plugins that build it and the
-//! planners, MPT and viewer that receive it (a model library, not a plugin: no transport; the
-//! node SDK's `MeshInputs::receive_as` rebuilds it with [`TerrainMesh::from_wire`]).
+//! planners, MPT and viewer that receive it (a model library, not a plugin: no transport;
+//! [`TerrainQuery::from_slices`] reads the mesh as the node SDK received it, in place).
 //!
 //! - [`mesh::TerrainMesh`]: vertices, counter-clockwise triangles and a class per triangle,
 //!   with its wire form ([`TerrainMesh::to_wire`], [`TerrainMesh::from_wire`]) and OBJ output.

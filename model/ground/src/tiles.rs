@@ -292,18 +292,12 @@ impl Tiles {
     /// (full resolution, no halo), with the tile's key.
     pub fn tile_mesh(&self, x: f64, y: f64) -> Result<(usize, TerrainMesh), TerrainError> {
         let key = self.layout.key(self.layout.tile(x, y));
-        let (mut points, mut index, mut classes) = (Vec::new(), Vec::new(), Vec::new());
-        let mut local: HashMap<u32, u32> = HashMap::new();
+        let (mut points, mut index, mut classes) = (Renumber::default(), Vec::new(), Vec::new());
         for (_, r) in self.run(key) {
-            index.push(r.v.map(|i| {
-                *local.entry(i).or_insert_with(|| {
-                    points.push(self.wire.vertices()[i as usize].p);
-                    points.len() as u32 - 1
-                })
-            }));
+            index.push(r.v.map(|i| points.index(i, || self.wire.vertices()[i as usize].p)));
             classes.push(r.class);
         }
-        let mut mesh = TerrainMesh::new(points, index)?;
+        let mut mesh = TerrainMesh::new(points.points, index)?;
         mesh.classes = classes;
         Ok((key, mesh))
     }
@@ -375,8 +369,7 @@ impl Tiles {
     fn build(&self, tile: [usize; 2]) -> Piece {
         let (lo, hi) = self.layout.square(tile, HALO_M);
         let r = self.reach;
-        let (mut points, mut index, mut global) = (Vec::new(), Vec::new(), Vec::new());
-        let mut local: HashMap<u32, u32> = HashMap::new();
+        let (mut points, mut index, mut global) = (Renumber::default(), Vec::new(), Vec::new());
         let verts = self.wire.vertices();
         for iy in tile[1].saturating_sub(r)..=(tile[1] + r).min(self.layout.count[1] - 1) {
             for ix in tile[0].saturating_sub(r)..=(tile[0] + r).min(self.layout.count[0] - 1) {
@@ -385,10 +378,9 @@ impl Tiles {
                         continue;
                     }
                     index.push(read.v.map(|i| {
-                        *local.entry(i).or_insert_with(|| {
+                        points.index(i, || {
                             let p = verts[i as usize].p;
-                            points.push(Vector::new(p[0], p[1], p[2]));
-                            points.len() as u32 - 1
+                            Vector::new(p[0], p[1], p[2])
                         })
                     }));
                     global.push(t as u32);
@@ -396,9 +388,35 @@ impl Tiles {
             }
         }
         Piece {
-            shape: TriMesh::new(points, index).ok(),
+            shape: TriMesh::new(points.points, index).ok(),
             global,
         }
+    }
+}
+
+/// Vertices of the whole mesh numbered anew in the order a piece first uses them.
+struct Renumber<P> {
+    local: HashMap<u32, u32>,
+    points: Vec<P>,
+}
+
+impl<P> Default for Renumber<P> {
+    fn default() -> Self {
+        Self {
+            local: HashMap::new(),
+            points: Vec::new(),
+        }
+    }
+}
+
+impl<P> Renumber<P> {
+    /// The new index of vertex `i`, its point (`point`) added when it is first seen.
+    fn index(&mut self, i: u32, point: impl FnOnce() -> P) -> u32 {
+        let points = &mut self.points;
+        *self.local.entry(i).or_insert_with(|| {
+            points.push(point());
+            points.len() as u32 - 1
+        })
     }
 }
 

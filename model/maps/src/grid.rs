@@ -138,13 +138,9 @@ impl Grid {
         }
     }
 
-    /// `off_ground` on [`Self::to_mesh`]'s mesh ([`crate::ground::off_ground`]), answered from
-    /// the cells around `p`.
-    pub fn off_ground(&self, p: [f64; 2]) -> Option<String> {
-        let (lo, hi, _) = self.extent().ok()?;
-        if let Some(out) = crate::ground::outside(lo, hi, p) {
-            return Some(out);
-        }
+    /// True when a triangle of [`Self::to_mesh`]'s mesh lies under `p` (x, y, metres),
+    /// answered from the cells around it.
+    pub fn ground_under(&self, p: [f64; 2]) -> bool {
         let cell = |v: f64, o: f64, d: f64, n: usize| {
             ((v - o) / d).floor().clamp(0.0, n as f64 - 2.0) as usize
         };
@@ -160,12 +156,12 @@ impl Grid {
                 for tri in [[a, b, d], [a, d, c]] {
                     let has_data = tri.iter().all(|&k| !self.z[k].is_nan());
                     if has_data && crate::ground::contains(tri.map(|k| self.sample(k)), p) {
-                        return None;
+                        return true;
                     }
                 }
             }
         }
-        Some(crate::ground::GAP.into())
+        false
     }
 
     /// Fills each gap within `distance` (metres) of a sample with data with the height of the

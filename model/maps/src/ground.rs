@@ -9,8 +9,12 @@ pub fn off_ground(mesh: &TerrainMesh, p: [f64; 2]) -> Option<String> {
     if let Some(out) = outside(lo, hi, p) {
         return Some(out);
     }
-    let under = (0..mesh.triangles.len()).any(|t| contains(mesh.corners(t), p));
-    (!under).then(|| GAP.into())
+    (!under(mesh, p)).then(|| GAP.into())
+}
+
+/// True when some triangle of `mesh` lies under `p`.
+pub(crate) fn under(mesh: &TerrainMesh, p: [f64; 2]) -> bool {
+    (0..mesh.triangles.len()).any(|t| contains(mesh.corners(t), p))
 }
 
 /// Why a point over a gap has no ground.

@@ -86,6 +86,8 @@ pub fn load_map(path: &Path, opts: &MapOptions) -> Result<Map, TerrainError> {
 pub struct Survey {
     /// The line [`load_map`] gives.
     pub about: String,
+    /// The mesh's bounds (min, max), metres.
+    bounds: ([f64; 3], [f64; 3]),
     ground: Surveyed,
 }
 
@@ -100,10 +102,14 @@ impl Survey {
     /// `None` when the map's mesh has ground under `p` (x, y, metres); else why not
     /// ([`crate::ground::off_ground`]).
     pub fn off_ground(&self, p: [f64; 2]) -> Option<String> {
-        match &self.ground {
-            Surveyed::Mesh(m) => crate::ground::off_ground(m, p),
-            Surveyed::Grid(g) => g.off_ground(p),
-        }
+        let (lo, hi) = self.bounds;
+        crate::ground::outside(lo, hi, p).or_else(|| {
+            let under = match &self.ground {
+                Surveyed::Mesh(m) => crate::ground::under(m, p),
+                Surveyed::Grid(g) => g.ground_under(p),
+            };
+            (!under).then(|| crate::ground::GAP.into())
+        })
     }
 }
 
@@ -119,7 +125,11 @@ pub fn survey(path: &Path, opts: &MapOptions) -> Result<Survey, TerrainError> {
         Surveyed::Grid(g) => g.extent().map_err(|e| mesh_err(&name, e))?,
     };
     let about = format!("{kind}; {}", extent(lo, hi, triangles));
-    Ok(Survey { about, ground })
+    Ok(Survey {
+        about,
+        bounds: (lo, hi),
+        ground,
+    })
 }
 
 /// A mesh that cannot be made, as the file's error.
