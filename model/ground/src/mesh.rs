@@ -47,6 +47,35 @@ pub(crate) fn unit_normal(corners: [[f64; 3]; 3]) -> [f64; 3] {
     [n[0] / l, n[1] / l, n[2] / l]
 }
 
+/// Why triangle `t`, of cross product `n` ([`cross_of`]), is degenerate: its area at most
+/// [`MIN_TRIANGLE_AREA`] (a NaN area compares as nothing and is degenerate too).
+pub(crate) fn degenerate(t: usize, n: [f64; 3]) -> Option<String> {
+    let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+    (area.partial_cmp(&MIN_TRIANGLE_AREA) != Some(std::cmp::Ordering::Greater))
+        .then(|| format!("triangle {t} is degenerate (area {area:e} m^2)"))
+}
+
+/// A wire header checked against its sender's schema and the slices' lengths.
+pub(crate) fn check_header(
+    h: &TerrainMeshHeader,
+    vertices: usize,
+    triangles: usize,
+) -> Result<(), TerrainError> {
+    if h.schema_version != SCHEMA_VERSION {
+        return Err(TerrainError::Mesh(format!(
+            "schema version {} (expected {SCHEMA_VERSION})",
+            h.schema_version
+        )));
+    }
+    if h.vertex_count as usize != vertices || h.triangle_count as usize != triangles {
+        return Err(TerrainError::Mesh(format!(
+            "header says {} vertices / {} triangles, slices hold {vertices} / {triangles}",
+            h.vertex_count, h.triangle_count
+        )));
+    }
+    Ok(())
+}
+
 impl TerrainMesh {
     /// Builds and validates a mesh: finite coordinates, indices in range, no degenerate
     /// triangle, size caps. Triangles facing down are flipped to face up. All triangles start
@@ -79,15 +108,8 @@ impl TerrainMesh {
                     vertices.len()
                 )));
             }
-            let [a, b, c] = tri.map(|i| vertices[i as usize]);
-            let n = cross(sub(b, a), sub(c, a));
-            let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-            // A NaN area compares as nothing and is degenerate too.
-            if area.partial_cmp(&MIN_TRIANGLE_AREA) != Some(std::cmp::Ordering::Greater) {
-                return Err(TerrainError::Mesh(format!(
-                    "triangle {t} is degenerate (area {area:e} m^2)"
-                )));
-            }
+            let n = cross_of(tri.map(|i| vertices[i as usize]));
+            degenerate(t, n).map_or(Ok(()), |why| Err(TerrainError::Mesh(why)))?;
             if n[2] < 0.0 {
                 tri.swap(1, 2);
             }
@@ -254,23 +276,7 @@ impl TerrainMesh {
         verts: &[TerrainVertex],
         tris: &[TerrainTriangle],
     ) -> Result<Self, TerrainError> {
-        if header.schema_version != SCHEMA_VERSION {
-            return Err(TerrainError::Mesh(format!(
-                "schema version {} (expected {SCHEMA_VERSION})",
-                header.schema_version
-            )));
-        }
-        if header.vertex_count as usize != verts.len()
-            || header.triangle_count as usize != tris.len()
-        {
-            return Err(TerrainError::Mesh(format!(
-                "header says {} vertices / {} triangles, slices hold {} / {}",
-                header.vertex_count,
-                header.triangle_count,
-                verts.len(),
-                tris.len()
-            )));
-        }
+        check_header(header, verts.len(), tris.len())?;
         let mut classes = Vec::with_capacity(tris.len());
         for (t, tri) in tris.iter().enumerate() {
             classes.push(TriangleClass::from_u32(tri.class).ok_or_else(|| {

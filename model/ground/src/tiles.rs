@@ -9,9 +9,9 @@ use std::rc::Rc;
 
 use parry3d::math::Vector;
 use parry3d::shape::TriMesh;
-use vtt_schemas::{MeshSlices, TerrainMeshHeader, TriangleClass, SCHEMA_VERSION};
+use vtt_schemas::{MeshSlices, TerrainMeshHeader, TriangleClass};
 
-use crate::mesh::{cross_of, unit_normal, MIN_TRIANGLE_AREA};
+use crate::mesh::{check_header, cross_of, degenerate, unit_normal};
 use crate::{TerrainError, TerrainMesh};
 
 /// Ground around a tile's square that its BVH holds too, metres. A query at a point of the
@@ -169,7 +169,7 @@ impl Tiles {
         let h = *wire.header();
         let layout = TileLayout::of_header(&h)
             .ok_or_else(|| TerrainError::Mesh("the mesh is not tiled (tile_mm 0)".into()))?;
-        check_header(&h, wire.as_ref(), &layout)?;
+        check_tiled(&h, wire.as_ref(), &layout)?;
         Ok(Self {
             reach: ((HALO_M + MAX_TRIANGLE_M) / layout.side).ceil() as usize,
             layout,
@@ -245,10 +245,7 @@ impl Tiles {
         let class = TriangleClass::from_u32(tri.class)
             .ok_or_else(|| format!("triangle {t} has unknown class {}", tri.class))?;
         let n = cross_of(corners);
-        let area = 0.5 * (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
-        if area.partial_cmp(&MIN_TRIANGLE_AREA) != Some(std::cmp::Ordering::Greater) {
-            return Err(format!("triangle {t} is degenerate (area {area:e} m^2)"));
-        }
+        degenerate(t, n).map_or(Ok(()), Err)?;
         if width(&corners) > MAX_TRIANGLE_M {
             return Err(format!(
                 "triangle {t} is wider than {MAX_TRIANGLE_M} m, the most a tiled mesh holds"
@@ -475,33 +472,17 @@ fn meets(c: &[[f64; 3]; 3], lo: [f64; 2], hi: [f64; 2]) -> bool {
 }
 
 /// Checks a tiled mesh's header: schema, counts against the slices, tile side.
-fn check_header(
+fn check_tiled(
     h: &TerrainMeshHeader,
     wire: &dyn MeshSlices,
     layout: &TileLayout,
 ) -> Result<(), TerrainError> {
-    let (verts, tris) = (wire.vertices(), wire.triangles());
-    let bad = |why: String| Err(TerrainError::Mesh(why));
-    if h.schema_version != SCHEMA_VERSION {
-        return bad(format!(
-            "schema version {} (expected {SCHEMA_VERSION})",
-            h.schema_version
-        ));
-    }
-    if h.vertex_count as usize != verts.len() || h.triangle_count as usize != tris.len() {
-        return bad(format!(
-            "header says {} vertices / {} triangles, slices hold {} / {}",
-            h.vertex_count,
-            h.triangle_count,
-            verts.len(),
-            tris.len()
-        ));
-    }
-    if tris.is_empty() || layout.side < MIN_TILE_M {
-        return bad(format!(
+    check_header(h, wire.vertices().len(), wire.triangles().len())?;
+    if wire.triangles().is_empty() || layout.side < MIN_TILE_M {
+        return Err(TerrainError::Mesh(format!(
             "a tiled mesh needs triangles and tiles of at least {MIN_TILE_M} m (side {} m)",
             layout.side
-        ));
+        )));
     }
     Ok(())
 }
